@@ -1,0 +1,50 @@
+"""What one finished case hands to the runner: plain NumPy data with units, no Warp objects."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+@dataclass
+class Quantity:
+    """A value (scalar or array) with its SI `units` and a `long_name` for netCDF attributes."""
+
+    value: object
+    units: str
+    long_name: str
+
+
+@dataclass
+class CaseResult:
+    """Output of `warpdfc.simulation.run_case`.
+
+    Attributes:
+        times: snapshot times ``k * output.interval`` from 0, seconds, shape (T,).
+        fields: per-particle vector fields named in ``output.fields``, each (T, N, 3) float64,
+            NaN where a particle is not yet inserted. Units in `field_units`.
+        field_units: name -> (units, long_name) for `fields`.
+        particle_data: per-particle constants, each a Quantity of shape (N,) (aggregate radius, ...).
+        series: scalar metrics over time on the `times` axis, each a Quantity of shape (T,).
+        metrics: final scalar metrics, each a Quantity holding a float (these become sweep.nc
+            variables, e.g. ``strand_width``).
+        error: the case's error estimate (dimensionless unless `error_units` says otherwise).
+        error_description: what `error` measures, for the netCDF attribute.
+        steps: time steps taken. dt: time step, seconds. n_particles: particles (inserted or not).
+        wall_time: seconds of wall clock spent simulating. device: the Warp device that ran it.
+    """
+
+    times: np.ndarray
+    fields: dict = field(default_factory=dict)
+    field_units: dict = field(default_factory=dict)
+    particle_data: dict = field(default_factory=dict)
+    series: dict = field(default_factory=dict)
+    metrics: dict = field(default_factory=dict)
+    error: float = float("nan")
+    error_units: str = "1"
+    error_description: str = ""
+    steps: int = 0
+    dt: float = float("nan")
+    n_particles: int = 0
+    wall_time: float = 0.0
+    device: str = "cpu"
