@@ -1,0 +1,256 @@
+"""Contact kernels: particle pairs (neighbours from `wp.HashGrid`) and particle-wall contacts.
+
+Both kernels are gathers: one thread per particle sums the forces on its own particle, so no
+atomics are needed and results do not depend on thread order. Every pair is evaluated twice, once
+from each side, with the same law (`warpdfc.law.dfc_stress`); action-reaction holds to float32
+round-off. Hard-contact shear history is private to the thread that owns the particle: particle i
+keeps, in K fixed slots, the neighbour id, the stored tangential strain and the step at which the
+slot was last used. A slot not used in the previous step is free.
+
+Kernels are specialised at compile time (`wp.static`) for the features a scene needs, so a scene
+without history or spin compiles and launches none of that code. `pair_kernel` and `wall_kernel`
+return one kernel per feature combination; each is compiled once and cached on disk by Warp.
+"""
+from __future__ import annotations
+
+import functools
+
+import warp as wp
+
+from .law import Material, dfc_stress
+from .walls import Wall, wall_contact
+
+PI = wp.constant(3.14159265358979)
+#: A slot's step stamp before first use: older than any previous step.
+STALE = -1000
+
+
+@functools.cache
+def pair_kernel(*, history: bool, spin: bool, grouped: bool, insertion: bool, track_energy: bool):
+    """The particle-pair force kernel for one combination of features."""
+
+    @wp.kernel(module="unique")
+    def pair_forces(
+        # model (static)
+        grid: wp.uint64,
+        outer_radius: wp.array(dtype=wp.float32),
+        aggregate_radius: wp.array(dtype=wp.float32),
+        mortar_thickness: wp.array(dtype=wp.float32),
+        world: wp.array(dtype=wp.int32),
+        materials: wp.array(dtype=Material),
+        materials_per_world: wp.int32,
+        max_outer_radius: wp.float32,
+        dt: wp.float32,
+        # state (read)
+        x: wp.array(dtype=wp.vec3d),
+        v: wp.array(dtype=wp.vec3f),
+        w: wp.array(dtype=wp.vec3f),
+        active: wp.array(dtype=wp.int32),
+        step: wp.array(dtype=wp.int32),
+        # state (read and written by the owning thread only)
+        hist_id: wp.array2d(dtype=wp.int32),
+        hist_eps: wp.array2d(dtype=wp.vec3f),
+        hist_stamp: wp.array2d(dtype=wp.int32),
+        energy: wp.array(dtype=wp.vec3d),
+        # outputs
+        force: wp.array(dtype=wp.vec3f),
+        torque: wp.array(dtype=wp.vec3f),
+        overflow: wp.array(dtype=wp.int32),
+    ):
+        i = wp.tid()
+        f = wp.vec3f(0.0)
+        m = wp.vec3f(0.0)
+        if wp.static(insertion):
+            if active[i] == 0:
+                force[i] = f
+                if wp.static(spin):
+                    torque[i] = m
+                return
+        xi = x[i]
+        Ri = outer_radius[i]
+        ri = aggregate_radius[i]
+        hi = mortar_thickness[i]
+        vi = v[i]
+        wi = wp.vec3f(0.0)
+        if wp.static(spin):
+            wi = w[i]
+        wid = world[i]
+        mat = materials[wid * materials_per_world]
+        now = step[0]
+        n_slots = int(0)
+        if wp.static(history):
+            n_slots = hist_id.shape[1]
+        dissipated = float(0.0)
+        stored = float(0.0)
+
+        query = wp.hash_grid_query(grid, xi, wp.float64(Ri + max_outer_radius))
+        if wp.static(grouped):
+            query = wp.hash_grid_query(grid, xi, wp.float64(Ri + max_outer_radius), wid)
+        j = int(0)
+        while wp.hash_grid_query_next(query, j):
+            if j == i:
+                continue
+            if wp.static(insertion):
+                if active[j] == 0:
+                    continue
+            Rj = outer_radius[j]
+            dx = wp.vec3f(x[j] - xi)
+            L2 = wp.dot(dx, dx)
+            R_sum = Ri + Rj
+            if L2 >= R_sum * R_sum or L2 == 0.0:
+                continue
+            L = wp.sqrt(L2)
+            e_N = dx / L
+            rj = aggregate_radius[j]
+            L0 = R_sum - 0.5 * (hi + mortar_thickness[j])
+            eps_N = wp.log(L / L0)
+            eps_a = wp.log((ri + rj) / L0)
+            a_i = (Ri * Ri - Rj * Rj + L2) / (2.0 * L)
+            a_j = L - a_i
+            area = PI * wp.max(Ri * Ri - a_i * a_i, 0.0)
+            u_i = vi
+            u_j = v[j]
+            if wp.static(spin):
+                u_i = u_i + wp.cross(wi, a_i * e_N)
+                u_j = u_j + wp.cross(w[j], -a_j * e_N)
+            de = (u_j - u_i) / L
+
+            eps_T = wp.vec3f(0.0)
+            slot = int(-1)
+            if wp.static(history):
+                if eps_N < eps_a:
+                    free = int(-1)
+                    for s in range(n_slots):
+                        stamp = hist_stamp[i, s]
+                        if stamp >= now - 1 and hist_id[i, s] == j:
+                            slot = s
+                            eps_T = hist_eps[i, s]
+                            break
+                        if free < 0 and stamp < now - 1:
+                            free = s
+                    if slot < 0:
+                        slot = free
+                        if free < 0:
+                            wp.atomic_add(overflow, 0, 1)
+            s_tot, eps_T_new, diss = dfc_stress(mat, eps_N, eps_a, e_N, de, eps_T, dt)
+            if wp.static(history):
+                if slot >= 0:
+                    hist_id[i, slot] = j
+                    hist_eps[i, slot] = eps_T_new
+                    hist_stamp[i, slot] = now
+            F = area * s_tot
+            f = f + F
+            if wp.static(spin):
+                m = m + wp.cross(a_i * e_N, F)
+            if wp.static(track_energy):
+                # half of the pair's power into dissipation and elastic storage (the other
+                # half is booked by j's thread)
+                dissipated += 0.5 * area * L * diss
+                stored += 0.5 * area * L * (wp.dot(s_tot, de) - diss)
+
+        force[i] = f
+        if wp.static(spin):
+            torque[i] = m
+        if wp.static(track_energy):
+            e = energy[i]
+            energy[i] = wp.vec3d(e[0] + wp.float64(dissipated * dt), e[1] + wp.float64(stored * dt), e[2])
+
+    return pair_forces
+
+
+@functools.cache
+def wall_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: bool, box_faces: int):
+    """The particle-wall force kernel; adds to the forces the pair kernel wrote.
+
+    `box_faces` is the most contacts one wall can give (6 with an inside box, else 1)."""
+
+    @wp.kernel(module="unique")
+    def wall_forces(
+        walls: wp.array(dtype=Wall),
+        walls_per_world: wp.int32,
+        aggregate_radius: wp.array(dtype=wp.float32),
+        mortar_thickness: wp.array(dtype=wp.float32),
+        world: wp.array(dtype=wp.int32),
+        materials: wp.array(dtype=Material),
+        materials_per_world: wp.int32,
+        dt: wp.float32,
+        time: wp.array(dtype=wp.float64),
+        x: wp.array(dtype=wp.vec3d),
+        v: wp.array(dtype=wp.vec3f),
+        w: wp.array(dtype=wp.vec3f),
+        active: wp.array(dtype=wp.int32),
+        wall_hist: wp.array2d(dtype=wp.vec3f),
+        energy: wp.array(dtype=wp.vec3d),
+        force: wp.array(dtype=wp.vec3f),
+        torque: wp.array(dtype=wp.vec3f),
+    ):
+        i = wp.tid()
+        if wp.static(insertion):
+            if active[i] == 0:
+                return
+        wid = world[i]
+        r = aggregate_radius[i]
+        h = mortar_thickness[i]
+        R = r + h
+        xi = x[i]
+        vi = v[i]
+        wi = wp.vec3f(0.0)
+        if wp.static(spin):
+            wi = w[i]
+        t = time[0]
+        f = wp.vec3f(0.0)
+        m = wp.vec3f(0.0)
+        dissipated = float(0.0)
+        stored = float(0.0)
+        supplied = float(0.0)
+        for k in range(walls_per_world):
+            wall = walls[wid * walls_per_world + k]
+            faces = int(1)
+            if wp.static(box_faces > 1):
+                if wall.kind == 3 and wall.inside == 1:
+                    faces = 6
+            for face in range(faces):
+                L, e_N, valid = wall_contact(wall, face, xi, t)
+                p = wall.padding
+                if valid and L < R + p:
+                    # a centre past the core surface still gets a finite (hard) strain
+                    L = wp.max(L, 0.05 * r)
+                    L0 = r + 0.5 * h + p
+                    eps_N = wp.log(L / L0)
+                    eps_a = wp.log(r / L0)
+                    a = L - p
+                    area = PI * R * R
+                    if a >= 0.0:
+                        area = PI * wp.max(R * R - a * a, 0.0)
+                    u_p = vi
+                    if wp.static(spin):
+                        u_p = u_p + wp.cross(wi, a * e_N)
+                    de = (wall.velocity - u_p) / L
+                    mat = materials[wid * materials_per_world + wall.material]
+                    eps_T = wp.vec3f(0.0)
+                    if wp.static(history):
+                        eps_T = wall_hist[i, wall.slot + face]
+                    s_tot, eps_T_new, diss = dfc_stress(mat, eps_N, eps_a, e_N, de, eps_T, dt)
+                    if wp.static(history):
+                        wall_hist[i, wall.slot + face] = eps_T_new
+                    F = area * s_tot
+                    f = f + F
+                    if wp.static(spin):
+                        m = m + wp.cross(a * e_N, F)
+                    if wp.static(track_energy):
+                        dissipated += area * L * diss
+                        stored += area * L * (wp.dot(s_tot, de) - diss)
+                        supplied += wp.dot(F, wall.velocity)
+                else:
+                    if wp.static(history):
+                        wall_hist[i, wall.slot + face] = wp.vec3f(0.0)
+        force[i] = force[i] + f
+        if wp.static(spin):
+            torque[i] = torque[i] + m
+        if wp.static(track_energy):
+            e = energy[i]
+            energy[i] = wp.vec3d(
+                e[0] + wp.float64(dissipated * dt), e[1] + wp.float64(stored * dt), e[2] + wp.float64(supplied * dt)
+            )
+
+    return wall_forces

@@ -1,0 +1,56 @@
+"""Time integration: the paper's explicit scheme (symplectic Euler), with gravity.
+
+``v(t+dt) = v + dt (F/m + g)``, ``w(t+dt) = w + dt M/j``, ``x(t+dt) = x + dt v(t+dt)`` with
+positions in float64 (a creeping particle moves 1e-9 m a step, below float32 spacing at 1 m),
+and, when orientation is tracked, the incremental rotation ``dalpha = dt w(t+dt)`` applied to a
+unit quaternion. Thread 0 also advances the step counter and the simulated time, which live on
+the device so that a captured CUDA graph replays them.
+"""
+from __future__ import annotations
+
+import functools
+
+import warp as wp
+
+
+@functools.cache
+def integrate_kernel(*, spin: bool, orientation: bool, insertion: bool):
+    """The integration kernel for one combination of features."""
+
+    @wp.kernel(module="unique")
+    def integrate(
+        inv_mass: wp.array(dtype=wp.float32),
+        inv_inertia: wp.array(dtype=wp.float32),
+        world: wp.array(dtype=wp.int32),
+        gravity: wp.array(dtype=wp.vec3f),
+        dt: wp.float32,
+        force: wp.array(dtype=wp.vec3f),
+        torque: wp.array(dtype=wp.vec3f),
+        active: wp.array(dtype=wp.int32),
+        x: wp.array(dtype=wp.vec3d),
+        v: wp.array(dtype=wp.vec3f),
+        w: wp.array(dtype=wp.vec3f),
+        q: wp.array(dtype=wp.quatf),
+        step: wp.array(dtype=wp.int32),
+        time: wp.array(dtype=wp.float64),
+    ):
+        i = wp.tid()
+        if i == 0:
+            step[0] = step[0] + 1
+            time[0] = time[0] + wp.float64(dt)
+        if wp.static(insertion):
+            if active[i] == 0:
+                return
+        v_new = v[i] + dt * (force[i] * inv_mass[i] + gravity[world[i]])
+        v[i] = v_new
+        x[i] = x[i] + wp.vec3d(v_new * dt)
+        if wp.static(spin):
+            w_new = w[i] + dt * inv_inertia[i] * torque[i]
+            w[i] = w_new
+            if wp.static(orientation):
+                angle = wp.length(w_new) * dt
+                if angle > 0.0:
+                    dq = wp.quat_from_axis_angle(wp.normalize(w_new), angle)
+                    q[i] = wp.normalize(dq * q[i])
+
+    return integrate

@@ -1,0 +1,270 @@
+"""`Model` (static parameters) and `State` (time-varying arrays), and the one place that decides
+which features, kernels and arrays a run needs (`Features.decide`).
+
+Every per-particle array carries its world (case) index, so several cases of the same scene can
+run as one multi-world launch: particles of all worlds are concatenated, per-world parameters
+(materials, walls, gravity) are rows indexed by ``world``, and the neighbour grid is grouped by
+world so that worlds never interact.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import warp as wp
+
+from .law import Material, make_material, particle_mass
+from .scene import SceneSetup
+from .walls import BOX_FACES, Wall, WallKind
+
+#: Material keys a wall may override.
+WALL_MATERIAL_KEYS = ("E_Nm", "E_Na", "alpha_a", "sigma_t", "tau0", "eta_inf", "n")
+
+
+@dataclass(frozen=True)
+class Features:
+    """Which parts of the engine a run uses (decided once, in `decide`).
+
+    Attributes:
+        spin: moments and spin integration. orientation: quaternion per particle.
+        history: hard-contact shear history (pair slots, and wall slots when there are walls).
+        insertion: inactive particles are skipped. walls: there is at least one wall.
+        box_faces: the most contacts a single wall gives (6 for an inside box, else 1).
+        grouped: more than one world (grouped neighbour grid).
+        energy: per-particle energy bookkeeping (dissipated, stored, supplied by walls), for the
+            energy-balance error indicator.
+    """
+
+    spin: bool
+    orientation: bool
+    history: bool
+    insertion: bool
+    walls: bool
+    box_faces: int
+    grouped: bool
+    energy: bool
+
+    @staticmethod
+    def decide(setups: list[SceneSetup], materials: list[dict], *, energy: bool = True) -> "Features":
+        needs = setups[0].needs
+        hard_shear = any(float(m["alpha_a"]) > 0.0 for m in materials) or any(
+            float(wall_material(m, w.material)["alpha_a"]) > 0.0 for m, s in zip(materials, setups) for w in s.walls
+        )
+        walls = setups[0].walls
+        return Features(
+            spin=needs.spin,
+            orientation=needs.spin and needs.orientation,
+            history=needs.hard_contacts and hard_shear,
+            insertion=needs.insertion,
+            walls=len(walls) > 0,
+            box_faces=max([w.n_contacts for w in walls], default=1),
+            grouped=len(setups) > 1,
+            energy=energy,
+        )
+
+
+@dataclass
+class Model:
+    """Static description of one or more worlds (cases) on a device.
+
+    Attributes (N particles over all worlds, W worlds):
+        n_particles, n_worlds: counts.
+        outer_radius: R = r + h, m, (N,) float32.
+        aggregate_radius: r, m, (N,) float32. mortar_thickness: h, m, (N,) float32.
+        mass: kg, (N,) float32 (host copy in `mass_np`). inv_mass: 1/kg. inv_inertia: 1/(kg m^2).
+        world: world index of each particle, (N,) int32.
+        materials: `Material` rows, (W * materials_per_world,); slot 0 is the mortar, slot k the
+            material of wall k-1.
+        walls: `Wall` rows, (W * walls_per_world,); wall_specs: the host-side `WallSpec` lists.
+        wall_slots: wall-history slots per particle (sum of the walls' contacts).
+        gravity: m/s^2, (W,) vec3f.
+        max_outer_radius: largest R, m (neighbour cut-off and grid cell size).
+        dt: time step, s. features: the `Features` in use. device: Warp device.
+    """
+
+    n_particles: int
+    n_worlds: int
+    outer_radius: wp.array
+    aggregate_radius: wp.array
+    mortar_thickness: wp.array
+    mass: wp.array
+    inv_mass: wp.array
+    inv_inertia: wp.array
+    world: wp.array
+    materials: wp.array
+    materials_per_world: int
+    walls: wp.array
+    walls_per_world: int
+    wall_specs: list
+    wall_slots: int
+    gravity: wp.array
+    max_outer_radius: float
+    dt: float
+    features: Features
+    device: object
+    mass_np: np.ndarray
+    inertia_np: np.ndarray
+    world_np: np.ndarray
+
+
+@dataclass
+class State:
+    """Time-varying arrays (N particles, K history slots).
+
+    Attributes:
+        x: centres, m, (N,) vec3d. v: velocity, m/s, (N,) vec3f. w: spin, 1/s, (N,) vec3f
+            (empty without spin). q: orientation, (N,) quatf (empty unless tracked).
+        force: N, torque: N m, (N,) vec3f; the contact forces of the last step.
+        active: 1 for inserted particles, (N,) int32 (empty without insertion).
+        hist_id, hist_eps, hist_stamp: hard-contact history, (N, K): neighbour index,
+            tangential strain (1), step of last use; empty without history.
+        wall_hist: tangential strain per particle-wall contact, (N, wall_slots) vec3f.
+        energy: per particle (dissipated, stored elastic, supplied by moving walls), J, vec3d.
+        step: (1,) int32 steps taken. time: (1,) float64 simulated time, s.
+        overflow: (1,) int32, count of hard contacts that found no free history slot.
+    """
+
+    x: wp.array
+    v: wp.array
+    w: wp.array
+    q: wp.array
+    force: wp.array
+    torque: wp.array
+    active: wp.array
+    hist_id: wp.array
+    hist_eps: wp.array
+    hist_stamp: wp.array
+    wall_hist: wp.array
+    energy: wp.array
+    step: wp.array
+    time: wp.array
+    overflow: wp.array
+
+
+def _empty(dtype, device, ndim=1):
+    return wp.zeros((0,) * ndim, dtype=dtype, device=device)
+
+
+def wall_material(mortar: dict, overrides: dict) -> dict:
+    merged = dict(mortar)
+    merged.update({k: v for k, v in overrides.items() if k in WALL_MATERIAL_KEYS})
+    return merged
+
+
+def build(
+    setups: list[SceneSetup],
+    materials: list[dict],
+    gravities: list,
+    dt: float,
+    *,
+    history_slots: int,
+    device,
+    energy: bool = True,
+) -> tuple[Model, State]:
+    """Model and State for one world per setup (all setups of the same scene kind)."""
+    features = Features.decide(setups, materials, energy=energy)
+    n_worlds = len(setups)
+    n_walls = len(setups[0].walls)
+    for s in setups:
+        if len(s.walls) != n_walls:
+            raise ValueError("all worlds of one model need the same number of walls")
+    r = np.concatenate([s.aggregate_radius for s in setups]).astype(np.float64)
+    h = np.concatenate([s.mortar_thickness for s in setups]).astype(np.float64)
+    R = r + h
+    density = np.concatenate([np.full(s.n_particles, s.density) for s in setups])
+    mass, inertia = particle_mass(density, R)
+    world = np.concatenate([np.full(s.n_particles, k, np.int32) for k, s in enumerate(setups)])
+    n = len(r)
+
+    def arr(a, dtype):
+        return wp.array(np.ascontiguousarray(a), dtype=dtype, device=device)
+
+    mats, walls, wall_slots = [], [], 0
+    for k, s in enumerate(setups):
+        mats.append(make_material(materials[k]))
+        slot = 0
+        for j, spec in enumerate(s.walls):
+            mats.append(make_material(wall_material(materials[k], spec.material)))
+            walls.append(spec.to_struct(material_index=j + 1, slot=slot))
+            slot += spec.n_contacts
+        wall_slots = slot
+    if not walls:
+        walls = [Wall()]  # never read: the wall kernel is not launched without walls
+
+    model = Model(
+        n_particles=n,
+        n_worlds=n_worlds,
+        outer_radius=arr(R, wp.float32),
+        aggregate_radius=arr(r, wp.float32),
+        mortar_thickness=arr(h, wp.float32),
+        mass=arr(mass, wp.float32),
+        inv_mass=arr(1.0 / mass, wp.float32),
+        inv_inertia=arr(1.0 / inertia, wp.float32),
+        world=arr(world, wp.int32),
+        materials=wp.array(mats, dtype=Material, device=device),
+        materials_per_world=n_walls + 1,
+        walls=wp.array(walls, dtype=Wall, device=device),
+        walls_per_world=n_walls,
+        wall_specs=[s.walls for s in setups],
+        wall_slots=wall_slots,
+        gravity=arr(np.asarray(gravities, np.float64).reshape(n_worlds, 3), wp.vec3f),
+        max_outer_radius=float(R.max()),
+        dt=float(dt),
+        features=features,
+        device=device,
+        mass_np=mass,
+        inertia_np=inertia,
+        world_np=world,
+    )
+
+    def stack(name, default):
+        parts = [getattr(s, name) if getattr(s, name) is not None else default(s) for s in setups]
+        return np.concatenate(parts)
+
+    x = stack("x", lambda s: np.zeros((s.n_particles, 3)))
+    v = stack("v", lambda s: np.zeros((s.n_particles, 3)))
+    w = stack("w", lambda s: np.zeros((s.n_particles, 3)))
+    f = features
+    state = State(
+        x=arr(x.astype(np.float64), wp.vec3d),
+        v=arr(v, wp.vec3f),
+        w=arr(w, wp.vec3f) if f.spin else _empty(wp.vec3f, device),
+        q=arr(np.tile([0.0, 0.0, 0.0, 1.0], (n, 1)), wp.quatf) if f.orientation else _empty(wp.quatf, device),
+        force=wp.zeros(n, dtype=wp.vec3f, device=device),
+        torque=wp.zeros(n, dtype=wp.vec3f, device=device) if f.spin else _empty(wp.vec3f, device),
+        active=arr(stack("active", lambda s: np.ones(s.n_particles, bool)).astype(np.int32), wp.int32)
+        if f.insertion
+        else _empty(wp.int32, device),
+        hist_id=wp.full((n, history_slots), -1, dtype=wp.int32, device=device)
+        if f.history
+        else _empty(wp.int32, device, 2),
+        hist_eps=wp.zeros((n, history_slots), dtype=wp.vec3f, device=device)
+        if f.history
+        else _empty(wp.vec3f, device, 2),
+        hist_stamp=wp.full((n, history_slots), -1000, dtype=wp.int32, device=device)
+        if f.history
+        else _empty(wp.int32, device, 2),
+        wall_hist=wp.zeros((n, max(wall_slots, 1)), dtype=wp.vec3f, device=device)
+        if (f.history and f.walls)
+        else _empty(wp.vec3f, device, 2),
+        energy=wp.zeros(n, dtype=wp.vec3d, device=device) if f.energy else _empty(wp.vec3d, device),
+        step=wp.zeros(1, dtype=wp.int32, device=device),
+        time=wp.zeros(1, dtype=wp.float64, device=device),
+        overflow=wp.zeros(1, dtype=wp.int32, device=device),
+    )
+    return model, state
+
+
+def upload_walls(model: Model) -> None:
+    """Copy the host-side wall specs (after a scene changed a wall's motion) to the device."""
+    rows = []
+    for specs in model.wall_specs:
+        slot = 0
+        for j, spec in enumerate(specs):
+            rows.append(spec.to_struct(material_index=j + 1, slot=slot))
+            slot += spec.n_contacts
+    if rows:
+        model.walls.assign(wp.array(rows, dtype=Wall, device="cpu"))
+
+
+__all__ = ["Features", "Model", "State", "build", "upload_walls", "BOX_FACES", "WallKind"]

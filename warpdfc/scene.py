@@ -1,0 +1,80 @@
+"""What a scene hands to the engine: particles, walls, what it needs, and its hooks.
+
+A scene (one module per kind in `warpdfc.scenes`) turns the config into a `SceneSetup`. The
+engine (`warpdfc.solver.Features.decide`) reads `SceneSetup.needs` and the material to decide
+which kernels and arrays to build; nothing else in the engine looks at the scene kind.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable, Optional
+
+import numpy as np
+
+from .walls import WallSpec
+
+
+@dataclass
+class Needs:
+    """Engine features a scene declares.
+
+    Attributes:
+        spin: integrate particle spin (moments on particles).
+        orientation: also track each particle's orientation quaternion.
+        hard_contacts: aggregate contacts can happen, so hard-contact shear history is kept
+            (when the material's ``alpha_a > 0``).
+        insertion: particles are inserted during the run (inactive ones are skipped).
+    """
+
+    spin: bool = True
+    orientation: bool = False
+    hard_contacts: bool = True
+    insertion: bool = False
+
+
+@dataclass
+class SceneSetup:
+    """Initial particles and walls of one case, in SI units.
+
+    Attributes:
+        x: centres, m, (N, 3) float64.
+        aggregate_radius: r, m, (N,). mortar_thickness: h, m, (N,).
+        density: particle density used for masses, kg/m3 (a scene may rescale the material's).
+        v, w: initial velocity (m/s) and spin (1/s), (N, 3); zeros when None.
+        active: (N,) bool, False for particles inserted later (requires ``needs.insertion``).
+        walls: the walls, in a fixed order (a scene that moves walls keeps references to them).
+        needs: the engine features this scene uses.
+        bounds: (lo, hi) corners of the region particles must stay in, m; leaving it stops the
+            case ("lost particles").
+        events: times (s) at which `on_event(sim, t)` must run (insertion, wall motion changes).
+        on_event: callback run at each event time with the `Simulation`.
+        measure: per-snapshot scalar metrics: ``measure(sim) -> {name: (value, units, long_name)}``.
+        finish: final metrics and error: ``finish(sim) -> (metrics dict of Quantity,
+            (error, units, description) or None)``.
+    """
+
+    x: np.ndarray
+    aggregate_radius: np.ndarray
+    mortar_thickness: np.ndarray
+    density: float
+    v: Optional[np.ndarray] = None
+    w: Optional[np.ndarray] = None
+    active: Optional[np.ndarray] = None
+    walls: list = field(default_factory=list)
+    needs: Needs = field(default_factory=Needs)
+    bounds: tuple = (np.full(3, -np.inf), np.full(3, np.inf))
+    events: list = field(default_factory=list)
+    on_event: Optional[Callable] = None
+    measure: Optional[Callable] = None
+    finish: Optional[Callable] = None
+
+    @property
+    def n_particles(self) -> int:
+        return len(self.x)
+
+    @property
+    def outer_radius(self) -> np.ndarray:
+        return self.aggregate_radius + self.mortar_thickness
+
+    def walls_list(self) -> list[WallSpec]:
+        return list(self.walls)

@@ -1,0 +1,40 @@
+"""Scenes, one module per ``scene.kind``. Each module has ``check(cfg)`` (input checks that need
+more than the config schema, raising `InputError`) and ``build(cfg, rng) -> SceneSetup``."""
+from __future__ import annotations
+
+import importlib
+
+import numpy as np
+
+from ..errors import InputError
+from ..scene import SceneSetup
+
+#: scene.kind -> module name in this package.
+KINDS = {"particles": "particles", "bed": "bed", "print": "printing", "slump": "slump", "shear": "shear"}
+
+
+def scene_module(kind: str):
+    if kind not in KINDS:
+        raise InputError("scene.kind", kind, "allowed: " + ", ".join(KINDS))
+    try:
+        return importlib.import_module(f".{KINDS[kind]}", __name__)
+    except ModuleNotFoundError as exc:
+        if exc.name and exc.name.endswith(KINDS[kind]):
+            raise InputError("scene.kind", kind, "this scene is not implemented yet in this build") from None
+        raise
+
+
+def check_scene(cfg: dict) -> None:
+    """Checks run by config validation before anything is run (scene inputs, time step)."""
+    module = scene_module(cfg["scene"]["kind"])
+    if hasattr(module, "check"):
+        module.check(cfg)
+    from ..timestep import check_dt
+
+    check_dt(cfg, walls=bool(getattr(module, "HAS_WALLS", True)))
+
+
+def build(cfg: dict, rng: np.random.Generator | None = None) -> SceneSetup:
+    """The `SceneSetup` of a validated case config."""
+    rng = rng if rng is not None else np.random.default_rng(int(cfg.get("seed", 1)))
+    return scene_module(cfg["scene"]["kind"]).build(cfg, rng)

@@ -1,0 +1,54 @@
+"""Scene ``bed``: a dense bed of equal spheres settling under gravity in an open-topped box.
+
+The particles start on a jittered simple-cubic lattice at the zero-stress distance
+``L0 = 2 r + h`` (or ``scene.lattice_spacing``), in a block whose height is ``box_aspect``
+times its width; the box is a padded axis-aligned box (inside, open top). This is the scene of
+``warpdfc bench``. Uses: pair kernel, wall kernel (box), spin, hard-contact history.
+Error estimate: relative energy-balance residual.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..scene import Needs, SceneSetup
+from ..sizes import radius_range
+from ..walls import WallKind, WallSpec
+
+
+def lattice(n: int, spacing: float, aspect: float) -> np.ndarray:
+    """`n` points of a simple-cubic lattice block nx*ny*nz, nz ~ aspect * nx, from the origin."""
+    nx = max(1, math.ceil((n / aspect) ** (1.0 / 3.0)))
+    nz = math.ceil(n / (nx * nx))
+    idx = np.stack(np.meshgrid(np.arange(nx), np.arange(nx), np.arange(nz), indexing="ij"), -1).reshape(-1, 3)
+    idx = idx[np.lexsort((idx[:, 0], idx[:, 1], idx[:, 2]))][:n]  # fill layer by layer from the bottom
+    return idx * spacing
+
+
+def build(cfg: dict, rng: np.random.Generator) -> SceneSetup:
+    sc, mat = cfg["scene"], cfg["material"]
+    n = int(sc["particles"])
+    r = radius_range(mat["aggregate_radius"])[1]  # equal spheres: the largest radius of the spec
+    h = float(mat["mortar_thickness"])
+    spacing = float(sc.get("lattice_spacing") or (2 * r + h))
+    jitter = float(sc.get("jitter", 0.05)) * spacing
+    pts = lattice(n, spacing, float(sc.get("box_aspect", 1.0)))
+    pts = pts + rng.uniform(-jitter, jitter, pts.shape)
+    pad = h
+    wall_gap = r + 0.5 * h + pad  # zero-stress distance from a wall core
+    x = pts + wall_gap + jitter
+    hi = x.max(0) + wall_gap + jitter
+    top = hi[2] + 4 * spacing
+    box = WallSpec(kind=WallKind.BOX, origin=np.array([hi[0] / 2, hi[1] / 2, top / 2]),
+                   half=np.array([hi[0] / 2, hi[1] / 2, top / 2]), inside=True, open_top=True, padding=pad)
+    margin = 4 * spacing
+    return SceneSetup(
+        x=x,
+        aggregate_radius=np.full(n, r),
+        mortar_thickness=np.full(n, h),
+        density=float(mat["density"]),
+        walls=[box],
+        needs=Needs(spin=True, orientation="q" in cfg["output"]["fields"], hard_contacts=True),
+        bounds=(np.array([-margin, -margin, -margin]), np.array([hi[0] + margin, hi[1] + margin, top + 10 * margin])),
+    )

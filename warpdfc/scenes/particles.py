@@ -1,0 +1,93 @@
+"""Scene ``particles``: particles given in a ``.npz`` file (``x`` [N,3] m, ``r`` [N] aggregate
+radii m, optional ``v`` [N,3] m/s and ``w`` [N,3] 1/s) and the walls listed in ``scene.walls``.
+
+Uses: pair kernel, wall kernel (when walls are given), spin, hard-contact history.
+Error estimate: relative energy-balance residual (see `warpdfc.simulation`).
+"""
+from __future__ import annotations
+
+import os
+import zipfile
+
+import numpy as np
+
+from ..errors import InputError
+from ..scene import Needs, SceneSetup
+from ..walls import WallSpec
+
+
+def load_npz(path: str) -> dict:
+    """The particle arrays of `path`, checked; raises `InputError` naming the file."""
+    key = "scene.file"
+    if not os.path.isfile(path):
+        raise InputError(key, path, "must be an existing .npz file")
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            arrays = {k: np.asarray(data[k]) for k in data.files}
+    except (OSError, ValueError, zipfile.BadZipFile, EOFError) as exc:
+        raise InputError(key, path, f"must be a readable .npz file ({exc})") from None
+    for name in ("x", "r"):
+        if name not in arrays:
+            raise InputError(key, path, f"must contain array '{name}' (has: {', '.join(sorted(arrays)) or 'none'})")
+    unknown = set(arrays) - {"x", "r", "v", "w"}
+    if unknown:
+        raise InputError(key, path, f"unknown arrays {sorted(unknown)}; allowed: x, r, v, w")
+    x, r = arrays["x"], arrays["r"]
+    if x.ndim != 2 or x.shape[1] != 3 or len(x) == 0:
+        raise InputError(f"{key}:x", list(x.shape), "must have shape [N, 3] with N >= 1")
+    if r.shape != (len(x),):
+        raise InputError(f"{key}:r", list(r.shape), f"must have shape [{len(x)}] (one aggregate radius per particle)")
+    for name in ("v", "w"):
+        if name in arrays and arrays[name].shape != x.shape:
+            raise InputError(f"{key}:{name}", list(arrays[name].shape), f"must have shape [{len(x)}, 3]")
+    for name, a in arrays.items():
+        if not np.issubdtype(a.dtype, np.number):
+            raise InputError(f"{key}:{name}", str(a.dtype), "must be numeric")
+        bad = ~np.isfinite(a.astype(float))
+        if bad.any():
+            first = np.argwhere(bad)[0].tolist()
+            raise InputError(f"{key}:{name}", f"non-finite at index {first}", "all values must be finite numbers")
+    if (r <= 0).any():
+        k = int(np.argmax(r <= 0))
+        raise InputError(f"{key}:r", float(r[k]), f"aggregate radii must be > 0 (particle {k})")
+    return {k: a.astype(np.float64) for k, a in arrays.items()}
+
+
+def _walls(cfg: dict) -> list[WallSpec]:
+    h = float(cfg["material"]["mortar_thickness"])
+    return [WallSpec.from_config(entry, h) for entry in cfg["scene"].get("walls", [])]
+
+
+def check(cfg: dict) -> None:
+    data = load_npz(cfg["scene"]["file"])
+    for k, wall in enumerate(_walls(cfg)):
+        gap = wall.distance(data["x"]) - data["r"]
+        if (gap < 0).any():
+            p = int(np.argmin(gap))
+            raise InputError(
+                f"scene.walls[{k}]",
+                f"particle {p} at {data['x'][p].round(6).tolist()}",
+                "no aggregate may overlap a wall core: the centre must be at least its aggregate radius "
+                f"r={data['r'][p]:.4g} m from the core surface (it is {gap[p] + data['r'][p]:.4g} m)",
+            )
+
+
+def build(cfg: dict, rng: np.random.Generator) -> SceneSetup:
+    data = load_npz(cfg["scene"]["file"])
+    n = len(data["x"])
+    h = np.full(n, float(cfg["material"]["mortar_thickness"]))
+    walls = _walls(cfg)
+    x = data["x"]
+    R = data["r"] + h
+    margin = 10 * R.max() + 1.0
+    return SceneSetup(
+        x=x,
+        aggregate_radius=data["r"],
+        mortar_thickness=h,
+        density=float(cfg["material"]["density"]),
+        v=data.get("v"),
+        w=data.get("w"),
+        walls=walls,
+        needs=Needs(spin=True, orientation="q" in cfg["output"]["fields"], hard_contacts=True),
+        bounds=(x.min(0) - margin, x.max(0) + margin),
+    )

@@ -1,0 +1,185 @@
+"""`Solver`: advances a `Model`/`State` pair by whole steps, launching only the kernels that
+`Features` asks for: neighbour grid, pair forces, wall forces (when there are walls), integration.
+
+The step is captured once in a graph and replayed (`wp.ScopedCapture`), on CUDA and on the CPU. Nothing here looks at the scene kind.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import warp as wp
+
+from .kernels_contact import pair_kernel, wall_kernel
+from .kernels_integrate import integrate_kernel
+from .model import Model, State
+
+#: Largest number of hash-grid cells per axis (the grid wraps beyond ``dims * cell``).
+MAX_GRID_DIM = 128
+
+
+def grid_dims(extent: np.ndarray, cell: float, n_particles: int) -> tuple[int, int, int]:
+    """Cells per axis: enough to cover `extent` (m) without wrapping where that is affordable,
+    and no more cells than a few per particle (clearing cells costs time every build)."""
+    want = np.ceil(np.maximum(extent, cell) / cell).astype(int) + 1
+    budget = max(8**3, 4 * n_particles)
+    while np.prod(want.astype(float)) > budget and want.max() > 8:
+        want = np.maximum(8, np.ceil(want * 0.8).astype(int))
+    return tuple(int(min(MAX_GRID_DIM, d)) for d in want)
+
+
+class Solver:
+    """Time stepping for one model (one or many worlds).
+
+    Args:
+        model, state: from `warpdfc.model.build`.
+        extent: size (m) of the region the particles occupy, per axis, to size the grid.
+        use_graph: capture the step in a graph (CUDA graph, or Warp's CPU graph).
+    """
+
+    def __init__(self, model: Model, state: State, *, extent, use_graph: bool = True):
+        self.model, self.state = model, state
+        f = model.features
+        self.device = model.device
+        self.cell = 2.0 * model.max_outer_radius
+        dims = grid_dims(np.asarray(extent, float), self.cell, model.n_particles)
+        self.grid = wp.HashGrid(*dims, device=self.device, dtype=wp.float64)
+        self.grid.reserve(model.n_particles, with_groups=f.grouped)
+        self._pair = pair_kernel(
+            history=f.history, spin=f.spin, grouped=f.grouped, insertion=f.insertion, track_energy=f.energy
+        )
+        self._wall = (
+            wall_kernel(history=f.history, spin=f.spin, insertion=f.insertion, track_energy=f.energy, box_faces=f.box_faces)
+            if f.walls
+            else None
+        )
+        self._integrate = integrate_kernel(spin=f.spin, orientation=f.orientation, insertion=f.insertion)
+        # Graphs pay on both devices: on the CPU a replay skips the Python launch overhead
+        # (about 3x faster for small scenes).
+        self.use_graph = use_graph
+        self._graph = None
+
+    # -- one step -------------------------------------------------------------------------
+    def _step_kernels(self) -> None:
+        m, s = self.model, self.state
+        n = m.n_particles
+        self.grid.build(s.x, self.cell, groups=m.world if m.features.grouped else None)
+        wp.launch(
+            self._pair,
+            dim=n,
+            inputs=[
+                self.grid.id, m.outer_radius, m.aggregate_radius, m.mortar_thickness, m.world, m.materials,
+                m.materials_per_world, m.max_outer_radius, m.dt,
+                s.x, s.v, s.w, s.active, s.step,
+                s.hist_id, s.hist_eps, s.hist_stamp, s.energy,
+            ],
+            outputs=[s.force, s.torque, s.overflow],
+            device=self.device,
+        )
+        if self._wall is not None:
+            wp.launch(
+                self._wall,
+                dim=n,
+                inputs=[
+                    m.walls, m.walls_per_world, m.aggregate_radius, m.mortar_thickness, m.world, m.materials,
+                    m.materials_per_world, m.dt, s.time, s.x, s.v, s.w, s.active, s.wall_hist, s.energy,
+                ],
+                outputs=[s.force, s.torque],
+                device=self.device,
+            )
+        wp.launch(
+            self._integrate,
+            dim=n,
+            inputs=[m.inv_mass, m.inv_inertia, m.world, m.gravity, m.dt, s.force, s.torque, s.active],
+            outputs=[s.x, s.v, s.w, s.q, s.step, s.time],
+            device=self.device,
+        )
+
+    def advance(self, n_steps: int) -> None:
+        """Take `n_steps` steps (no host synchronisation on CUDA)."""
+        if n_steps <= 0:
+            return
+        if not self.use_graph:
+            for _ in range(n_steps):
+                self._step_kernels()
+            return
+        if self._graph is None:
+            self._step_kernels()  # first step outside capture: compiles modules, sizes buffers
+            n_steps -= 1
+            with wp.ScopedCapture(device=self.device) as capture:
+                self._step_kernels()
+            self._graph = capture.graph  # capturing does not execute the step
+        for _ in range(n_steps):
+            wp.capture_launch(self._graph)
+
+    def invalidate_graph(self) -> None:
+        """Drop the captured graph (after arrays were replaced, not merely written)."""
+        self._graph = None
+
+    # -- host views -----------------------------------------------------------------------
+    @property
+    def steps(self) -> int:
+        return int(self.state.step.numpy()[0])
+
+    @property
+    def time(self) -> float:
+        return float(self.state.time.numpy()[0])
+
+    def history_overflow(self) -> int:
+        return int(self.state.overflow.numpy()[0])
+
+
+def stable_dt_bounds(
+    *,
+    aggregate_radius: float,
+    mortar_thickness: float,
+    density: float,
+    material: dict,
+    coordination: int,
+    spin: bool = True,
+    wall_padding: float | None = None,
+) -> dict:
+    """Explicit stability bounds (s) of the model page for the smallest particle.
+
+    Pairs are taken at the hard-contact threshold ``L = 2 r`` (largest stiffness before the
+    aggregates touch: E_Na acts there), walls at ``L = r``; a particle with `coordination`
+    contacts sees that many times the stiffness. Tangential modes use the effective mass that
+    includes rotation (``1/m_t = 1/m_i + 1/m_j + a_i^2/j_i + a_j^2/j_j``), which is 3.5 times
+    smaller than the normal one for equal particles and so often rules.
+
+    Returns a dict with ``elastic``, ``viscous`` and ``bound`` (their minimum).
+    """
+    r, h = float(aggregate_radius), float(mortar_thickness)
+    R = r + h
+    m = density * 4.0 / 3.0 * math.pi * R**3
+    j = 0.4 * m * R**2
+    eta0 = float(material["kappa0"]) * float(material["eta_inf"])
+    beta = float(material["beta"])
+    E_a = float(material["E_Na"])
+    alpha = float(material["alpha_a"])
+    Z = float(coordination)
+
+    contacts = []
+    # particle pair at L = 2r
+    L = 2.0 * r
+    a = L / 2.0
+    area = math.pi * max(R * R - a * a, 0.0)
+    m_n = m / 2.0
+    m_t = 1.0 / (2.0 / m + (2.0 * a * a / j if spin else 0.0))
+    contacts.append((L, area, m_n, m_t))
+    if wall_padding is not None:
+        L = r
+        a = L - wall_padding
+        area = math.pi * (R * R if a < 0 else max(R * R - a * a, 0.0))
+        contacts.append((L, area, m, 1.0 / (1.0 / m + (a * a / j if spin else 0.0))))
+
+    elastic, viscous = math.inf, math.inf
+    for L, area, m_n, m_t in contacts:
+        k_n = Z * E_a * area / L
+        elastic = min(elastic, 2.0 * math.sqrt(m_n / k_n))
+        if alpha > 0:
+            elastic = min(elastic, 2.0 * math.sqrt(m_t / (alpha * k_n)))
+        c_n = Z * beta * eta0 * area / L
+        c_t = Z * eta0 * area / L
+        viscous = min(viscous, 2.0 * m_n / c_n, 2.0 * m_t / c_t)
+    return {"elastic": elastic, "viscous": viscous, "bound": min(elastic, viscous)}

@@ -1,0 +1,53 @@
+"""Choosing and checking the time step (``solver.dt``) from the explicit stability bounds."""
+from __future__ import annotations
+
+import math
+
+from .errors import InputError
+from .solver import stable_dt_bounds
+from .sizes import radius_range
+
+
+def bounds_for(cfg: dict, *, walls: bool = True) -> dict:
+    """Stable-step bounds (s) for a validated case config (smallest particle, see
+    `warpdfc.solver.stable_dt_bounds`)."""
+    mat = cfg["material"]
+    r_min = radius_range(mat["aggregate_radius"])[0]
+    h = float(mat["mortar_thickness"])
+    return stable_dt_bounds(
+        aggregate_radius=r_min,
+        mortar_thickness=h,
+        density=float(mat["density"]),
+        material=mat,
+        coordination=int(cfg["solver"].get("coordination", 12)),
+        spin=True,
+        wall_padding=h if walls else None,
+    )
+
+
+def choose_dt(cfg: dict, *, walls: bool = True) -> float:
+    """The step to use: ``safety * bound`` for ``dt: auto`` (shortened so that
+    ``output.interval`` is a whole number of steps), else the given step."""
+    dt = cfg["solver"]["dt"]
+    interval = float(cfg["output"]["interval"])
+    if dt == "auto":
+        raw = float(cfg["solver"].get("safety", 0.5)) * bounds_for(cfg, walls=walls)["bound"]
+        return interval / math.ceil(interval / raw - 1e-9)
+    return float(dt)
+
+
+def check_dt(cfg: dict, *, walls: bool = True) -> None:
+    """Refuse a fixed ``solver.dt`` above the stable bound (unless ``solver.check_dt: false``)."""
+    dt = cfg["solver"]["dt"]
+    if dt == "auto" or not cfg["solver"].get("check_dt", True):
+        return
+    b = bounds_for(cfg, walls=walls)
+    if float(dt) > b["bound"]:
+        rule = "viscous" if b["viscous"] <= b["elastic"] else "elastic"
+        raise InputError(
+            "solver.dt",
+            dt,
+            f"must be <= {b['bound']:.3g} s, the stable bound ({rule} bound rules: elastic "
+            f"{b['elastic']:.3g} s, viscous {b['viscous']:.3g} s); use dt: auto, a smaller step, "
+            "or solver.check_dt: false to run anyway",
+        )
