@@ -1,0 +1,833 @@
+"""Config loading and validation: a declarative schema of every key, its default, range and units.
+
+The user-facing entry points are `load_config` (YAML file plus ``--set KEY=VALUE`` overrides) and
+`validate_config` (a dict). Both return the fully resolved config: every default filled in, plain
+dicts, lists, floats, ints, bools, strings and None, in schema key order. Resolving is idempotent:
+``validate_config(validate_config(c)) == validate_config(c)``. Keys whose default is ``null``
+(``scene.walls[i].padding``, ``scene.lattice_spacing``, ``material.sigma_t``, ...) stay ``None``
+in the resolved config; the code that uses them applies the documented meaning of ``null``.
+
+Every problem raises `warpdfc.errors.InputError` with a one-line message of the form
+``<dotted key>: got <value>; <what is allowed>``, e.g.
+``material.tau0: got -1.0; must be a number >= 0 (Pa)``, or for keys that do not exist
+``material.tua0: unknown key; allowed keys in material: density, ...``.
+
+Adding a key is one line in the tables below (`MATERIAL`, `SOLVER`, `OUTPUT`, `SCENES`, `WALLS`).
+"""
+from __future__ import annotations
+
+import copy
+import difflib
+import importlib
+import math
+import numbers
+import os
+import re
+from dataclasses import dataclass
+from typing import Any, Callable
+
+import yaml
+
+from .errors import InputError
+
+__all__ = [
+    "Spec", "REQUIRED", "load_config", "validate_config", "parse_override", "apply_overrides",
+    "key_spec", "units_of", "long_name_of", "get_dotted", "set_dotted", "dump_config",
+    "radius_distribution", "aggregate_radius_range", "make_error",
+    "TOP", "MATERIAL", "SOLVER", "OUTPUT", "SCENES", "WALLS", "WALL_COMMON", "WALL_MATERIAL_KEYS",
+]
+
+
+# --------------------------------------------------------------------------------------------
+# errors
+
+
+def make_error(key: str, value: Any, allowed: str, message: str | None = None) -> InputError:
+    """An `InputError`; `message` (one line) replaces the default ``key: got value; allowed``."""
+    err = InputError(key, value, allowed)
+    if message is not None:
+        err.args = (" ".join(str(message).split()),)
+    return err
+
+
+def _missing(key: str, allowed: str) -> InputError:
+    return make_error(key, None, allowed, f"{key}: missing (required); {allowed}")
+
+
+def _unknown(key: str, where: str, allowed_keys) -> InputError:
+    allowed_keys = list(allowed_keys)
+    name = key.rsplit(".", 1)[-1]
+    text = f"allowed keys in {where}: {', '.join(allowed_keys)}" if where else \
+        f"allowed top-level keys: {', '.join(allowed_keys)}"
+    close = difflib.get_close_matches(name, allowed_keys, n=1)
+    hint = f"; did you mean {close[0]}?" if close else ""
+    return make_error(key, name, text, f"{key}: unknown key; {text}{hint}")
+
+
+# --------------------------------------------------------------------------------------------
+# the schema
+
+
+class _Required:
+    def __repr__(self):
+        return "REQUIRED"
+
+
+REQUIRED = _Required()
+"""Marks a key without a default: it must be given."""
+
+
+@dataclass(frozen=True)
+class Spec:
+    """One config key.
+
+    Attributes:
+        default: the value used when the key is absent (`REQUIRED`: it must be given).
+        check: ``check(value, key) -> normalised value``; raises `InputError` naming `key`.
+        allowed: what is accepted, in words (``must be a number >= 0 (Pa)``).
+        units: UDUNITS string for netCDF (``"1"`` dimensionless, ``""`` for non-numbers).
+        long_name: a short human name, for netCDF ``long_name``.
+        doc: longer explanation.
+    """
+
+    default: Any
+    check: Callable[[Any, str], Any]
+    allowed: str
+    units: str = ""
+    long_name: str = ""
+    doc: str = ""
+
+    def validate(self, value: Any, key: str) -> Any:
+        return self.check(value, key)
+
+
+def _is_number(v) -> bool:
+    return isinstance(v, numbers.Real) and not isinstance(v, bool) and type(v).__name__ != "bool_"
+
+
+def _bounds_text(gt, ge, lt, le) -> str:
+    parts = []
+    if gt is not None:
+        parts.append(f"> {gt:g}")
+    if ge is not None:
+        parts.append(f">= {ge:g}")
+    if lt is not None:
+        parts.append(f"< {lt:g}")
+    if le is not None:
+        parts.append(f"<= {le:g}")
+    return " and ".join(parts)
+
+
+def _in_bounds(f, gt, ge, lt, le) -> bool:
+    return ((gt is None or f > gt) and (ge is None or f >= ge)
+            and (lt is None or f < lt) and (le is None or f <= le))
+
+
+def _units_suffix(units: str) -> str:
+    return f" ({units})" if units and units != "1" else ""
+
+
+def num(default, units="1", long_name="", doc="", *, gt=None, ge=None, lt=None, le=None,
+        null: str | None = None, literals: tuple = (), finite=True) -> Spec:
+    """A float. `null`: None is accepted and means this (in words); `literals`: accepted strings
+    (``"auto"``); `finite=False` lets +-inf through (NaN never)."""
+    b = _bounds_text(gt, ge, lt, le)
+    what = "a number" + (f" {b}" if b else "")
+    alts = [repr(s) for s in literals] + ([f"null ({null})"] if null else [])
+    allowed = "must be " + " or ".join(alts + [what]) + _units_suffix(units)
+
+    def check(v, key):
+        if v is None and null:
+            return None
+        if isinstance(v, str) and v in literals:
+            return v
+        if not _is_number(v):
+            raise make_error(key, v, allowed)
+        f = float(v)
+        if math.isnan(f) or (finite and math.isinf(f)) or not _in_bounds(f, gt, ge, lt, le):
+            raise make_error(key, v, allowed)
+        return f
+
+    return Spec(default, check, allowed, units, long_name, doc)
+
+
+def integer(default, units="1", long_name="", doc="", *, ge=None, le=None) -> Spec:
+    """An int (an integral float such as ``1e4`` is accepted and converted)."""
+    b = _bounds_text(None, ge, None, le)
+    allowed = "must be an integer" + (f" {b}" if b else "") + _units_suffix(units)
+
+    def check(v, key):
+        if not _is_number(v) or not math.isfinite(float(v)) or float(v) != int(v):
+            raise make_error(key, v, allowed)
+        i = int(v)
+        if not _in_bounds(i, None, ge, None, le):
+            raise make_error(key, v, allowed)
+        return i
+
+    return Spec(default, check, allowed, units, long_name, doc)
+
+
+def flag(default, long_name="", doc="") -> Spec:
+    allowed = "must be true or false"
+
+    def check(v, key):
+        if not isinstance(v, bool):
+            raise make_error(key, v, allowed)
+        return v
+
+    return Spec(default, check, allowed, "", long_name, doc)
+
+
+def choice(default, choices, long_name="", doc="") -> Spec:
+    choices = tuple(choices)
+    allowed = "must be one of " + ", ".join(choices)
+
+    def check(v, key):
+        if not isinstance(v, str) or v not in choices:
+            raise make_error(key, v, allowed)
+        return v
+
+    return Spec(default, check, allowed, "", long_name, doc)
+
+
+def text(default, pattern: str, describe: str, long_name="", doc="") -> Spec:
+    rx = re.compile(pattern)
+    allowed = f"must be {describe}"
+
+    def check(v, key):
+        if not isinstance(v, str) or not rx.fullmatch(v):
+            raise make_error(key, v, allowed)
+        return v
+
+    return Spec(default, check, allowed, "", long_name, doc)
+
+
+def vec3(default, units="1", long_name="", doc="", *, nonzero=False, normalise=False) -> Spec:
+    allowed = "must be a list of 3 finite numbers" + (", not all zero" if nonzero else "") \
+        + _units_suffix(units)
+
+    def check(v, key):
+        if not isinstance(v, (list, tuple)) or len(v) != 3 or not all(_is_number(c) for c in v):
+            raise make_error(key, v, allowed)
+        out = [float(c) for c in v]
+        if not all(math.isfinite(c) for c in out):
+            raise make_error(key, v, allowed)
+        n = math.sqrt(sum(c * c for c in out))
+        if nonzero and n == 0.0:
+            raise make_error(key, v, allowed)
+        if normalise and abs(n - 1.0) > 1e-12:  # idempotent: a unit vector is kept as is
+            out = [c / n for c in out]
+        return out
+
+    return Spec(default, check, allowed, units, long_name, doc)
+
+
+def custom(default, check, allowed, units="", long_name="", doc="") -> Spec:
+    return Spec(default, check, allowed, units, long_name, doc)
+
+
+# --- material -------------------------------------------------------------------------------
+
+_DISTRIBUTIONS = ("constant", "uniform", "fuller")
+_RADIUS_ALLOWED = ("must be a number > 0 (m), or a mapping {distribution: constant, value: r} "
+                   "or {distribution: uniform|fuller, min: r0, max: r1} with 0 < min <= max")
+
+
+def _check_radius(v, key):
+    if _is_number(v):
+        return num(None, "m", gt=0).check(v, key)
+    if not isinstance(v, dict):
+        raise make_error(key, v, _RADIUS_ALLOWED)
+    dist = v.get("distribution", REQUIRED)
+    if dist is REQUIRED:
+        raise _missing(f"{key}.distribution", "must be one of " + ", ".join(_DISTRIBUTIONS))
+    dist = choice(None, _DISTRIBUTIONS).check(dist, f"{key}.distribution")
+    names = ("distribution", "value") if dist == "constant" else ("distribution", "min", "max")
+    for k in v:
+        if k not in names:
+            raise _unknown(f"{key}.{k}", f"{key} (distribution {dist})", names)
+    out = {"distribution": dist}
+    pos = num(None, "m", gt=0)
+    for k in names[1:]:
+        if k not in v:
+            raise _missing(f"{key}.{k}", pos.allowed)
+        out[k] = pos.check(v[k], f"{key}.{k}")
+    if dist != "constant" and out["min"] > out["max"]:
+        raise make_error(f"{key}.min", v["min"], f"must be <= {key}.max = {out['max']:g} (m)")
+    return out
+
+
+MATERIAL: dict[str, Spec] = {
+    "density": num(2300.0, "kg m-3", "particle density", gt=0),
+    "aggregate_radius": custom(0.002, _check_radius, _RADIUS_ALLOWED, "m", "aggregate radius",
+                               "constant radius r, or a size distribution; fuller: "
+                               "P(d) = (d/dmax)^0.5 cut at dmin"),
+    "mortar_thickness": num(0.0015, "m", "mortar layer thickness h", gt=0),
+    "E_Nm": num(5.0e4, "Pa", "mortar normal modulus", gt=0),
+    "E_Na": num(1.0e8, "Pa", "aggregate normal modulus", gt=0),
+    "alpha_a": num(0.25, "1", "aggregate normal-shear coupling", ge=0),
+    "beta": num(0.5, "1", "normal-shear coupling of the viscous stress", gt=0),
+    "kappa0": num(100.0, "1", "ratio of the regularisation viscosity to eta_inf", ge=1),
+    "sigma_t": num(2500.0, "Pa", "mortar tensile strength", gt=0, null="no cap"),
+    "tau0": num(100.0, "Pa", "shear yield stress", ge=0),
+    "eta_inf": num(20.0, "Pa s", "plastic viscosity", gt=0),
+    "n": num(1.0, "1", "flow index", gt=0, le=3),
+    "mu_a": num(None, "1", "Coulomb cap on hard-contact shear", gt=0, null="no cap"),
+}
+
+WALL_MATERIAL_KEYS = ("E_Nm", "E_Na", "alpha_a", "sigma_t", "tau0", "eta_inf", "n")
+
+# --- walls ----------------------------------------------------------------------------------
+
+
+def _check_wall_material(v, key):
+    if v is None:
+        return {}
+    if not isinstance(v, dict):
+        raise make_error(key, v, "must be a mapping of " + ", ".join(WALL_MATERIAL_KEYS))
+    for k in v:
+        if k not in WALL_MATERIAL_KEYS:
+            raise _unknown(f"{key}.{k}", key, WALL_MATERIAL_KEYS)
+    return {k: MATERIAL[k].check(v[k], f"{key}.{k}") for k in WALL_MATERIAL_KEYS if k in v}
+
+
+_PADDING = num(None, "m", "wall padding thickness", ge=0, null="the mortar thickness")
+
+WALL_COMMON: dict[str, Spec] = {
+    "type": choice(REQUIRED, ("plane", "cylinder", "cone", "box"), "wall type"),
+    "padding": _PADDING,
+    "velocity": vec3([0.0, 0.0, 0.0], "m s-1", "wall velocity"),
+    "material": custom({}, _check_wall_material,
+                       "must be a mapping of " + ", ".join(WALL_MATERIAL_KEYS), "",
+                       "wall material", "overrides of the mortar's parameters for this wall; "
+                       "keys not given take the values of `material`"),
+}
+
+_AXIS = vec3([0.0, 0.0, 1.0], "1", "axis direction", nonzero=True, normalise=True,
+             doc="normalised on load")
+
+WALLS: dict[str, dict[str, Spec]] = {
+    "plane": {
+        "point": vec3(REQUIRED, "m", "a point on the plane"),
+        "normal": vec3(REQUIRED, "1", "plane normal", nonzero=True, normalise=True,
+                       doc="points to the particle side; normalised on load"),
+    },
+    "cylinder": {
+        "point": vec3(REQUIRED, "m", "a point on the axis",
+                      doc="with a finite length, the centre of the end it extends from along "
+                          "+axis"),
+        "axis": _AXIS,
+        "radius": num(REQUIRED, "m", "cylinder radius", gt=0),
+        "inside": flag(True, "particles inside", "true: particles are inside the surface"),
+        "length": num(None, "m", "cylinder length", gt=0, null="infinite"),
+    },
+    "cone": {
+        "point": vec3(REQUIRED, "m", "centre of the base", doc="radius_bottom is at point, "
+                      "radius_top at point + height * axis"),
+        "axis": _AXIS,
+        "radius_bottom": num(REQUIRED, "m", "radius at the base", ge=0),
+        "radius_top": num(REQUIRED, "m", "radius at the top", ge=0),
+        "height": num(REQUIRED, "m", "cone height", gt=0),
+        "inside": flag(True, "particles inside"),
+    },
+    "box": {
+        "lo": vec3(REQUIRED, "m", "lower corner"),
+        "hi": vec3(REQUIRED, "m", "upper corner"),
+        "inside": flag(True, "particles inside"),
+        "open_top": flag(False, "no lid", "true: the face at hi[2] is absent"),
+    },
+}
+
+
+def _check_wall(v, key):
+    if not isinstance(v, dict):
+        raise make_error(key, v, "must be a mapping with a type: plane, cylinder, cone or box")
+    wtype = v.get("type", REQUIRED)
+    if wtype is REQUIRED:
+        raise _missing(f"{key}.type", WALL_COMMON["type"].allowed)
+    wtype = WALL_COMMON["type"].check(wtype, f"{key}.type")
+    specs = {**{"type": WALL_COMMON["type"]}, **WALLS[wtype],
+             **{k: s for k, s in WALL_COMMON.items() if k != "type"}}
+    out = _section(v, key, specs, f"{key} (type {wtype})")
+    if wtype == "box":
+        for i, axis in enumerate("xyz"):
+            if out["hi"][i] <= out["lo"][i]:
+                raise make_error(f"{key}.hi", v["hi"],
+                                 f"must be > {key}.lo in every component ({axis}: "
+                                 f"{out['hi'][i]:g} <= {out['lo'][i]:g}) (m)")
+    if wtype == "cone" and out["radius_bottom"] == 0.0 and out["radius_top"] == 0.0:
+        raise make_error(f"{key}.radius_top", v["radius_top"],
+                         "radius_bottom and radius_top must not both be 0 (m)")
+    return out
+
+
+def _check_walls(v, key):
+    if v is None:
+        return []
+    if not isinstance(v, (list, tuple)):
+        raise make_error(key, v, "must be a list of walls")
+    return [_check_wall(w, f"{key}[{i}]") for i, w in enumerate(v)]
+
+
+def _check_file(v, key):
+    allowed = "must be the path of an existing .npz file"
+    if not isinstance(v, str) or not v.lower().endswith(".npz"):
+        raise make_error(key, v, allowed)
+    if not os.path.isfile(v):
+        raise make_error(key, v, allowed, f"{key}: got {v!r}; no such file; {allowed}")
+    return os.path.abspath(v)
+
+
+# --- scenes ---------------------------------------------------------------------------------
+
+SCENE_KIND = choice(REQUIRED, ("print", "slump", "shear", "particles", "bed"), "scene kind")
+
+SCENES: dict[str, dict[str, Spec]] = {
+    "particles": {
+        "file": custom(REQUIRED, _check_file, "must be the path of an existing .npz file", "",
+                       "particle file", ".npz with x [N,3], r [N], optional v, w; a relative "
+                       "path is relative to the config file's directory; resolved to absolute"),
+        "walls": custom([], _check_walls, "must be a list of walls", "", "walls"),
+    },
+    "bed": {
+        "particles": integer(1000, "1", "number of particles", ge=1),
+        "lattice_spacing": num(None, "m", "lattice spacing", gt=0, null="automatic"),
+        "jitter": num(0.05, "1", "random jitter of the lattice, fraction of the spacing",
+                      ge=0, lt=0.5),
+        "box_aspect": num(1.0, "1", "box height / width of the lattice block", gt=0),
+    },
+    "print": {
+        "nozzle_diameter": num(0.02, "m", "nozzle diameter", gt=0),
+        "nozzle_speed": num(0.05, "m s-1", "nozzle travel speed", gt=0, le=1),
+        "extrusion_speed": num(0.05, "m s-1", "mean material speed in the nozzle", gt=0),
+        "layer_height": num(0.012, "m", "layer height", gt=0),
+        "layers": integer(1, "1", "number of layers", ge=1),
+        "path_length": num(0.15, "m", "print path length", gt=0),
+        "stations": integer(5, "1", "number of measuring stations along the path", ge=1),
+        "substrate_padding": num(None, "m", "substrate padding", ge=0,
+                                 null="the mortar thickness"),
+        "nozzle_padding": num(None, "m", "nozzle padding", ge=0, null="the mortar thickness"),
+    },
+    "slump": {
+        "cone": choice("mini", ("mini", "abrams"), "slump cone"),
+        "lift_speed": num(0.01, "m s-1", "cone lift speed", gt=0),
+        "settle_time": num(0.1, "s", "settling time before the lift", ge=0),
+        "spread_time": num(1.0, "s", "spreading time after the lift", gt=0),
+    },
+    "shear": {
+        "shear_rate": num(10.0, "s-1", "imposed shear rate", gt=0),
+        "gap": num(0.02, "m", "shear gap", gt=0),
+        "length": num(0.04, "m", "cell length", gt=0),
+        "width": num(0.04, "m", "cell width", gt=0),
+        "normal_stress": num(0.0, "Pa", "normal stress on the plates", ge=0),
+        "periodic": flag(False, "periodic cell", "true: periodic in the shear plane"),
+    },
+}
+
+# --- solver, output, top --------------------------------------------------------------------
+
+SOLVER: dict[str, Spec] = {
+    "dt": num("auto", "s", "time step", gt=0, literals=("auto",)),
+    "duration": num(1.0, "s", "simulated duration", gt=0),
+    "gravity": vec3([0.0, 0.0, -9.81], "m s-2", "gravity"),
+    "integrator": choice("symplectic_euler", ("symplectic_euler", "velocity_verlet"),
+                         "time integrator"),
+    "safety": num(0.5, "1", "fraction of the stable time step used by dt=auto", gt=0, le=1),
+    "check_dt": flag(True, "refuse an unstable fixed dt"),
+    "history_slots": integer(12, "1", "contact history slots per particle", ge=1, le=64),
+    "coordination": integer(12, "1", "contacts per particle assumed in the dt bound", ge=1),
+}
+
+_FIELDS = ("x", "v", "w", "f", "q")
+_FIELDS_ALLOWED = "must be a list of distinct names from " + ", ".join(_FIELDS)
+
+
+def _check_fields(v, key):
+    if not isinstance(v, (list, tuple)):
+        raise make_error(key, v, _FIELDS_ALLOWED)
+    for i, f in enumerate(v):
+        if not isinstance(f, str) or f not in _FIELDS:
+            raise make_error(f"{key}[{i}]", f, "must be one of " + ", ".join(_FIELDS))
+        if f in v[:i]:
+            raise make_error(f"{key}[{i}]", f, _FIELDS_ALLOWED, f"{key}[{i}]: got {f!r}; "
+                             f"duplicate field; {_FIELDS_ALLOWED}")
+    return list(v)
+
+
+OUTPUT: dict[str, Spec] = {
+    "interval": num(0.05, "s", "snapshot interval", gt=0),
+    "fields": custom(["x"], _check_fields, _FIELDS_ALLOWED, "", "stored per-particle fields",
+                     "x position, v velocity, w spin, f force, q orientation"),
+}
+
+_DEVICE_RX = r"auto|cpu|cuda|cuda:[0-9]+"
+
+TOP: dict[str, Spec] = {
+    "name": text("warpdfc", r"[A-Za-z0-9_][A-Za-z0-9._-]*",
+                 "a name of letters, digits, '_', '-', '.' (not starting with '.' or '-')",
+                 "sweep name"),
+    "device": text("auto", _DEVICE_RX, "auto, cpu, cuda or cuda:N", "Warp device"),
+    "seed": integer(1, "1", "random seed", ge=0),
+}
+
+SECTIONS: dict[str, dict[str, Spec]] = {"material": MATERIAL, "solver": SOLVER, "output": OUTPUT}
+TOP_KEYS = ("name", "device", "seed", "material", "scene", "solver", "output", "sweep")
+
+
+# --------------------------------------------------------------------------------------------
+# validation
+
+
+def _section(v, key, specs: dict[str, Spec], where: str | None = None) -> dict:
+    """Validate mapping `v` against `specs`: no unknown keys, required ones present,
+    defaults filled (deep-copied), result in schema order."""
+    if v is None:
+        v = {}
+    if not isinstance(v, dict):
+        raise make_error(key, v, "must be a mapping with keys " + ", ".join(specs))
+    for k in v:
+        if not isinstance(k, str) or k not in specs:
+            raise _unknown(f"{key}.{k}", where or key, specs)
+    out = {}
+    for k, spec in specs.items():
+        if k in v:
+            out[k] = spec.check(v[k], f"{key}.{k}")
+        elif spec.default is REQUIRED:
+            raise _missing(f"{key}.{k}", spec.allowed)
+        else:
+            out[k] = spec.check(copy.deepcopy(spec.default), f"{key}.{k}")
+    return out
+
+
+def _scene(v) -> dict:
+    if v is None:
+        v = {}
+    if not isinstance(v, dict):
+        raise make_error("scene", v, "must be a mapping with a kind: " +
+                         ", ".join(SCENES))
+    if "kind" not in v:
+        raise _missing("scene.kind", SCENE_KIND.allowed)
+    kind = SCENE_KIND.check(v["kind"], "scene.kind")
+    return _section(v, "scene", {"kind": SCENE_KIND, **SCENES[kind]}, f"scene (kind {kind})")
+
+
+def _resolve(cfg, cross: bool = True) -> dict:
+    """Schema-validate a config without its sweep; `cross`: also the cross-key checks and the
+    scenes hook."""
+    if not isinstance(cfg, dict):
+        raise make_error("config", cfg, "must be a mapping of config sections")
+    for k in cfg:
+        if not isinstance(k, str) or k not in TOP_KEYS:
+            raise _unknown(str(k), "", TOP_KEYS)
+    out = {}
+    for k in TOP_KEYS:
+        if k in TOP:
+            out[k] = TOP[k].check(cfg[k], k) if k in cfg else TOP[k].default
+        elif k in SECTIONS:
+            out[k] = _section(cfg.get(k), k, SECTIONS[k])
+        elif k == "scene":
+            out[k] = _scene(cfg.get("scene"))
+    if cross:
+        _cross_checks(out)
+        _scene_hook(out)
+    return out
+
+
+def _cross_checks(cfg: dict) -> None:
+    sc = cfg["scene"]
+    if sc["kind"] == "print":
+        tmax = sc["nozzle_diameter"] * math.sqrt(sc["extrusion_speed"] / sc["nozzle_speed"])
+        if sc["layer_height"] > tmax:
+            raise make_error(
+                "scene.layer_height", sc["layer_height"],
+                f"must be <= nozzle_diameter * sqrt(extrusion_speed / nozzle_speed) = "
+                f"{tmax:.6g} m (the diameter of a round strand of the extruded area)")
+    if cfg["output"]["interval"] > cfg["solver"]["duration"]:
+        raise make_error("output.interval", cfg["output"]["interval"],
+                         f"must be > 0 and <= solver.duration = {cfg['solver']['duration']:g} "
+                         f"(s)")
+
+
+def _scene_hook(cfg: dict) -> None:
+    """Call ``warpdfc.scenes.check_scene(cfg)`` if that module and function exist."""
+    try:
+        scenes = importlib.import_module("warpdfc.scenes")
+    except ModuleNotFoundError as e:
+        if e.name in ("warpdfc.scenes",):
+            return
+        raise
+    fn = getattr(scenes, "check_scene", None)
+    if callable(fn):
+        fn(cfg)
+
+
+def validate_config(cfg: dict) -> dict:
+    """Validate a config dict and return it fully resolved (defaults filled, a new dict).
+
+    With a ``sweep`` section, the sweep's structure and every case it expands to are validated
+    too (cross-key checks are made per case, not on the base), and the resolved config keeps
+    the normalised ``sweep``. An empty or null ``sweep`` is dropped.
+    """
+    if isinstance(cfg, dict) and cfg.get("sweep") not in (None, {}):
+        from .sweep import expand_sweep, normalize_sweep
+
+        base = _resolve({k: v for k, v in cfg.items() if k != "sweep"}, cross=False)
+        sweep = normalize_sweep(cfg["sweep"], base)
+        if sweep:
+            expand_sweep({**base, "sweep": sweep})
+            return {**base, "sweep": sweep}
+        return _resolve(base)
+    return _resolve({k: v for k, v in cfg.items() if k != "sweep"} if isinstance(cfg, dict)
+                    else cfg)
+
+
+# --------------------------------------------------------------------------------------------
+# dotted keys
+
+
+def key_spec(cfg: dict | None, dotted: str, errkey: str | None = None) -> Spec:
+    """The `Spec` of a dotted leaf key (``material.tau0``, ``scene.layer_height``, ``seed``).
+
+    Scene keys are looked up for the scene kind of `cfg` (any kind if `cfg` has none).
+    Raises `InputError` (key `errkey`, default `dotted`) for a key that does not exist.
+    """
+    errkey = errkey or dotted
+    if not isinstance(dotted, str) or not dotted:
+        raise make_error(errkey, dotted, "must be a dotted config key such as material.tau0")
+    parts = dotted.split(".")
+    head = parts[0]
+    if head in TOP:
+        if len(parts) == 1:
+            return TOP[head]
+        raise make_error(errkey, dotted, f"{head} has no sub-keys",
+                         f"{errkey}: unknown key; {head} has no sub-keys")
+    if head in SECTIONS or head == "scene":
+        if head == "scene":
+            kind = None
+            if isinstance(cfg, dict) and isinstance(cfg.get("scene"), dict):
+                kind = cfg["scene"].get("kind")
+            if kind in SCENES:
+                specs, where = {"kind": SCENE_KIND, **SCENES[kind]}, f"scene (kind {kind})"
+            else:
+                specs, where = {"kind": SCENE_KIND}, "scene"
+                for s in SCENES.values():
+                    specs.update(s)
+        else:
+            specs, where = SECTIONS[head], head
+        if len(parts) == 1:
+            raise make_error(errkey, dotted, f"must name a key in {head}",
+                             f"{errkey}: not a leaf key; name a key in {head}: "
+                             f"{', '.join(specs)}")
+        if parts[1] not in specs:
+            raise _unknown(errkey, where, specs)
+        if len(parts) > 2:
+            raise make_error(errkey, dotted, "dotted keys stop at the section's keys",
+                             f"{errkey}: unknown key; dotted keys stop at "
+                             f"{head}.{parts[1]} (give the whole value)")
+        return specs[parts[1]]
+    raise _unknown(errkey, "", [k for k in TOP_KEYS if k != "sweep"])
+
+
+def _all_specs(dotted: str) -> Spec:
+    try:
+        return key_spec(None, dotted)
+    except InputError:
+        raise KeyError(dotted) from None
+
+
+def units_of(dotted: str) -> str:
+    """UDUNITS units of a dotted key: ``units_of("material.tau0") == "Pa"``; ``"1"`` for
+    dimensionless numbers, ``""`` for strings and flags. KeyError for an unknown key."""
+    return _all_specs(dotted).units
+
+
+def long_name_of(dotted: str) -> str:
+    """Human name of a dotted key (``"shear yield stress"``). KeyError for an unknown key."""
+    return _all_specs(dotted).long_name or dotted
+
+
+def get_dotted(cfg: dict, dotted: str, default: Any = REQUIRED) -> Any:
+    node = cfg
+    for p in dotted.split("."):
+        if not isinstance(node, dict) or p not in node:
+            if default is REQUIRED:
+                raise KeyError(dotted)
+            return default
+        node = node[p]
+    return node
+
+
+def set_dotted(cfg: dict, dotted: str, value: Any) -> None:
+    """Set ``cfg[a][b] = value`` for ``"a.b"``, creating (or replacing null) parents."""
+    parts = dotted.split(".")
+    node = cfg
+    for p in parts[:-1]:
+        if not isinstance(node.get(p), dict):
+            node[p] = {}
+        node = node[p]
+    node[parts[-1]] = value
+
+
+# --------------------------------------------------------------------------------------------
+# YAML and overrides
+
+
+class _Loader(yaml.SafeLoader):
+    """SafeLoader that reads ``1e-6`` as a float (YAML 1.2) and refuses duplicate keys."""
+
+    def construct_mapping(self, node, deep=False):
+        seen = set()
+        for key_node, _ in node.value:
+            try:
+                key = self.construct_object(key_node, deep=True)
+                dup = key in seen
+                seen.add(key)
+            except TypeError:
+                continue
+            if dup:
+                raise yaml.constructor.ConstructorError(
+                    None, None, f"duplicate key {key!r}", key_node.start_mark)
+        return super().construct_mapping(node, deep)
+
+
+_Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
+    list("-+0123456789"))
+
+
+def _yaml_problem(e: Exception) -> str:
+    mark = getattr(e, "problem_mark", None) or getattr(e, "context_mark", None)
+    problem = getattr(e, "problem", None) or str(e)
+    where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
+    return " ".join(f"{problem}{where}".split())
+
+
+def parse_override(item: str) -> tuple[str, Any]:
+    """``"material.tau0=200"`` -> ``("material.tau0", 200)``; VALUE is a YAML value
+    (``auto``, ``null``, ``[0,0,-9.81]``, ``{distribution: uniform, min: 1e-3, max: 3e-3}``)."""
+    allowed = "must be KEY=VALUE, e.g. material.tau0=200"
+    if not isinstance(item, str) or "=" not in item:
+        raise make_error("--set", item, allowed)
+    key, _, raw = item.partition("=")
+    key = key.strip()
+    if not key or any(c.isspace() for c in key):
+        raise make_error("--set", item, allowed)
+    try:
+        value = yaml.load(raw, Loader=_Loader) if raw.strip() else None
+    except yaml.YAMLError as e:
+        raise make_error(f"--set {key}", raw, "must be a YAML value",
+                         f"--set {key}: got {raw!r}; must be a YAML value "
+                         f"({_yaml_problem(e)})") from None
+    return key, value
+
+
+def apply_overrides(cfg: dict, overrides=()) -> dict:
+    """Apply ``KEY=VALUE`` strings to a copy of raw config `cfg` (no validation of values)."""
+    cfg = copy.deepcopy(cfg)
+    for item in overrides or ():
+        key, value = parse_override(item)
+        if key.split(".")[0] == "sweep":
+            raise make_error(f"--set {key}", value, "--set cannot change the sweep",
+                             f"--set {key}: unknown key; --set takes config keys, not sweep "
+                             f"entries (edit the sweep in the file)")
+        key_spec(cfg, key, errkey=f"--set {key}")
+        set_dotted(cfg, key, value)
+    return cfg
+
+
+_PATH_KEYS = ("scene.file",)
+
+
+def _rebase_paths(cfg: dict, base: str) -> None:
+    """Make relative paths (``scene.file``, also as sweep values) relative to `base`."""
+    def fix(p):
+        return os.path.join(base, p) if isinstance(p, str) and not os.path.isabs(p) else p
+
+    sc = cfg.get("scene")
+    if isinstance(sc, dict) and "file" in sc:
+        sc["file"] = fix(sc["file"])
+    sw = cfg.get("sweep")
+    if not isinstance(sw, dict):
+        return
+    for block in ("grid", "zip"):
+        b = sw.get(block)
+        if isinstance(b, dict):
+            for k in _PATH_KEYS:
+                if isinstance(b.get(k), list):
+                    b[k] = [fix(p) for p in b[k]]
+    if isinstance(sw.get("cases"), list):
+        for c in sw["cases"]:
+            if isinstance(c, dict):
+                for k in _PATH_KEYS:
+                    if k in c:
+                        c[k] = fix(c[k])
+
+
+def load_config(path: str, overrides=()) -> dict:
+    """Read YAML file `path`, apply ``--set`` `overrides` (``["material.tau0=200", ...]``),
+    validate (sweep cases included) and return the resolved config.
+
+    Relative data-file paths (``scene.file``) are taken relative to the config file's
+    directory and resolved to absolute paths.
+    """
+    path = os.fspath(path)
+    try:
+        with open(path, encoding="utf-8") as fh:
+            raw = yaml.load(fh, Loader=_Loader)
+    except OSError as e:
+        raise make_error(path, None, "must be a readable YAML config file",
+                         f"{path}: cannot read config file ({e.strerror or e}); "
+                         f"must be a readable YAML config file") from None
+    except UnicodeDecodeError as e:
+        raise make_error(path, None, "must be UTF-8 text",
+                         f"{path}: not UTF-8 text ({e.reason}); must be a YAML config file") \
+            from None
+    except yaml.YAMLError as e:
+        raise make_error(path, None, "must be valid YAML",
+                         f"{path}: invalid YAML ({_yaml_problem(e)}); must be a YAML mapping "
+                         f"of config keys") from None
+    if not isinstance(raw, dict):
+        got = "an empty file" if raw is None else f"a {type(raw).__name__}"
+        raise make_error(path, raw, "must be a YAML mapping of config keys",
+                         f"{path}: got {got}; must be a YAML mapping of config keys "
+                         f"(name, device, seed, material, scene, solver, output, sweep)")
+    raw = apply_overrides(raw, overrides)
+    _rebase_paths(raw, os.path.dirname(os.path.abspath(path)))
+    return validate_config(raw)
+
+
+class _Dumper(yaml.SafeDumper):
+    """Block mappings; lists of scalars in flow style (``gravity: [0.0, 0.0, -9.81]``)."""
+
+    def represent_list(self, data):
+        flow = all(not isinstance(x, (dict, list, tuple)) for x in data)
+        return self.represent_sequence("tag:yaml.org,2002:seq", data, flow_style=flow)
+
+
+_Dumper.add_representer(list, _Dumper.represent_list)
+_Dumper.add_representer(tuple, _Dumper.represent_list)
+
+
+def dump_config(cfg: dict) -> str:
+    """YAML text of a (resolved) config, in its key order; `load_config` reads it back."""
+    return yaml.dump(cfg, Dumper=_Dumper, sort_keys=False, default_flow_style=False, width=100)
+
+
+# --------------------------------------------------------------------------------------------
+# helpers for the code that uses a resolved config
+
+
+def radius_distribution(material: dict) -> dict:
+    """``material.aggregate_radius`` as a mapping: ``{distribution: constant, value: r}`` or
+    ``{distribution: uniform|fuller, min: r0, max: r1}``."""
+    r = material["aggregate_radius"]
+    return dict(r) if isinstance(r, dict) else {"distribution": "constant", "value": float(r)}
+
+
+def aggregate_radius_range(material: dict) -> tuple[float, float]:
+    """Smallest and largest aggregate radius of a resolved material section, m."""
+    d = radius_distribution(material)
+    if d["distribution"] == "constant":
+        return d["value"], d["value"]
+    return d["min"], d["max"]
