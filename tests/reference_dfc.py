@@ -1,0 +1,427 @@
+"""Independent NumPy float64 reference of the DFC contact law (the test oracle).
+
+This module follows /work/shared/DFC-MODEL.md ("the model page") literally. It is written for
+clarity, not speed: one pair or one particle-wall contact at a time, plain float64 NumPy, no
+Warp. The Warp engine is checked against it; it must not share code with the engine.
+
+Conventions (all from the model page; SI units):
+- outer radius R = r + h; mass m = rho 4/3 pi R^3; rotational inertia j = 2/5 m R^2
+- pair: e_N points from i to j; du = u_j - u_i; stress s positive = tension (pulls i toward j);
+  F_i = A s, F_j = -F_i, M_i = (a_i e_N) x F_i, M_j = (a_j e_N) x F_i
+- wall: e_N points from the particle to the wall; du = u_wall - u_particle; F = A s,
+  M = (a e_N) x F. The strain rate is de = du / L with L the centre-to-core-surface distance
+  (the wall analogue of the pair's centre distance).
+- hard-contact tangential strain eps_T is stored per contact (for a pair: as seen from i, i.e.
+  built from de_T computed with e_N from i to j). Each hard step: rotate the stored vector into
+  the current tangent plane keeping its length (drop it if its projection vanishes), add
+  de_T dt, s_T = alpha_a E_Na eps_T, then, if mu_a is given and |s_T| > mu_a |s_N|, rescale
+  eps_T so that |s_T| = mu_a |s_N|. Outside hard contact eps_T is reset to zero.
+- time integration (symplectic Euler, as the page): v += dt (F/m + g); w += dt M/j; x += dt v.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Optional, Sequence
+
+import numpy as np
+
+__all__ = [
+    "Material",
+    "Plane",
+    "outer_radius",
+    "mass",
+    "inertia",
+    "viscosity",
+    "normal_stress",
+    "pair",
+    "wall",
+    "plane_distance",
+    "static_equilibrium_gap",
+    "integrate",
+]
+
+
+# ---------------------------------------------------------------------------------------------
+# material and particle properties
+# ---------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Material:
+    """DFC mortar parameters (SI). Defaults are typical values from the model page."""
+
+    E_Nm: float = 1.0e5        # mortar normal modulus [Pa]
+    E_Na: float = 1.0e8        # aggregate (hard-contact) normal modulus [Pa]
+    alpha_a: float = 0.25      # hard-contact shear/normal modulus ratio
+    beta: float = 0.5          # normal weight in the equivalent rate / viscous stress
+    kappa0: float = 100.0      # eta0 = kappa0 * eta_inf
+    sigma_t: Optional[float] = None  # tensile strength [Pa]; None = infinite
+    tau0: float = 100.0        # yield stress [Pa]
+    eta_inf: float = 20.0      # plastic viscosity [Pa s]
+    n: float = 1.0             # Herschel-Bulkley exponent (1 = Bingham)
+    mu_a: Optional[float] = None  # Coulomb cap on |s_T| / |s_N| in hard contact; None = no cap
+
+
+def outer_radius(r: float, h: float) -> float:
+    return float(r) + float(h)
+
+
+def mass(rho: float, r: float, h: float) -> float:
+    R = outer_radius(r, h)
+    return float(rho) * 4.0 / 3.0 * math.pi * R**3
+
+
+def inertia(rho: float, r: float, h: float) -> float:
+    R = outer_radius(r, h)
+    return 2.0 / 5.0 * mass(rho, r, h) * R**2
+
+
+def _vec(a) -> np.ndarray:
+    out = np.array(a, dtype=np.float64).reshape(3)
+    return out
+
+
+# ---------------------------------------------------------------------------------------------
+# constitutive pieces
+# ---------------------------------------------------------------------------------------------
+def viscosity(mat: Material, gdot: float) -> float:
+    """Regularised Herschel-Bulkley viscosity.
+
+    eta0 = kappa0 eta_inf, gdot0 = tau0 / eta0;
+    eta = eta0 if gdot <= gdot0 else tau0 / gdot + eta_inf gdot^(n-1).
+    (Not continuous at gdot0 in general: the second branch gives eta0 + eta_inf gdot0^(n-1).)
+    """
+    gdot = float(gdot)
+    eta0 = mat.kappa0 * mat.eta_inf
+    gdot0 = mat.tau0 / eta0
+    if gdot <= gdot0:
+        return eta0
+    return mat.tau0 / gdot + mat.eta_inf * gdot ** (mat.n - 1.0)
+
+
+def _regime(eps_N: float, eps_a: float) -> str:
+    if eps_N >= 0.0:
+        return "tension"
+    if eps_N >= eps_a:
+        return "soft"
+    return "hard"
+
+
+def normal_stress(mat: Material, eps_N: float, eps_a: float, regime: Optional[str] = None) -> float:
+    """Elastic normal stress s_N (positive = tension) for the three regimes.
+
+    regime (tension/soft/hard) defaults to the strain classification of eps_N against 0, eps_a.
+    """
+    if regime is None:
+        regime = _regime(eps_N, eps_a)
+    if regime == "tension":
+        s = mat.E_Nm * eps_N
+        if mat.sigma_t is not None:
+            s = min(s, mat.sigma_t)
+        return s
+    if regime == "soft":
+        return mat.E_Nm * eps_N
+    return mat.E_Nm * eps_a + mat.E_Na * (eps_N - eps_a)
+
+
+def _hard_shear(mat: Material, eps_T_old, e_N, de_T, dt: float, s_N: float):
+    """Hard-contact tangential strain update; returns (eps_T_new, s_T)."""
+    eps_old = _vec(eps_T_old)
+    old_len = np.linalg.norm(eps_old)
+    proj = eps_old - np.dot(eps_old, e_N) * e_N
+    proj_len = np.linalg.norm(proj)
+    if proj_len > 0.0:
+        rotated = proj * (old_len / proj_len)
+    else:
+        rotated = np.zeros(3)
+    eps_new = rotated + de_T * dt
+    s_T = mat.alpha_a * mat.E_Na * eps_new
+    if mat.mu_a is not None:
+        cap = mat.mu_a * abs(s_N)
+        s_T_len = np.linalg.norm(s_T)
+        if s_T_len > cap:
+            scale = cap / s_T_len
+            eps_new = eps_new * scale
+            s_T = mat.alpha_a * mat.E_Na * eps_new
+    return eps_new, s_T
+
+
+def _rates(du, L: float, e_N, beta: float):
+    de = du / L
+    deps_N = float(np.dot(de, e_N))
+    de_T = de - deps_N * e_N
+    gdot = math.sqrt(beta * deps_N**2 + float(np.dot(de_T, de_T)))
+    return de, deps_N, de_T, gdot
+
+
+# ---------------------------------------------------------------------------------------------
+# pair contact
+# ---------------------------------------------------------------------------------------------
+def pair(xi, xj, vi, vj, wi, wj, ri, rj, hi, hj, mat: Material, eps_T, dt: float) -> dict:
+    """DFC force between particles i and j (model page: pair geometry, kinematics, stresses).
+
+    eps_T is the stored hard-contact tangential strain of the pair as seen from i (a 3-vector;
+    zeros when none). Returns a dict with F_i, F_j, M_i, M_j, eps_T_new, regime and the
+    intermediates (L, L0, eps_N, eps_a, A, a_i, a_j, H2, e_N, du, de, deps_N, de_T, gdot, eta,
+    s_N, s_T, s_v, s, c).
+    """
+    xi, xj, vi, vj, wi, wj = (_vec(a) for a in (xi, xj, vi, vj, wi, wj))
+    ri, rj, hi, hj, dt = float(ri), float(rj), float(hi), float(hj), float(dt)
+    Ri = ri + hi
+    Rj = rj + hj
+    d = xj - xi
+    L = float(np.linalg.norm(d))
+    if L <= 0.0:
+        raise ValueError("coincident particle centres")
+    e_N = d / L
+    h_ij = 0.5 * (hi + hj)
+    L0 = Ri + Rj - h_ij
+    eps_N = math.log(L / L0)
+    eps_a = math.log((ri + rj) / L0)
+
+    zero = np.zeros(3)
+    out = dict(L=L, L0=L0, eps_N=eps_N, eps_a=eps_a, e_N=e_N)
+    if L >= Ri + Rj:
+        out.update(
+            regime="none", F_i=zero.copy(), F_j=zero.copy(), M_i=zero.copy(), M_j=zero.copy(),
+            eps_T_new=zero.copy(), A=0.0, H2=0.0, a_i=0.0, a_j=0.0, du=zero.copy(),
+            de=zero.copy(), deps_N=0.0, de_T=zero.copy(), gdot=0.0, eta=0.0, s_N=0.0,
+            s_T=zero.copy(), s_v=zero.copy(), s=zero.copy(), c=xi + 0.5 * d,
+        )
+        return out
+
+    # contact circle of the two outer spheres
+    a_i = (Ri**2 - Rj**2 + L**2) / (2.0 * L)
+    a_j = L - a_i
+    H2 = max(Ri**2 - a_i**2, 0.0)
+    A = math.pi * H2
+    c = xi + a_i * e_N
+
+    # kinematics at the contact centre
+    u_i = vi + np.cross(wi, a_i * e_N)
+    u_j = vj + np.cross(wj, -a_j * e_N)
+    du = u_j - u_i
+    de, deps_N, de_T, gdot = _rates(du, L, e_N, mat.beta)
+    eta = viscosity(mat, gdot)
+    s_v = eta * (mat.beta * deps_N * e_N + de_T)
+
+    regime = _regime(eps_N, eps_a)
+    s_N = normal_stress(mat, eps_N, eps_a, regime)
+    if regime == "hard":
+        eps_T_new, s_T = _hard_shear(mat, eps_T, e_N, de_T, dt, s_N)
+    else:
+        eps_T_new, s_T = zero.copy(), zero.copy()
+
+    s = s_N * e_N + s_T + s_v
+    F_i = A * s
+    F_j = -F_i
+    M_i = np.cross(a_i * e_N, F_i)
+    M_j = np.cross(a_j * e_N, F_i)
+    out.update(
+        regime=regime, F_i=F_i, F_j=F_j, M_i=M_i, M_j=M_j, eps_T_new=eps_T_new, A=A, H2=H2,
+        a_i=a_i, a_j=a_j, du=du, de=de, deps_N=deps_N, de_T=de_T, gdot=gdot, eta=eta,
+        s_N=s_N, s_T=s_T, s_v=s_v, s=s, c=c, u_i=u_i, u_j=u_j,
+    )
+    return out
+
+
+# ---------------------------------------------------------------------------------------------
+# walls (padded surfaces)
+# ---------------------------------------------------------------------------------------------
+def plane_distance(x, point, normal):
+    """Distance of centre x from a plane through `point` with `normal` pointing to the particle
+    side. Returns (L, e_N) with e_N the unit vector from the particle to the wall (= -normal)."""
+    x, point, normal = _vec(x), _vec(point), _vec(normal)
+    n_hat = normal / np.linalg.norm(normal)
+    L = float(np.dot(x - point, n_hat))
+    return L, -n_hat
+
+
+def wall(x, v, w, r, h, mat: Material, L: float, e_N, u_wall, p: float, eps_T, dt: float) -> dict:
+    """DFC force of a padded wall on one particle (model page: Walls).
+
+    L: distance from the particle centre to the wall's core surface; e_N: unit vector from the
+    particle to the wall; u_wall: wall velocity at the contact; p: padding thickness; eps_T: the
+    stored hard-contact tangential strain of this particle-wall contact. Returns F, M,
+    eps_T_new, regime and intermediates (L0, eps_N, eps_a, a, A, du, deps_N, de_T, gdot, eta,
+    s_N, s_T, s_v, s, c).
+    """
+    x, v, w, e_N, u_wall = (_vec(a) for a in (x, v, w, e_N, u_wall))
+    r, h, L, p, dt = float(r), float(h), float(L), float(p), float(dt)
+    e_N = e_N / np.linalg.norm(e_N)
+    R = r + h
+    if L <= 0.0:
+        raise ValueError("particle centre on or behind the wall's core surface")
+    L0 = r + 0.5 * h + p
+    eps_N = math.log(L / L0)
+    eps_a = math.log(r / L0)
+    zero = np.zeros(3)
+    out = dict(L=L, L0=L0, eps_N=eps_N, eps_a=eps_a, e_N=e_N)
+    if L >= R + p:
+        out.update(
+            regime="none", F=zero.copy(), M=zero.copy(), eps_T_new=zero.copy(), a=L - p, A=0.0,
+            du=zero.copy(), de=zero.copy(), deps_N=0.0, de_T=zero.copy(), gdot=0.0, eta=0.0,
+            s_N=0.0, s_T=zero.copy(), s_v=zero.copy(), s=zero.copy(), c=x + (L - p) * e_N,
+        )
+        return out
+
+    a = L - p
+    if a < 0.0:
+        A = math.pi * R**2
+    else:
+        A = math.pi * max(R**2 - a**2, 0.0)
+    c = x + a * e_N
+    u_particle = v + np.cross(w, a * e_N)
+    du = u_wall - u_particle
+    de, deps_N, de_T, gdot = _rates(du, L, e_N, mat.beta)
+    eta = viscosity(mat, gdot)
+    s_v = eta * (mat.beta * deps_N * e_N + de_T)
+
+    regime = "hard" if L < r else ("tension" if eps_N >= 0.0 else "soft")
+    s_N = normal_stress(mat, eps_N, eps_a, regime)
+    if regime == "hard":
+        eps_T_new, s_T = _hard_shear(mat, eps_T, e_N, de_T, dt, s_N)
+    else:
+        eps_T_new, s_T = zero.copy(), zero.copy()
+    s = s_N * e_N + s_T + s_v
+    F = A * s
+    M = np.cross(a * e_N, F)
+    out.update(
+        regime=regime, F=F, M=M, eps_T_new=eps_T_new, a=a, A=A, du=du, de=de, deps_N=deps_N,
+        de_T=de_T, gdot=gdot, eta=eta, s_N=s_N, s_T=s_T, s_v=s_v, s=s, c=c,
+        u_particle=u_particle,
+    )
+    return out
+
+
+def _wall_elastic_push(r, h, p, mat: Material, L: float) -> float:
+    """Upward (away from the wall) elastic force A(L) * (-s_N(L)) of a resting particle."""
+    res = wall(np.zeros(3), np.zeros(3), np.zeros(3), r, h, mat, L, (0.0, 0.0, -1.0),
+               np.zeros(3), p, np.zeros(3), 1.0)
+    return -res["A"] * res["s_N"]
+
+
+def static_equilibrium_gap(r, h, p, mat: Material, m, g) -> float:
+    """Centre-to-core-surface distance L of a particle at rest on a padded horizontal plane.
+
+    Solves A(L) * (-s_N(L)) = m g (the wall pushes up when eps_N < 0) by bisection on (0, L0];
+    g is the magnitude of gravity. The push is continuous and strictly decreasing in L there.
+    """
+    r, h, p, m, g = float(r), float(h), float(p), float(m), abs(float(g))
+    weight = m * g
+    L0 = r + 0.5 * h + p
+    if weight == 0.0:
+        return L0
+    hi = L0
+    lo = 0.5 * L0
+    while _wall_elastic_push(r, h, p, mat, lo) < weight:
+        lo *= 0.5
+        if lo < 1e-300:
+            raise ValueError("no equilibrium gap found")
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        if mid <= lo or mid >= hi:
+            break
+        if _wall_elastic_push(r, h, p, mat, mid) > weight:
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
+
+
+# ---------------------------------------------------------------------------------------------
+# reference integrator
+# ---------------------------------------------------------------------------------------------
+@dataclass
+class Plane:
+    """A padded plane through `point` with `normal` pointing to the particle side, moving
+    rigidly with `velocity` (point(t) = point + velocity t). `mat` None = the mortar's."""
+
+    point: Sequence[float]
+    normal: Sequence[float]
+    padding: float = 0.0
+    velocity: Sequence[float] = (0.0, 0.0, 0.0)
+    mat: Optional[Material] = None
+
+
+def integrate(x, v, w, r, h, rho, mat: Material, dt: float, nsteps: int,
+              g=(0.0, 0.0, -9.81), planes: Sequence[Plane] = (), record_every: int = 1) -> dict:
+    """Float64 reference integration of a few particles (brute-force pairs, optional planes).
+
+    x, v, w: (N, 3) initial positions, velocities, spins; r, h: per-particle (N,) or scalars;
+    rho: density (scalar or (N,)). Each step: evaluate all pair and wall contacts at the current
+    state (updating the per-contact eps_T histories), then
+    v += dt (F/m + g); w += dt M/j; x += dt v  (the model page's explicit scheme).
+
+    Returns dict: t (K,), x, v, w (K, N, 3) sampled at step 0 and every `record_every` steps,
+    m, j (N,), pair_hist {(i, j): eps_T as seen from i}, wall_hist {(i, k): eps_T},
+    pair_regime {(i, j): last regime}, wall_regime {(i, k): last regime}, F, M (last step).
+    """
+    x = np.array(x, dtype=np.float64).reshape(-1, 3).copy()
+    v = np.array(v, dtype=np.float64).reshape(-1, 3).copy()
+    w = np.array(w, dtype=np.float64).reshape(-1, 3).copy()
+    N = x.shape[0]
+    r = np.broadcast_to(np.asarray(r, dtype=np.float64), (N,)).copy()
+    h = np.broadcast_to(np.asarray(h, dtype=np.float64), (N,)).copy()
+    rho = np.broadcast_to(np.asarray(rho, dtype=np.float64), (N,)).copy()
+    g = _vec(g)
+    m = np.array([mass(rho[i], r[i], h[i]) for i in range(N)])
+    jr = np.array([inertia(rho[i], r[i], h[i]) for i in range(N)])
+
+    pair_hist: dict = {}
+    wall_hist: dict = {}
+    pair_regime: dict = {}
+    wall_regime: dict = {}
+    ts, xs, vs, ws = [0.0], [x.copy()], [v.copy()], [w.copy()]
+    F = np.zeros((N, 3))
+    M = np.zeros((N, 3))
+    for step in range(1, int(nsteps) + 1):
+        t = (step - 1) * dt  # time of the state the forces are evaluated at
+        F = np.zeros((N, 3))
+        M = np.zeros((N, 3))
+        for i in range(N):
+            for j in range(i + 1, N):
+                key = (i, j)
+                res = pair(x[i], x[j], v[i], v[j], w[i], w[j], r[i], r[j], h[i], h[j], mat,
+                           pair_hist.get(key, np.zeros(3)), dt)
+                pair_regime[key] = res["regime"]
+                if res["regime"] == "hard":
+                    pair_hist[key] = res["eps_T_new"]
+                else:
+                    pair_hist.pop(key, None)
+                F[i] += res["F_i"]
+                F[j] += res["F_j"]
+                M[i] += res["M_i"]
+                M[j] += res["M_j"]
+        for k, pl in enumerate(planes):
+            wmat = pl.mat if pl.mat is not None else mat
+            point = _vec(pl.point) + _vec(pl.velocity) * t
+            for i in range(N):
+                L, e_N = plane_distance(x[i], point, pl.normal)
+                if L >= r[i] + h[i] + pl.padding:
+                    wall_regime[(i, k)] = "none"
+                    wall_hist.pop((i, k), None)
+                    continue
+                key = (i, k)
+                res = wall(x[i], v[i], w[i], r[i], h[i], wmat, L, e_N, pl.velocity, pl.padding,
+                           wall_hist.get(key, np.zeros(3)), dt)
+                wall_regime[key] = res["regime"]
+                if res["regime"] == "hard":
+                    wall_hist[key] = res["eps_T_new"]
+                else:
+                    wall_hist.pop(key, None)
+                F[i] += res["F"]
+                M[i] += res["M"]
+        v = v + dt * (F / m[:, None] + g[None, :])
+        w = w + dt * M / jr[:, None]
+        x = x + dt * v
+        if step % record_every == 0 or step == nsteps:
+            ts.append(step * dt)
+            xs.append(x.copy())
+            vs.append(v.copy())
+            ws.append(w.copy())
+    return dict(
+        t=np.array(ts), x=np.array(xs), v=np.array(vs), w=np.array(ws), m=m, j=jr,
+        pair_hist=pair_hist, wall_hist=wall_hist, pair_regime=pair_regime,
+        wall_regime=wall_regime, F=F, M=M,
+    )
