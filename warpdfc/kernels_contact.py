@@ -1,6 +1,9 @@
-"""Contact kernels: particle pairs (neighbours from `wp.HashGrid`) and particle-wall contacts.
+"""Contact kernels: Verlet neighbour lists (built from a `wp.HashGrid`), particle pairs and
+particle-wall contacts.
 
-Both kernels are gathers: one thread per particle sums the forces on its own particle, so no
+The list holds, per particle, the neighbours within a skin of contact; it is rebuilt only
+when some particle has moved more than half the skin (in slow concrete flows, every few
+thousand steps), which is what makes a step cheap. Both force kernels are gathers: one thread per particle sums the forces on its own particle, so no
 atomics are needed and results do not depend on thread order. Every pair is evaluated twice, once
 from each side, with the same law (`warpdfc.law.dfc_stress`); action-reaction holds to float32
 round-off. Hard-contact shear history is private to the thread that owns the particle: particle i
@@ -26,21 +29,76 @@ STALE = -1000
 
 
 @functools.cache
-def pair_kernel(*, history: bool, spin: bool, grouped: bool, insertion: bool, track_energy: bool):
-    """The particle-pair force kernel for one combination of features."""
+def neighbour_kernel(*, grouped: bool, insertion: bool):
+    """Verlet-list build: for each particle, every other particle of its world whose outer
+    sphere comes within `skin` of its own. Positions at the build go to `x_ref`; integration
+    raises the rebuild flag once any particle has moved more than skin/2 since."""
+
+    @wp.kernel(module="unique")
+    def build_neighbours(
+        grid: wp.uint64,
+        outer_radius: wp.array(dtype=wp.float32),
+        world: wp.array(dtype=wp.int32),
+        max_outer_radius: wp.float32,
+        skin: wp.float32,
+        x: wp.array(dtype=wp.vec3d),
+        active: wp.array(dtype=wp.int32),
+        neighbours: wp.array2d(dtype=wp.int32),
+        neighbour_count: wp.array(dtype=wp.int32),
+        x_ref: wp.array(dtype=wp.vec3d),
+        overflow: wp.array(dtype=wp.int32),
+    ):
+        i = wp.tid()
+        xi = x[i]
+        x_ref[i] = xi
+        count = int(0)
+        if wp.static(insertion):
+            if active[i] == 0:
+                neighbour_count[i] = 0
+                return
+        Ri = outer_radius[i]
+        capacity = neighbours.shape[1]
+        query = wp.hash_grid_query(grid, xi, wp.float64(Ri + max_outer_radius + skin))
+        if wp.static(grouped):
+            query = wp.hash_grid_query(grid, xi, wp.float64(Ri + max_outer_radius + skin), world[i])
+        j = int(0)
+        while wp.hash_grid_query_next(query, j):
+            if j == i:
+                continue
+            if wp.static(insertion):
+                if active[j] == 0:
+                    continue
+            dx = wp.vec3f(x[j] - xi)
+            reach = Ri + outer_radius[j] + skin
+            if wp.dot(dx, dx) < reach * reach:
+                if count < capacity:
+                    neighbours[i, count] = j
+                count += 1
+        if count > capacity:
+            wp.atomic_max(overflow, 0, count)
+            count = capacity
+        neighbour_count[i] = count
+
+    return build_neighbours
+
+
+@functools.cache
+def pair_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: bool):
+    """The particle-pair force kernel for one combination of features (over the Verlet list)."""
 
     @wp.kernel(module="unique")
     def pair_forces(
         # model (static)
-        grid: wp.uint64,
         outer_radius: wp.array(dtype=wp.float32),
         aggregate_radius: wp.array(dtype=wp.float32),
         mortar_thickness: wp.array(dtype=wp.float32),
         world: wp.array(dtype=wp.int32),
         materials: wp.array(dtype=Material),
         materials_per_world: wp.int32,
-        max_outer_radius: wp.float32,
         dt: wp.float32,
+        # neighbours
+        neighbours: wp.array2d(dtype=wp.int32),
+        neighbour_count: wp.array(dtype=wp.int32),
         # state (read)
         x: wp.array(dtype=wp.vec3d),
         v: wp.array(dtype=wp.vec3f),
@@ -74,8 +132,7 @@ def pair_kernel(*, history: bool, spin: bool, grouped: bool, insertion: bool, tr
         wi = wp.vec3f(0.0)
         if wp.static(spin):
             wi = w[i]
-        wid = world[i]
-        mat = materials[wid * materials_per_world]
+        mat = materials[world[i] * materials_per_world]
         now = step[0]
         n_slots = int(0)
         if wp.static(history):
@@ -83,18 +140,10 @@ def pair_kernel(*, history: bool, spin: bool, grouped: bool, insertion: bool, tr
         dissipated = float(0.0)
         stored = float(0.0)
 
-        query = wp.hash_grid_query(grid, xi, wp.float64(Ri + max_outer_radius))
-        if wp.static(grouped):
-            query = wp.hash_grid_query(grid, xi, wp.float64(Ri + max_outer_radius), wid)
-        j = int(0)
-        while wp.hash_grid_query_next(query, j):
-            if j == i:
-                continue
-            if wp.static(insertion):
-                if active[j] == 0:
-                    continue
+        for k in range(neighbour_count[i]):
+            j = neighbours[i, k]
             Rj = outer_radius[j]
-            dx = wp.vec3f(x[j] - xi)
+            dx = wp.vec3f(x[j] - xi)  # float64 difference, then float32: the offset is small
             L2 = wp.dot(dx, dx)
             R_sum = Ri + Rj
             if L2 >= R_sum * R_sum or L2 == 0.0:

@@ -4,7 +4,8 @@
 positions in float64 (a creeping particle moves 1e-9 m a step, below float32 spacing at 1 m),
 and, when orientation is tracked, the incremental rotation ``dalpha = dt w(t+dt)`` applied to a
 unit quaternion. Thread 0 also advances the step counter and the simulated time, which live on
-the device so that a captured CUDA graph replays them.
+the device so that a captured graph replays them, and any particle that has moved more than
+half the neighbour skin raises the rebuild flag.
 """
 from __future__ import annotations
 
@@ -33,6 +34,9 @@ def integrate_kernel(*, spin: bool, orientation: bool, insertion: bool):
         q: wp.array(dtype=wp.quatf),
         step: wp.array(dtype=wp.int32),
         time: wp.array(dtype=wp.float64),
+        x_ref: wp.array(dtype=wp.vec3d),
+        half_skin_sq: wp.float64,
+        rebuild: wp.array(dtype=wp.int32),
     ):
         i = wp.tid()
         if i == 0:
@@ -43,7 +47,11 @@ def integrate_kernel(*, spin: bool, orientation: bool, insertion: bool):
                 return
         v_new = v[i] + dt * (force[i] * inv_mass[i] + gravity[world[i]])
         v[i] = v_new
-        x[i] = x[i] + wp.vec3d(v_new * dt)
+        x_new = x[i] + wp.vec3d(v_new * dt)
+        x[i] = x_new
+        moved = x_new - x_ref[i]
+        if wp.dot(moved, moved) > half_skin_sq:
+            rebuild[0] = 1  # the neighbour list may miss a contact from the next step on
         if wp.static(spin):
             w_new = w[i] + dt * inv_inertia[i] * torque[i]
             w[i] = w_new

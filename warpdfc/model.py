@@ -122,6 +122,9 @@ class State:
         energy: per particle (dissipated, stored elastic, supplied by moving walls), J, vec3d.
         step: (1,) int32 steps taken. time: (1,) float64 simulated time, s.
         overflow: (1,) int32, count of hard contacts that found no free history slot.
+        neighbours: Verlet list, (N, M) int32; neighbour_count: (N,) int32; x_ref: positions at
+            the last list build, m, (N,) vec3d; rebuild: (1,) int32 flag, 1 when the list is stale;
+            neighbour_overflow: (1,) int32, the largest count that did not fit M (0 when none).
     """
 
     x: wp.array
@@ -139,6 +142,11 @@ class State:
     step: wp.array
     time: wp.array
     overflow: wp.array
+    neighbours: wp.array
+    neighbour_count: wp.array
+    x_ref: wp.array
+    rebuild: wp.array
+    neighbour_overflow: wp.array
 
 
 def _empty(dtype, device, ndim=1):
@@ -160,6 +168,7 @@ def build(
     history_slots: int,
     device,
     energy: bool = True,
+    neighbour_slots: int = 32,
 ) -> tuple[Model, State]:
     """Model and State for one world per setup (all setups of the same scene kind)."""
     features = Features.decide(setups, materials, energy=energy)
@@ -251,6 +260,11 @@ def build(
         step=wp.zeros(1, dtype=wp.int32, device=device),
         time=wp.zeros(1, dtype=wp.float64, device=device),
         overflow=wp.zeros(1, dtype=wp.int32, device=device),
+        neighbours=wp.zeros((n, neighbour_slots), dtype=wp.int32, device=device),
+        neighbour_count=wp.zeros(n, dtype=wp.int32, device=device),
+        x_ref=wp.zeros(n, dtype=wp.vec3d, device=device),
+        rebuild=wp.ones(1, dtype=wp.int32, device=device),
+        neighbour_overflow=wp.zeros(1, dtype=wp.int32, device=device),
     )
     return model, state
 

@@ -14,7 +14,7 @@ import warp as wp
 
 from . import scenes
 from .errors import CaseFailure
-from .model import build as build_model
+from .model import build as build_model, upload_walls
 from .result import CaseResult, Quantity
 from .scene import SceneSetup
 from .solver import Solver
@@ -132,6 +132,30 @@ class Simulation:
         )
         return total - self._e0[0], self._scale
 
+    # -- host-side changes by scenes (between chunks of steps) ------------------------------
+    def activate(self, indices, x, v=None) -> None:
+        """Insert particles `indices` at centres `x` (m, (k, 3)) with velocity `v` (m/s)."""
+        idx = np.asarray(indices, int)
+        pos = self.state.x.numpy()
+        vel = self.state.v.numpy()
+        act = self.state.active.numpy()
+        pos[idx] = np.asarray(x, float)
+        vel[idx] = 0.0 if v is None else np.asarray(v, float)
+        act[idx] = 1
+        self.state.x.assign(pos)
+        self.state.v.assign(vel)
+        self.state.active.assign(act)
+        self.solver.request_rebuild()
+
+    def set_wall_velocity(self, index: int, velocity, *, world: int = 0) -> None:
+        """From now on move wall `index` with `velocity` (m/s), continuing from where it is."""
+        self.model.wall_specs[world][index].retarget(self.time, velocity)
+        upload_walls(self.model)
+
+    def wall_position(self, index: int, *, world: int = 0) -> np.ndarray:
+        """Where wall `index`'s origin is now, m."""
+        return self.model.wall_specs[world][index].position_at(self.time)
+
     # -- guard ----------------------------------------------------------------------------
     def check(self) -> None:
         """Stop the case (CaseFailure) on NaN/Inf, runaway speed, lost particles or history
@@ -149,6 +173,10 @@ class Simulation:
         out = ((x < lo) | (x > hi)).any(1)
         if out.any():
             raise CaseFailure(f"{int(out.sum())} particle(s) left the domain {np.round(lo, 4).tolist()}..{np.round(hi, 4).tolist()} m", step)
+        if self.solver.neighbour_overflow():
+            raise CaseFailure(
+                f"a particle had {self.solver.neighbour_overflow()} neighbours, more than the "
+                f"{self.state.neighbours.shape[1]} its list holds (the packing compacted far beyond its start)", step)
         if self.model.features.history and self.solver.history_overflow():
             raise CaseFailure(
                 f"a particle had more hard contacts than its {self.state.hist_id.shape[1]} history slots; "

@@ -10,12 +10,15 @@ import math
 import numpy as np
 import warp as wp
 
-from .kernels_contact import pair_kernel, wall_kernel
+from .kernels_contact import neighbour_kernel, pair_kernel, wall_kernel
 from .kernels_integrate import integrate_kernel
 from .model import Model, State
 
 #: Largest number of hash-grid cells per axis (the grid wraps beyond ``dims * cell``).
 MAX_GRID_DIM = 128
+#: Verlet skin as a fraction of the largest outer diameter: the list is rebuilt once a particle
+#: has moved half of it. Larger skins rebuild less often but check more candidates a step.
+SKIN_FRACTION = 0.1
 
 
 def grid_dims(extent: np.ndarray, cell: float, n_particles: int) -> tuple[int, int, int]:
@@ -41,13 +44,13 @@ class Solver:
         self.model, self.state = model, state
         f = model.features
         self.device = model.device
-        self.cell = 2.0 * model.max_outer_radius
+        self.skin = SKIN_FRACTION * 2.0 * model.max_outer_radius
+        self.cell = 2.0 * model.max_outer_radius + self.skin
         dims = grid_dims(np.asarray(extent, float), self.cell, model.n_particles)
         self.grid = wp.HashGrid(*dims, device=self.device, dtype=wp.float64)
         self.grid.reserve(model.n_particles, with_groups=f.grouped)
-        self._pair = pair_kernel(
-            history=f.history, spin=f.spin, grouped=f.grouped, insertion=f.insertion, track_energy=f.energy
-        )
+        self._neighbours = neighbour_kernel(grouped=f.grouped, insertion=f.insertion)
+        self._pair = pair_kernel(history=f.history, spin=f.spin, insertion=f.insertion, track_energy=f.energy)
         self._wall = (
             wall_kernel(history=f.history, spin=f.spin, insertion=f.insertion, track_energy=f.energy, box_faces=f.box_faces)
             if f.walls
@@ -59,17 +62,51 @@ class Solver:
         self.use_graph = use_graph
         self._graph = None
 
+        self._fit_neighbour_list()
+
+    # -- neighbour list -------------------------------------------------------------------
+    def _build_neighbours(self) -> None:
+        m, s = self.model, self.state
+        self.grid.build(s.x, self.cell, groups=m.world if m.features.grouped else None)
+        wp.launch(
+            self._neighbours,
+            dim=m.n_particles,
+            inputs=[self.grid.id, m.outer_radius, m.world, m.max_outer_radius, self.skin, s.x, s.active],
+            outputs=[s.neighbours, s.neighbour_count, s.x_ref, s.neighbour_overflow],
+            device=self.device,
+        )
+        s.rebuild.zero_()
+
+    def _fit_neighbour_list(self) -> None:
+        """Build the list once and give it room for twice the densest neighbourhood found, so
+        that later compaction fits; a later overflow stops the case (see `check`)."""
+        s = self.state
+        self._build_neighbours()
+        need = max(int(s.neighbour_overflow.numpy()[0]), int(s.neighbour_count.numpy().max(initial=0)))
+        capacity = max(16, 2 * need)
+        if capacity != s.neighbours.shape[1]:
+            s.neighbours = wp.zeros((self.model.n_particles, capacity), dtype=wp.int32, device=self.device)
+            s.neighbour_overflow.zero_()
+            self._build_neighbours()
+
+    def request_rebuild(self) -> None:
+        """Mark the neighbour list stale (after particles were inserted or moved by the host)."""
+        self.state.rebuild.fill_(1)
+
+    def neighbour_overflow(self) -> int:
+        return int(self.state.neighbour_overflow.numpy()[0])
+
     # -- one step -------------------------------------------------------------------------
     def _step_kernels(self) -> None:
         m, s = self.model, self.state
         n = m.n_particles
-        self.grid.build(s.x, self.cell, groups=m.world if m.features.grouped else None)
+        wp.capture_if(s.rebuild, on_true=self._build_neighbours)
         wp.launch(
             self._pair,
             dim=n,
             inputs=[
-                self.grid.id, m.outer_radius, m.aggregate_radius, m.mortar_thickness, m.world, m.materials,
-                m.materials_per_world, m.max_outer_radius, m.dt,
+                m.outer_radius, m.aggregate_radius, m.mortar_thickness, m.world, m.materials,
+                m.materials_per_world, m.dt, s.neighbours, s.neighbour_count,
                 s.x, s.v, s.w, s.active, s.step,
                 s.hist_id, s.hist_eps, s.hist_stamp, s.energy,
             ],
@@ -91,7 +128,7 @@ class Solver:
             self._integrate,
             dim=n,
             inputs=[m.inv_mass, m.inv_inertia, m.world, m.gravity, m.dt, s.force, s.torque, s.active],
-            outputs=[s.x, s.v, s.w, s.q, s.step, s.time],
+            outputs=[s.x, s.v, s.w, s.q, s.step, s.time, s.x_ref, (0.5 * self.skin) ** 2, s.rebuild],
             device=self.device,
         )
 

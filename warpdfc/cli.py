@@ -1,0 +1,138 @@
+"""Command line: ``warpdfc run | validate | bench`` (see CONTRACT.md).
+
+Exit status: 0 every case finished, 1 a case failed at run time, 2 invalid input (one ``error:``
+line on stderr naming the key, the value and what is allowed; nothing run, nothing written).
+"""
+from __future__ import annotations
+
+import argparse
+import re
+import sys
+
+from warpdfc.errors import InputError
+
+DEVICE = re.compile(r"auto|cpu|cuda(:\d+)?")
+DEVICES_ALLOWED = "auto, cpu, cuda or cuda:N"
+
+
+class UsageError(Exception):
+    """A command line argparse refuses."""
+
+
+class Parser(argparse.ArgumentParser):
+    """An ArgumentParser whose usage errors become one ``error:`` line and exit 2."""
+
+    def error(self, message):
+        usage = " ".join(self.format_usage().split())
+        raise UsageError(f"{message}; {usage}")
+
+
+def _parser() -> Parser:
+    p = Parser(prog="warpdfc", description="GPU discrete-element simulator of fresh concrete on NVIDIA Warp")
+    sub = p.add_subparsers(dest="command", required=True, metavar="{run,validate,bench}", parser_class=Parser)
+
+    run = sub.add_parser("run", help="run every case of a config's sweep")
+    run.add_argument("config", metavar="CONFIG.yaml")
+    run.add_argument("--out", metavar="DIR", help="results directory (default results/<name>)")
+    run.add_argument("--device", help=f"{DEVICES_ALLOWED} (overrides the config's device)")
+    _add_set(run)
+    run.add_argument("--resume", action="store_true", help="keep the finished cases of an earlier run into DIR")
+    run.add_argument("--dry-run", action="store_true", help="print the case table, run and write nothing")
+    run.add_argument("--executor", default="local", help="local (batch, dask: not yet)")
+    run.add_argument("--workers", type=int, default=1, metavar="N", help="local: cases run at once, one process each")
+    run.add_argument("--scheduler", metavar="ADDRESS", help="dask scheduler address")
+    run.add_argument("--quiet", action="store_true", help="no progress on stderr")
+
+    validate = sub.add_parser("validate", help="check a config and print the expanded case table")
+    validate.add_argument("config", metavar="CONFIG.yaml")
+    _add_set(validate)
+
+    bench = sub.add_parser("bench", help="dense-bed throughput, particle-steps per second")
+    bench.add_argument("--device", default="auto", help=DEVICES_ALLOWED)
+    bench.add_argument("--particles", type=int, default=20000, metavar="N")
+    bench.add_argument("--steps", type=int, default=500, metavar="K")
+    return p
+
+
+def _add_set(p):
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", dest="overrides",
+                   help="override a config key (repeatable), e.g. material.tau0=200")
+
+
+def _check_device(value):
+    if value is not None and not DEVICE.fullmatch(value):
+        raise InputError("--device", value, DEVICES_ALLOWED)
+
+
+def _load(args):
+    """The resolved config and its cases; raises InputError for anything invalid."""
+    from warpdfc.config import load_config
+    from warpdfc.sweep import expand_sweep
+
+    overrides = list(args.overrides)
+    if getattr(args, "device", None) is not None:
+        overrides.append(f"device={args.device}")
+    cfg = load_config(args.config, overrides)
+    return cfg, expand_sweep(cfg)
+
+
+def _run(args) -> int:
+    from warpdfc import runner
+    from warpdfc.sweep import case_table
+
+    _check_device(args.device)
+    runner.check_executor(args.executor, args.workers, args.scheduler)
+    cfg, cases = _load(args)
+    out = args.out if args.out is not None else f"results/{cfg['name']}"
+    if args.dry_run:
+        plan = runner.prepare(cfg, cases, out, device=str(cfg.get("device")), resume=args.resume,
+                              executor=args.executor, workers=args.workers, scheduler=args.scheduler)
+        print(case_table(cases))
+        if plan.done:
+            print(f"{len(plan.done)} of {len(cases)} cases are done in {out} and would be kept", file=sys.stderr)
+        return 0
+    device = runner.resolve_device(cfg["device"])
+    return runner.run_sweep(cfg, cases, out, device=device, resume=args.resume, executor=args.executor,
+                            workers=args.workers, scheduler=args.scheduler, quiet=args.quiet)
+
+
+def _validate(args) -> int:
+    from warpdfc.sweep import case_table
+
+    _, cases = _load(args)
+    print(case_table(cases))
+    return 0
+
+
+def _bench(args) -> int:
+    from warpdfc import runner, simulation
+
+    _check_device(args.device)
+    for key, value in (("--particles", args.particles), ("--steps", args.steps)):
+        if value < 1:
+            raise InputError(key, value, "an integer >= 1")
+    rate = simulation.bench(runner.resolve_device(args.device), args.particles, args.steps)
+    print(f"particle_steps_per_s={rate:.6g}", flush=True)
+    return 0
+
+
+COMMANDS = {"run": _run, "validate": _validate, "bench": _bench}
+
+
+def main(argv=None) -> int:
+    """Entry point of ``warpdfc``; returns the exit status."""
+    try:
+        args = _parser().parse_args(argv)
+        return COMMANDS[args.command](args)
+    except (InputError, UsageError) as exc:
+        print("error: " + " ".join(str(exc).split()), file=sys.stderr)
+        return 2
+    except SystemExit as exc:  # --help
+        return exc.code if isinstance(exc.code, int) else 0
+    except KeyboardInterrupt:
+        print("error: interrupted; `warpdfc run --resume` continues the sweep", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,367 @@
+"""The batch runner behind ``warpdfc run``: every case of a sweep, isolated, with results on disk.
+
+`prepare` checks everything that can be checked without running (the output directory, and for
+``--resume`` the earlier manifest and which cases are already done) and writes nothing;
+`execute` runs the remaining cases through an executor and keeps ``DIR/sweep.nc`` and
+``DIR/manifest.yaml`` current after every case, so an interrupted sweep loses only the cases in
+flight. A case that raises is recorded (``status`` = ``failed: <Type>: <message>``) and the others
+go on. `run_sweep` does both.
+
+An executor is a function ``executor(jobs, *, engine, workers, scheduler, progress)`` that runs
+each `Job` (normally through `run_job`) and yields ``(job, summary)`` as each finishes; register
+it in `EXECUTORS`. ``local`` runs cases one after another in this process, or with ``workers > 1``
+in a pool of spawned processes, one whole case per process at a time (Warp on CPU runs a case on
+one thread).
+"""
+from __future__ import annotations
+
+import datetime
+import importlib.metadata
+import multiprocessing
+import platform
+import subprocess
+import time
+import traceback
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+import yaml
+
+from warpdfc import output
+from warpdfc.errors import CaseFailure, InputError
+from warpdfc.progress import Progress
+
+UNAVAILABLE_EXECUTORS = ("batch", "dask")
+
+
+def run_case(config: dict, *, device: str, progress=None):
+    """Run one case on the engine (imported on first use, so the CLI starts without Warp)."""
+    from warpdfc import simulation
+
+    return simulation.run_case(config, device=device, progress=progress)
+
+
+def resolve_device(name: str) -> str:
+    """The Warp device for a config/CLI device name (``auto`` -> ``cuda:0`` or ``cpu``).
+
+    Raises InputError (key ``device``) for a device this machine does not have.
+    """
+    from warpdfc import simulation
+
+    try:
+        return simulation.resolve_device(name)
+    except (ValueError, RuntimeError) as exc:
+        raise InputError("device", name, f"a device of this machine ({' '.join(str(exc).split())}); "
+                                         "auto, cpu, cuda or cuda:N") from None
+
+
+# ---------------------------------------------------------------------------------------------
+# one case
+
+
+@dataclass(frozen=True)
+class Job:
+    """One case to run: everything a worker process needs, picklable."""
+
+    case_id: str
+    config: dict
+    path: str
+    device: str
+    meta: dict
+
+    @property
+    def duration(self) -> float:
+        return float((self.config.get("solver") or {}).get("duration") or 0.0)
+
+
+def failure_status(exc: BaseException) -> str:
+    """``failed: <Type>: <message>`` on one line."""
+    message = " ".join(str(exc).split())
+    return f"failed: {type(exc).__name__}: {message}" if message else f"failed: {type(exc).__name__}"
+
+
+def run_job(job: Job, engine=None, progress=None) -> dict:
+    """Run one case and write ``cases/<id>.nc``; return its sweep row (`output.case_summary`).
+
+    Never raises for a failure of the case: any exception of the engine or of writing its file
+    becomes the row's status (and a file holding only the failure, when that can be written).
+    """
+    engine = engine or run_case
+    start = time.perf_counter()
+    try:
+        result = engine(job.config, device=job.device, progress=progress)
+        ds = output.case_dataset(result, job.case_id, job.config, job.meta)
+        output.write_netcdf(ds, job.path)
+        return output.case_summary(ds)
+    except Exception as exc:
+        failure = isinstance(exc, CaseFailure)
+        ds = output.failed_case_dataset(
+            job.case_id, job.config, job.meta, status=failure_status(exc),
+            wall_time=time.perf_counter() - start, steps=exc.step if failure else output.INT_FILL,
+            traceback=None if failure else traceback.format_exc())
+        try:
+            output.write_netcdf(ds, job.path)
+        except Exception:  # the row in sweep.nc still records the failure
+            pass
+        return output.case_summary(ds)
+
+
+# ---------------------------------------------------------------------------------------------
+# executors
+
+
+def local(jobs, *, engine, workers=1, scheduler=None, progress=None):
+    """Run `jobs` here, one after another, or in `workers` spawned processes."""
+    if workers <= 1 or len(jobs) <= 1:
+        for job in jobs:
+            if progress is not None:
+                progress.start_case(job.case_id, job.duration)
+            yield job, run_job(job, engine, progress.step if progress is not None else None)
+        return
+    pool = ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=multiprocessing.get_context("spawn"))
+    try:
+        futures = {pool.submit(run_job, job, engine): job for job in jobs}
+        for future in as_completed(futures):
+            job = futures[future]
+            try:
+                summary = future.result()
+            except Exception as exc:  # the worker process died (killed, out of memory, crash)
+                summary = output.pending_summary(failure_status(exc))
+            yield job, summary
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
+
+
+EXECUTORS = {"local": local}
+
+
+def check_executor(name: str, workers: int, scheduler: str | None):
+    """Raise InputError unless `name`, `workers` and `scheduler` can run."""
+    if name in UNAVAILABLE_EXECUTORS:
+        raise InputError("--executor", name, f"--executor {name} is not available yet; allowed: "
+                         + ", ".join(EXECUTORS))
+    if name not in EXECUTORS:
+        raise InputError("--executor", name, "one of " + ", ".join(EXECUTORS))
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise InputError("--workers", workers, "an integer >= 1")
+    if scheduler is not None and name != "dask":
+        raise InputError("--scheduler", scheduler, "only with --executor dask")
+
+
+# ---------------------------------------------------------------------------------------------
+# run metadata
+
+
+def versions() -> dict:
+    def dist(name):
+        try:
+            return importlib.metadata.version(name)
+        except importlib.metadata.PackageNotFoundError:
+            return "unknown"
+
+    import netCDF4
+
+    return {"warpdfc": dist("warpdfc"), "warp": dist("warp-lang"), "numpy": np.__version__,
+            "xarray": xr.__version__, "netCDF4": netCDF4.__version__, "python": platform.python_version()}
+
+
+def git_commit() -> str | None:
+    """HEAD of the git tree holding this package's source, if it is one (else None)."""
+    here = Path(__file__).resolve().parent
+
+    def git(*args):
+        return subprocess.run(["git", "-C", str(here), *args], capture_output=True, text=True, timeout=10)
+
+    try:
+        # only a tree that tracks this very file: not some repository around a site-packages
+        if git("ls-files", "--error-unmatch", Path(__file__).name).returncode != 0:
+            return None
+        p = git("rev-parse", "HEAD")
+    except (OSError, subprocess.SubprocessError):
+        return None
+    if p.returncode != 0:
+        return None
+    return p.stdout.strip() or None
+
+
+def _now() -> str:
+    return datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
+
+
+# ---------------------------------------------------------------------------------------------
+# the sweep
+
+
+def _lookup(config: dict, dotted: str):
+    node = config
+    for part in dotted.split("."):
+        if isinstance(node, dict) and part in node:
+            node = node[part]
+        elif isinstance(node, list) and part.isdigit() and int(part) < len(node):
+            node = node[int(part)]
+        else:
+            return None
+    return node
+
+
+def _first_difference(a, b, prefix=""):
+    """The dotted key at which plain configs `a` and `b` first differ, with both values."""
+    if isinstance(a, dict) and isinstance(b, dict):
+        for key in list(a) + [k for k in b if k not in a]:
+            sub = f"{prefix}.{key}" if prefix else str(key)
+            if key not in a or key not in b:
+                return sub, a.get(key), b.get(key)
+            found = _first_difference(a[key], b[key], sub)
+            if found:
+                return found
+        return None
+    return None if a == b else (prefix or "config", a, b)
+
+
+def _comparable(config: dict) -> dict:
+    return yaml.safe_load(output.canonical(config))
+
+
+@dataclass
+class Plan:
+    """What `execute` will do; built by `prepare` without writing anything."""
+
+    config: dict
+    cases: list
+    out: Path
+    device: str
+    resume: bool
+    executor: str = "local"
+    workers: int = 1
+    scheduler: str | None = None
+    done: dict = field(default_factory=dict)  # case id -> summary of a finished case kept by --resume
+    created: str | None = None  # start of the first run, kept by --resume
+    param_keys: list = field(default_factory=list)
+    param_meta: dict = field(default_factory=dict)
+
+    def case_path(self, case_id: str) -> Path:
+        return self.out / "cases" / f"{case_id}.nc"
+
+
+def prepare(config: dict, cases: list, out, *, device: str, resume=False, executor="local", workers=1,
+            scheduler=None) -> Plan:
+    """Check a sweep before anything is written; raise InputError if it cannot run.
+
+    Args:
+        config: the resolved, validated config (``device`` already as asked for).
+        cases: `warpdfc.sweep.expand_sweep(config)`.
+        out: the results directory.
+        device: the resolved Warp device.
+        resume: keep the finished cases of an earlier run into `out` (whose config must equal).
+    """
+    from warpdfc import config as config_module
+    from warpdfc import sweep
+
+    check_executor(executor, workers, scheduler)
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise InputError("--out", str(out), "a directory (or a path that does not exist yet)")
+    keys = list(sweep.param_keys(cases))
+    plan = Plan(config=config, cases=list(cases), out=out, device=device, resume=resume, executor=executor,
+                workers=workers, scheduler=scheduler, param_keys=keys,
+                param_meta={k: (config_module.units_of(k), config_module.long_name_of(k)) for k in keys})
+    if not resume:
+        return plan
+    manifest_path = out / "manifest.yaml"
+    try:
+        manifest = yaml.safe_load(manifest_path.read_text(encoding="utf-8"))
+        earlier = manifest["config"]
+    except (OSError, yaml.YAMLError, KeyError, TypeError):
+        raise InputError("--resume", str(out), "a results directory holding the manifest.yaml of an earlier run")
+    difference = _first_difference(_comparable(config), _comparable(earlier))
+    if difference:
+        key, now, before = difference
+        raise InputError(key, now, f"--resume needs the config of the earlier run in {manifest_path}, "
+                                   f"which has {before!r} (run without --resume, or with another --out)")
+    plan.created = manifest.get("created")
+    for case in plan.cases:
+        summary = output.read_case(plan.case_path(case.id), case.id, case.config)
+        if summary is not None:
+            plan.done[case.id] = summary
+    return plan
+
+
+def execute(plan: Plan, *, engine=None, quiet=False, stream=None) -> int:
+    """Run the plan's cases that are not done; return 0 if all are ok, else 1."""
+    engine = engine or run_case
+    cases_dir = plan.out / "cases"
+    cases_dir.mkdir(parents=True, exist_ok=True)
+    for directory in (plan.out, cases_dir):
+        output.remove_stale_temporaries(directory)
+    if not plan.resume:
+        _remove_earlier_cases(plan)
+
+    meta_versions = versions()
+    commit = git_commit()
+    start = _now()
+    meta = {"warpdfc_version": meta_versions["warpdfc"], "warp_version": meta_versions["warp"],
+            "numpy_version": meta_versions["numpy"], "xarray_version": meta_versions["xarray"],
+            "device": plan.device, "git_commit": commit}
+    summaries = {c.id: plan.done.get(c.id) or output.pending_summary() for c in plan.cases}
+    manifest = {"name": plan.config.get("name"), "created": plan.created or start, "start_time": start,
+                "end_time": None, "device": plan.device, "git_commit": commit, "versions": meta_versions,
+                "executor": plan.executor, "workers": plan.workers, "config": plan.config}
+    params = {k: [c.params[k] if k in c.params else _lookup(c.config, k) for c in plan.cases]
+              for k in plan.param_keys}
+    sweep_attrs = dict(meta, name=str(plan.config.get("name")), seed=plan.config.get("seed"),
+                       config=output.to_yaml(plan.config))
+
+    def save():
+        output.write_netcdf(output.sweep_dataset([c.id for c in plan.cases], params, list(summaries.values()),
+                                                 plan.param_meta, sweep_attrs), plan.out / "sweep.nc")
+        manifest["cases"] = [{"id": c.id, "params": output.plain(c.params), "status": summaries[c.id]["status"]}
+                             for c in plan.cases]
+        output.write_text(plan.out / "manifest.yaml", output.to_yaml(manifest))
+
+    jobs = [Job(c.id, c.config, str(plan.case_path(c.id)), plan.device, meta)
+            for c in plan.cases if c.id not in plan.done]
+    progress = Progress(len(jobs), sum(j.duration for j in jobs), stream=stream, enabled=not quiet)
+    save()
+    try:
+        for job, summary in EXECUTORS[plan.executor](jobs, engine=engine, workers=plan.workers,
+                                                     scheduler=plan.scheduler, progress=progress):
+            summaries[job.case_id] = summary
+            save()
+            progress.finish_case(job.duration)
+            if summary["status"] != "ok":
+                note = f" (traceback in the `traceback` attribute of {job.path})" if summary.get("traceback") else ""
+                progress.message(f"case {job.case_id}: {summary['status']}{note}")
+    finally:
+        progress.close()
+    manifest["end_time"] = _now()
+    save()
+    failed = [i for i, s in summaries.items() if s["status"] != "ok"]
+    if not quiet:
+        progress.message(f"{len(summaries) - len(failed)} of {len(summaries)} cases ok"
+                         + (f" ({len(plan.done)} kept from the earlier run)" if plan.done else "")
+                         + f"; results in {plan.out}")
+    return 1 if failed else 0
+
+
+def _remove_earlier_cases(plan: Plan):
+    """A fresh run into a directory of an earlier run replaces it: drop that run's case files."""
+    try:
+        earlier = yaml.safe_load((plan.out / "manifest.yaml").read_text(encoding="utf-8"))["cases"]
+    except (OSError, yaml.YAMLError, KeyError, TypeError):
+        return
+    for row in earlier or []:
+        case_id = str(row.get("id", "")) if isinstance(row, dict) else ""
+        path = plan.case_path(case_id)
+        if case_id and path.parent == plan.out / "cases":
+            path.unlink(missing_ok=True)
+
+
+def run_sweep(config: dict, cases: list, out, *, device: str, resume=False, executor="local", workers=1,
+              scheduler=None, engine=None, quiet=False, stream=None) -> int:
+    """`prepare` then `execute`; raises InputError (before writing anything) for bad input."""
+    plan = prepare(config, cases, out, device=device, resume=resume, executor=executor, workers=workers,
+                   scheduler=scheduler)
+    return execute(plan, engine=engine, quiet=quiet, stream=stream)
