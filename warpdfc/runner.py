@@ -113,13 +113,12 @@ def run_job(job: Job, engine=None, progress=None) -> dict:
 # executors
 
 
-def local(jobs, *, engine, workers=1, scheduler=None, progress=None):
+def local(jobs, *, engine, workers, scheduler, progress):
     """Run `jobs` here, one after another, or in `workers` spawned processes."""
     if workers <= 1 or len(jobs) <= 1:
         for job in jobs:
-            if progress is not None:
-                progress.start_case(job.case_id, job.duration)
-            yield job, run_job(job, engine, progress.step if progress is not None else None)
+            progress.start_case(job.case_id, job.duration)
+            yield job, run_job(job, engine, progress.step)
         return
     pool = ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=multiprocessing.get_context("spawn"))
     try:
@@ -193,18 +192,6 @@ def _now() -> str:
 
 # ---------------------------------------------------------------------------------------------
 # the sweep
-
-
-def _lookup(config: dict, dotted: str):
-    node = config
-    for part in dotted.split("."):
-        if isinstance(node, dict) and part in node:
-            node = node[part]
-        elif isinstance(node, list) and part.isdigit() and int(part) < len(node):
-            node = node[int(part)]
-        else:
-            return None
-    return node
 
 
 def _first_difference(a, b, prefix=""):
@@ -309,8 +296,7 @@ def execute(plan: Plan, *, engine=None, quiet=False, stream=None) -> int:
     manifest = {"name": plan.config.get("name"), "created": plan.created or start, "start_time": start,
                 "end_time": None, "device": plan.device, "git_commit": commit, "versions": meta_versions,
                 "executor": plan.executor, "workers": plan.workers, "config": plan.config}
-    params = {k: [c.params[k] if k in c.params else _lookup(c.config, k) for c in plan.cases]
-              for k in plan.param_keys}
+    params = {k: [c.params[k] for c in plan.cases] for k in plan.param_keys}
     sweep_attrs = dict(meta, name=str(plan.config.get("name")), seed=plan.config.get("seed"),
                        config=output.to_yaml(plan.config))
 
