@@ -97,10 +97,20 @@ class Solver:
         return int(self.state.neighbour_overflow.numpy()[0])
 
     # -- one step -------------------------------------------------------------------------
+    def compute_forces(self) -> None:
+        """Contact forces and moments of the current state into ``state.force``/``torque``
+        (neighbour list refreshed first; no integration). For tests and diagnostics."""
+        self._build_neighbours()
+        self._forces()
+
     def _step_kernels(self) -> None:
+        wp.capture_if(self.state.rebuild, on_true=self._build_neighbours)
+        self._forces()
+        self._integrate_step()
+
+    def _forces(self) -> None:
         m, s = self.model, self.state
         n = m.n_particles
-        wp.capture_if(s.rebuild, on_true=self._build_neighbours)
         wp.launch(
             self._pair,
             dim=n,
@@ -124,9 +134,12 @@ class Solver:
                 outputs=[s.force, s.torque],
                 device=self.device,
             )
+
+    def _integrate_step(self) -> None:
+        m, s = self.model, self.state
         wp.launch(
             self._integrate,
-            dim=n,
+            dim=m.n_particles,
             inputs=[m.inv_mass, m.inv_inertia, m.world, m.gravity, m.dt, s.force, s.torque, s.active],
             outputs=[s.x, s.v, s.w, s.q, s.step, s.time, s.x_ref, (0.5 * self.skin) ** 2, s.rebuild],
             device=self.device,

@@ -1,0 +1,51 @@
+"""Shared fixtures: Warp on the CPU, quiet, with a stable kernel cache; helpers to make small
+engine setups without files."""
+from __future__ import annotations
+
+import os
+
+import numpy as np
+import pytest
+
+os.environ.setdefault("WARP_CACHE_PATH", os.path.join(os.path.dirname(__file__), "..", ".warp-cache"))
+
+
+@pytest.fixture(scope="session", autouse=True)
+def _warp_cpu():
+    import warp as wp
+
+    wp.config.quiet = True
+    wp.init()
+    yield
+
+
+def engine_config(material=None, solver=None, output=None):
+    """A resolved config (bed scene as a placeholder: tests hand their own SceneSetup)."""
+    from warpdfc.config import validate_config
+
+    cfg = {
+        "name": "test",
+        "device": "cpu",
+        "scene": {"kind": "bed", "particles": 1},
+        "material": material or {},
+        "solver": {"duration": 0.01, **(solver or {})},
+        "output": {"interval": 0.01, "fields": ["x", "v"], **(output or {})},
+    }
+    return validate_config(cfg)
+
+
+def make_setup(x, r, h, *, v=None, w=None, walls=(), density=2300.0, spin=True, hard_contacts=True):
+    from warpdfc.scene import Needs, SceneSetup
+
+    x = np.atleast_2d(np.asarray(x, float))
+    n = len(x)
+    return SceneSetup(
+        x=x,
+        aggregate_radius=np.broadcast_to(np.asarray(r, float), (n,)).copy(),
+        mortar_thickness=np.broadcast_to(np.asarray(h, float), (n,)).copy(),
+        density=density,
+        v=None if v is None else np.atleast_2d(np.asarray(v, float)),
+        w=None if w is None else np.atleast_2d(np.asarray(w, float)),
+        walls=list(walls),
+        needs=Needs(spin=spin, hard_contacts=hard_contacts),
+    )

@@ -1,0 +1,202 @@
+"""Engine dynamics: neighbour search, trajectories against the float64 NumPy integrator,
+conservation laws, dissipation, static equilibrium, float64 positions, run-time guards."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import reference_dfc as ref
+from conftest import engine_config, make_setup
+
+MAT = dict(E_Nm=5e4, E_Na=1e8, alpha_a=0.25, beta=0.5, kappa0=100, sigma_t=2500, tau0=100, eta_inf=20, n=1.0,
+           mu_a=None)
+
+
+def _sim(setup, material=MAT, **solver):
+    from warpdfc.simulation import Simulation
+
+    cfg = engine_config(material=material, solver=solver)
+    return Simulation(cfg, device="cpu", setup=setup)
+
+
+def _plane(point=(0, 0, 0), normal=(0, 0, 1), padding=1e-3, velocity=(0, 0, 0)):
+    from warpdfc.walls import WallKind, WallSpec
+
+    n = np.asarray(normal, float)
+    return WallSpec(kind=WallKind.PLANE, origin=np.asarray(point, float), axis=n / np.linalg.norm(n),
+                    padding=padding, velocity=np.asarray(velocity, float))
+
+
+def test_neighbour_list_equals_brute_force_with_negative_coordinates():
+    rng = np.random.default_rng(3)
+    n = 600
+    x = rng.uniform(-0.06, 0.01, (n, 3)) + np.array([-0.5, -1.2, -0.03])
+    r = rng.uniform(1e-3, 4e-3, n)
+    h = rng.uniform(0.5e-3, 2e-3, n)
+    sim = _sim(make_setup(x, r, h), dt=1e-7, check_dt=False)
+    sim.solver._build_neighbours()
+    count = sim.state.neighbour_count.numpy()
+    nbr = sim.state.neighbours.numpy()
+    found = {(i, int(j)) for i in range(n) for j in nbr[i, : count[i]]}
+    R = r + h
+    d = np.linalg.norm(x[:, None, :] - x[None, :, :], axis=2)
+    touching = {(i, j) for i, j in zip(*np.nonzero(d < R[:, None] + R[None, :])) if i != j}
+    assert len(touching) > 500  # the test means something: many real contacts
+    assert touching <= found  # no pair in contact is missed
+    reach = R[:, None] + R[None, :] + sim.solver.skin
+    assert found <= {(i, j) for i, j in zip(*np.nonzero(d < reach)) if i != j}  # and nothing spurious
+
+
+def _compare_with_reference(x, v, w, r, h, planes, steps, dt, gravity=(0, 0, -9.81)):
+    setup = make_setup(x, r, h, v=v, w=w, walls=[_plane(p.point, p.normal, p.padding, p.velocity) for p in planes])
+    sim = _sim(setup, dt=dt, check_dt=False, gravity=list(gravity))
+    expected = ref.integrate(x, v, w, r, h, 2300.0, ref.Material(**MAT), dt, steps, g=gravity, planes=planes,
+                             record_every=steps // 10)
+    got = [sim.positions().copy()]
+    for _ in range(10):
+        sim.solver.advance(steps // 10)
+        got.append(sim.positions().copy())
+    R = np.asarray(r) + np.asarray(h)
+    err = np.abs(np.array(got) - expected["x"]).max(axis=(0, 2)) / R
+    return err, expected
+
+
+def test_two_particles_colliding_follow_float64_reference():
+    r, h = 2e-3, 1.5e-3
+    x = np.array([[0.0, 0.0, 0.0], [7.1e-3, 1.0e-3, 0.0]])
+    v = np.array([[0.3, 0.0, 0.0], [-0.3, 0.0, 0.0]])  # head-on with an offset: shear, spin, hard contact
+    w = np.array([[0.0, 0.0, 5.0], [0.0, 0.0, 0.0]])
+    err, expected = _compare_with_reference(x, v, w, r, h, [], steps=20000, dt=5e-7, gravity=(0, 0, 0))
+    assert np.all(err < 1e-3), err
+    # they really collided: the relative velocity is mostly gone and the pair got spinning
+    v_rel = expected["v"][-1, 1] - expected["v"][-1, 0]
+    assert np.linalg.norm(v_rel) < 0.3 * 0.6
+    assert np.abs(expected["w"][-1, 1]).max() > 1.0
+
+
+def test_particle_settling_on_padded_plane_follows_float64_reference():
+    r, h = 2e-3, 1.5e-3
+    planes = [ref.Plane(point=(0, 0, 0), normal=(0, 0, 1), padding=1e-3)]
+    x = np.array([[0.0, 0.0, r + h + 1e-3 + 0.5e-3]])
+    err, expected = _compare_with_reference(x, [[0.02, 0, 0]], [[0, 0, 0]], r, h, planes, steps=20000, dt=5e-7)
+    assert np.all(err < 1e-3), err
+    assert expected["x"][-1, 0, 2] < x[0, 2] - 1e-4  # it did settle into the padding
+
+
+def _cluster(seed=5, n=40):
+    rng = np.random.default_rng(seed)
+    pts = []
+    while len(pts) < n:
+        p = rng.uniform(-0.012, 0.012, 3)
+        if all(np.linalg.norm(p - q) > 5.6e-3 for q in pts):
+            pts.append(p)
+    x = np.array(pts) + np.array([1.0, -2.0, 0.5])
+    r = rng.uniform(1.8e-3, 2.2e-3, n)
+    h = np.full(n, 1.5e-3)
+    v = rng.normal(size=(n, 3)) * 0.05
+    w = rng.normal(size=(n, 3)) * 5.0
+    return x, r, h, v, w
+
+
+def _momenta(sim):
+    m = sim.model.mass_np
+    j = sim.model.inertia_np
+    x = sim.positions()
+    v = sim.velocities()
+    w = sim.state.w.numpy().astype(np.float64)
+    p = (m[:, None] * v).sum(0)
+    c = (m[:, None] * x).sum(0) / m.sum()
+    L = (np.cross(x - c, m[:, None] * v) + j[:, None] * w).sum(0)
+    return p, L
+
+
+def test_isolated_cluster_conserves_linear_and_angular_momentum():
+    x, r, h, v, w = _cluster()
+    sim = _sim(make_setup(x, r, h, v=v, w=w), gravity=[0, 0, 0])
+    p0, L0 = _momenta(sim)
+    sim.solver.advance(3000)
+    p1, L1 = _momenta(sim)
+    m, R = sim.model.mass_np, r + h
+    p_scale = (m * np.linalg.norm(v, axis=1)).sum()
+    L_scale = (m * np.linalg.norm(v, axis=1) * 0.02).sum() + (sim.model.inertia_np * np.linalg.norm(w, axis=1)).sum()
+    # something happened: contacts changed the velocities a lot
+    assert np.abs(sim.velocities() - v).max() > 0.01
+    assert np.linalg.norm(p1 - p0) < 1e-5 * p_scale
+    assert np.linalg.norm(L1 - L0) < 1e-5 * L_scale
+
+
+def test_dissipation_never_negative_and_energy_balance_closes():
+    x, r, h, v, w = _cluster(seed=8)
+    sim = _sim(make_setup(x, r, h, v=v, w=w))
+    dissipated = []
+    for _ in range(20):
+        sim.solver.advance(200)
+        e = sim.energies()
+        dissipated.append(e["dissipated"])
+    per_particle = sim.state.energy.numpy()[:, 0]
+    assert (per_particle >= 0).all()
+    assert dissipated[-1] > 0 and np.all(np.diff(dissipated) >= 0)
+    residual, scale = sim.energy_residual()
+    assert abs(residual) < 0.02 * scale
+
+
+def test_resting_particle_reaches_static_equilibrium():
+    r, h, p = 2e-3, 1.5e-3, 1e-3
+    m = 2300 * 4 / 3 * np.pi * (r + h) ** 3
+    gap = ref.static_equilibrium_gap(r, h, p, ref.Material(**MAT), m, 9.81)
+    sim = _sim(make_setup([[0, 0, gap + 3e-4]], r, h, walls=[_plane(padding=p)]))
+    for _ in range(30):
+        sim.solver.advance(5000)
+        if abs(sim.velocities()[0, 2]) < 1e-6 and sim.time > 0.02:
+            break
+    z = sim.positions()[0, 2]
+    assert abs(z - gap) < 1e-4 * (r + h), (z, gap)
+    # and the force balance itself: A(L) s_N(L) = m g on the engine's own contact force
+    sim.solver.compute_forces()
+    assert sim.state.force.numpy()[0, 2] == pytest.approx(m * 9.81, rel=1e-3)
+
+
+def test_float64_positions_do_not_freeze_slow_creep_far_from_origin():
+    sim = _sim(make_setup([[1.0, 0.0, 0.0]], 2e-3, 1.5e-3, v=[[1e-3, 0, 0]]), dt=1e-6, gravity=[0, 0, 0],
+               check_dt=False)
+    sim.solver.advance(10000)
+    moved = sim.positions()[0, 0] - 1.0
+    assert moved == pytest.approx(1e-5, rel=0.01)
+    # in float32 the same update rounds away entirely at 1 m: this is why positions are float64
+    assert np.float32(1.0) + np.float32(1e-9) == np.float32(1.0)
+
+
+def test_history_slot_overflow_stops_the_case_with_a_clear_reason():
+    from warpdfc.errors import CaseFailure
+
+    r, h = 2e-3, 1.5e-3
+    # a particle pressed into two neighbours at once: two hard contacts, one slot
+    x = np.array([[0, 0, 0], [3.9e-3, 0, 0], [-3.9e-3, 0, 0]], float)
+    sim = _sim(make_setup(x, r, h), history_slots=1, gravity=[0, 0, 0])
+    sim.solver.advance(3)
+    with pytest.raises(CaseFailure, match="history slots"):
+        sim.check()
+
+
+def test_nan_guard_trips_on_unstable_step():
+    from warpdfc.errors import CaseFailure
+
+    # a stiff mortar (E_Nm = 2 MPa, no tensile cap) at 500 times the elastic bound
+    x, r, h, v, w = _cluster(seed=2, n=20)
+    sim = _sim(make_setup(x.mean(0) + (x - x.mean(0)) * 0.85, r, h, v=v), material={**MAT, "E_Nm": 2e6, "sigma_t": None},
+               dt=5e-4, check_dt=False, gravity=[0, 0, 0])
+    with pytest.raises(CaseFailure, match="NaN|runaway|left the domain") as failure:
+        for _ in range(50):
+            sim.solver.advance(10)
+            sim.check()
+    assert 0 < failure.value.step <= 500
+
+
+def test_fixed_dt_above_stable_bound_is_refused():
+    from warpdfc.errors import InputError
+    from warpdfc.timestep import bounds_for
+
+    with pytest.raises(InputError, match=r"solver.dt: got 0.001; must be <= .* the stable bound"):
+        engine_config(material=MAT, solver={"dt": 1e-3})  # config validation refuses it
+    b = bounds_for(engine_config(material=MAT))["bound"]
+    engine_config(material=MAT, solver={"dt": 0.9 * b})  # below the bound: accepted
