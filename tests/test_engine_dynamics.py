@@ -38,6 +38,9 @@ def test_neighbour_list_equals_brute_force_with_negative_coordinates():
     count = sim.state.neighbour_count.numpy()
     nbr = sim.state.neighbours.numpy()
     found = {(i, int(j)) for i in range(n) for j in nbr[i, : count[i]]}
+    if sim.solver.half_list:  # each pair listed once, by its lower index
+        assert all(i < j for i, j in found)
+        found |= {(j, i) for i, j in found}
     R = r + h
     d = np.linalg.norm(x[:, None, :] - x[None, :, :], axis=2)
     touching = {(i, j) for i, j in zip(*np.nonzero(d < R[:, None] + R[None, :])) if i != j}

@@ -26,12 +26,14 @@ from .walls import Wall, wall_contact
 PI = wp.constant(3.14159265358979)
 #: A slot's step stamp before first use: older than any previous step.
 STALE = -1000
+#: Threshold strain handed to the law when a pair is not in hard contact (below any strain).
+NOT_HARD = wp.constant(-1.0e30)
 
 
 @functools.cache
-def neighbour_kernel(*, grouped: bool, insertion: bool):
+def neighbour_kernel(*, grouped: bool, insertion: bool, half: bool):
     """Verlet-list build: for each particle, every other particle of its world whose outer
-    sphere comes within `skin` of its own. Positions at the build go to `x_ref`; integration
+    sphere comes within `skin` of its own (with `half`, only those of higher index). Positions at the build go to `x_ref`; integration
     raises the rebuild flag once any particle has moved more than skin/2 since."""
 
     @wp.kernel(module="unique")
@@ -65,6 +67,9 @@ def neighbour_kernel(*, grouped: bool, insertion: bool):
         while wp.hash_grid_query_next(query, j):
             if j == i:
                 continue
+            if wp.static(half):
+                if j < i:
+                    continue
             if wp.static(insertion):
                 if active[j] == 0:
                     continue
@@ -83,8 +88,13 @@ def neighbour_kernel(*, grouped: bool, insertion: bool):
 
 
 @functools.cache
-def pair_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: bool):
-    """The particle-pair force kernel for one combination of features (over the Verlet list)."""
+def pair_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: bool, half: bool):
+    """The particle-pair force kernel for one combination of features (over the Verlet list).
+
+    With `half` (the CPU choice) each pair is evaluated once, by its lower-index particle, which
+    adds the reaction to the other with atomics: half the law evaluations of the gather. On the
+    CPU threads run one after another, so the result is still deterministic. Without `half`
+    (the GPU choice) it is a pure gather. The caller zeroes `force`/`torque` first for `half`."""
 
     @wp.kernel(module="unique")
     def pair_forces(
@@ -120,9 +130,10 @@ def pair_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: boo
         m = wp.vec3f(0.0)
         if wp.static(insertion):
             if active[i] == 0:
-                force[i] = f
-                if wp.static(spin):
-                    torque[i] = m
+                if wp.static(not half):
+                    force[i] = f
+                    if wp.static(spin):
+                        torque[i] = m
                 return
         xi = x[i]
         Ri = outer_radius[i]
@@ -149,12 +160,16 @@ def pair_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: boo
             if L2 >= R_sum * R_sum or L2 == 0.0:
                 continue
             L = wp.sqrt(L2)
-            e_N = dx / L
+            inv_L = 1.0 / L
+            e_N = dx * inv_L
             rj = aggregate_radius[j]
             L0 = R_sum - 0.5 * (hi + mortar_thickness[j])
             eps_N = wp.log(L / L0)
-            eps_a = wp.log((ri + rj) / L0)
-            a_i = (Ri * Ri - Rj * Rj + L2) / (2.0 * L)
+            # the threshold strain is only needed (and its log only paid) in hard contact
+            eps_a = NOT_HARD
+            if L < ri + rj:
+                eps_a = wp.log((ri + rj) / L0)
+            a_i = 0.5 * (Ri * Ri - Rj * Rj + L2) * inv_L
             a_j = L - a_i
             area = PI * wp.max(Ri * Ri - a_i * a_i, 0.0)
             u_i = vi
@@ -162,7 +177,7 @@ def pair_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: boo
             if wp.static(spin):
                 u_i = u_i + wp.cross(wi, a_i * e_N)
                 u_j = u_j + wp.cross(w[j], -a_j * e_N)
-            de = (u_j - u_i) / L
+            de = (u_j - u_i) * inv_L
 
             eps_T = wp.vec3f(0.0)
             slot = int(-1)
@@ -191,20 +206,79 @@ def pair_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: boo
             f = f + F
             if wp.static(spin):
                 m = m + wp.cross(a_i * e_N, F)
+            if wp.static(half):
+                wp.atomic_sub(force, j, F)
+                if wp.static(spin):
+                    wp.atomic_add(torque, j, wp.cross(a_j * e_N, F))
             if wp.static(track_energy):
-                # half of the pair's power into dissipation and elastic storage (the other
-                # half is booked by j's thread)
-                dissipated += 0.5 * area * L * diss
-                stored += 0.5 * area * L * (wp.dot(s_tot, de) - diss)
+                # the pair's power into dissipation and elastic storage; a gather books half
+                # of it here and the other half from j's thread
+                share = float(1.0)
+                if wp.static(not half):
+                    share = 0.5
+                dissipated += share * area * L * diss
+                stored += share * area * L * (wp.dot(s_tot, de) - diss)
 
-        force[i] = f
-        if wp.static(spin):
-            torque[i] = m
+        if wp.static(half):
+            wp.atomic_add(force, i, f)
+            if wp.static(spin):
+                wp.atomic_add(torque, i, m)
+        else:
+            force[i] = f
+            if wp.static(spin):
+                torque[i] = m
         if wp.static(track_energy):
             e = energy[i]
             energy[i] = wp.vec3d(e[0] + wp.float64(dissipated * dt), e[1] + wp.float64(stored * dt), e[2])
 
     return pair_forces
+
+
+#: Wall contacts per particle that the near-wall mask can describe (one bit each); the next
+#: bit means "evaluate every wall contact" for scenes with more.
+MASK_BITS = wp.constant(30)
+
+
+@functools.cache
+def wall_cull_kernel(*, box_faces: int):
+    """At each neighbour-list build, mark per particle the wall contacts it could touch before
+    the next build: a fixed wall farther than its reach plus the skin cannot be reached until
+    the particle has moved half the skin (which triggers a build). Moving walls always count."""
+
+    @wp.kernel(module="unique")
+    def cull_walls(
+        walls: wp.array(dtype=Wall),
+        walls_per_world: wp.int32,
+        outer_radius: wp.array(dtype=wp.float32),
+        world: wp.array(dtype=wp.int32),
+        skin: wp.float32,
+        time: wp.array(dtype=wp.float64),
+        x: wp.array(dtype=wp.vec3d),
+        wall_near: wp.array(dtype=wp.int32),
+    ):
+        i = wp.tid()
+        wid = world[i]
+        R = outer_radius[i]
+        t = time[0]
+        mask = int(0)
+        for k in range(walls_per_world):
+            wall = walls[wid * walls_per_world + k]
+            faces = int(1)
+            if wp.static(box_faces > 1):
+                if wall.kind == 3 and wall.inside == 1:
+                    faces = 6
+            moving = wp.length(wall.velocity) > 0.0
+            for face in range(faces):
+                bit = wall.slot + face
+                if bit >= MASK_BITS:
+                    mask = mask | (1 << MASK_BITS)  # beyond the mask: evaluate every contact
+                else:
+                    L, e_N, valid = wall_contact(wall, face, x[i], t)
+                    if moving or (valid and L < R + wall.padding + skin):
+                        mask = mask | (1 << bit)
+        wall_near[i] = mask
+
+    return cull_walls
 
 
 @functools.cache
@@ -230,6 +304,7 @@ def wall_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: boo
         active: wp.array(dtype=wp.int32),
         wall_hist: wp.array2d(dtype=wp.vec3f),
         energy: wp.array(dtype=wp.vec3d),
+        wall_near: wp.array(dtype=wp.int32),
         force: wp.array(dtype=wp.vec3f),
         torque: wp.array(dtype=wp.vec3f),
     ):
@@ -237,6 +312,10 @@ def wall_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: boo
         if wp.static(insertion):
             if active[i] == 0:
                 return
+        near = wall_near[i]
+        if near == 0:
+            return  # no wall within reach until the next neighbour-list build
+        every = (near & (1 << MASK_BITS)) != 0
         wid = world[i]
         r = aggregate_radius[i]
         h = mortar_thickness[i]
@@ -259,6 +338,9 @@ def wall_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: boo
                 if wall.kind == 3 and wall.inside == 1:
                     faces = 6
             for face in range(faces):
+                if not every:
+                    if (near & (1 << (wall.slot + face))) == 0:
+                        continue
                 L, e_N, valid = wall_contact(wall, face, xi, t)
                 p = wall.padding
                 if valid and L < R + p:
@@ -266,7 +348,9 @@ def wall_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: boo
                     L = wp.max(L, 0.05 * r)
                     L0 = r + 0.5 * h + p
                     eps_N = wp.log(L / L0)
-                    eps_a = wp.log(r / L0)
+                    eps_a = NOT_HARD
+                    if L < r:
+                        eps_a = wp.log(r / L0)
                     a = L - p
                     area = PI * R * R
                     if a >= 0.0:
@@ -292,7 +376,9 @@ def wall_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: boo
                         supplied += wp.dot(F, wall.velocity)
                 else:
                     if wp.static(history):
-                        wall_hist[i, wall.slot + face] = wp.vec3f(0.0)
+                        old = wall_hist[i, wall.slot + face]
+                        if old[0] != 0.0 or old[1] != 0.0 or old[2] != 0.0:
+                            wall_hist[i, wall.slot + face] = wp.vec3f(0.0)
         force[i] = force[i] + f
         if wp.static(spin):
             torque[i] = torque[i] + m

@@ -125,6 +125,8 @@ class State:
         neighbours: Verlet list, (N, M) int32; neighbour_count: (N,) int32; x_ref: positions at
             the last list build, m, (N,) vec3d; rebuild: (1,) int32 flag, 1 when the list is stale;
             neighbour_overflow: (1,) int32, the largest count that did not fit M (0 when none).
+        wall_near: per particle, a bit per wall contact it may touch before the next list build,
+            (N,) int32 (empty without walls).
     """
 
     x: wp.array
@@ -147,6 +149,7 @@ class State:
     x_ref: wp.array
     rebuild: wp.array
     neighbour_overflow: wp.array
+    wall_near: wp.array
 
 
 def _empty(dtype, device, ndim=1):
@@ -265,6 +268,7 @@ def build(
         x_ref=wp.zeros(n, dtype=wp.vec3d, device=device),
         rebuild=wp.ones(1, dtype=wp.int32, device=device),
         neighbour_overflow=wp.zeros(1, dtype=wp.int32, device=device),
+        wall_near=wp.full(n, -1, dtype=wp.int32, device=device) if f.walls else _empty(wp.int32, device),
     )
     return model, state
 

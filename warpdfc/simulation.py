@@ -36,7 +36,7 @@ RUNAWAY_SPEED = 50.0
 
 def resolve_device(name: str = "auto") -> str:
     """``auto`` -> ``cuda:0`` when a CUDA device is available, else ``cpu``."""
-    wp.config.quiet = True
+    wp.config.log_level = 30  # warnings only: no banner, no per-module load lines on stdout
     wp.init()
     if name in (None, "auto"):
         return "cuda:0" if wp.is_cuda_available() else "cpu"
@@ -151,6 +151,7 @@ class Simulation:
         """From now on move wall `index` with `velocity` (m/s), continuing from where it is."""
         self.model.wall_specs[world][index].retarget(self.time, velocity)
         upload_walls(self.model)
+        self.solver.request_rebuild()  # the near-wall masks assumed the old motion
 
     def wall_position(self, index: int, *, world: int = 0) -> np.ndarray:
         """Where wall `index`'s origin is now, m."""

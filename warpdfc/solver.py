@@ -10,7 +10,7 @@ import math
 import numpy as np
 import warp as wp
 
-from .kernels_contact import neighbour_kernel, pair_kernel, wall_kernel
+from .kernels_contact import neighbour_kernel, pair_kernel, wall_cull_kernel, wall_kernel
 from .kernels_integrate import integrate_kernel
 from .model import Model, State
 
@@ -49,13 +49,18 @@ class Solver:
         dims = grid_dims(np.asarray(extent, float), self.cell, model.n_particles)
         self.grid = wp.HashGrid(*dims, device=self.device, dtype=wp.float64)
         self.grid.reserve(model.n_particles, with_groups=f.grouped)
-        self._neighbours = neighbour_kernel(grouped=f.grouped, insertion=f.insertion)
-        self._pair = pair_kernel(history=f.history, spin=f.spin, insertion=f.insertion, track_energy=f.energy)
+        # each pair once (with atomics) on the CPU, where threads run in turn; a gather on GPUs
+        self.half_list = not wp.get_device(self.device).is_cuda
+        self._neighbours = neighbour_kernel(grouped=f.grouped, insertion=f.insertion, half=self.half_list)
+        self._pair = pair_kernel(
+            history=f.history, spin=f.spin, insertion=f.insertion, track_energy=f.energy, half=self.half_list
+        )
         self._wall = (
             wall_kernel(history=f.history, spin=f.spin, insertion=f.insertion, track_energy=f.energy, box_faces=f.box_faces)
             if f.walls
             else None
         )
+        self._cull = wall_cull_kernel(box_faces=f.box_faces) if f.walls else None
         self._integrate = integrate_kernel(spin=f.spin, orientation=f.orientation, insertion=f.insertion)
         # Graphs pay on both devices: on the CPU a replay skips the Python launch overhead
         # (about 3x faster for small scenes).
@@ -75,6 +80,14 @@ class Solver:
             outputs=[s.neighbours, s.neighbour_count, s.x_ref, s.neighbour_overflow],
             device=self.device,
         )
+        if self._cull is not None:
+            wp.launch(
+                self._cull,
+                dim=m.n_particles,
+                inputs=[m.walls, m.walls_per_world, m.outer_radius, m.world, self.skin, s.time, s.x],
+                outputs=[s.wall_near],
+                device=self.device,
+            )
         s.rebuild.zero_()
 
     def _fit_neighbour_list(self) -> None:
@@ -111,6 +124,10 @@ class Solver:
     def _forces(self) -> None:
         m, s = self.model, self.state
         n = m.n_particles
+        if self.half_list:
+            s.force.zero_()
+            if m.features.spin:
+                s.torque.zero_()
         wp.launch(
             self._pair,
             dim=n,
@@ -130,6 +147,7 @@ class Solver:
                 inputs=[
                     m.walls, m.walls_per_world, m.aggregate_radius, m.mortar_thickness, m.world, m.materials,
                     m.materials_per_world, m.dt, s.time, s.x, s.v, s.w, s.active, s.wall_hist, s.energy,
+                    s.wall_near,
                 ],
                 outputs=[s.force, s.torque],
                 device=self.device,

@@ -245,6 +245,11 @@ def wall_contact(wall: Wall, face: wp.int32, x: wp.vec3d, t: wp.float64):
         if wall.inside == 0:
             L = -L
             e_N = -e_N
+        # the frustum is an open shell: where the closest point is a rim (beyond either end) the
+        # side is undefined, and a point outside below a lifted cone would read as deep behind
+        # the wall; no contact there, as beyond the ends of a finite cylinder
+        if tt <= 0.0 or tt >= 1.0:
+            valid = False
     else:  # axis-aligned box
         h = wall.half
         if wall.inside == 1:

@@ -1,0 +1,263 @@
+"""Scene ``slump``: a slump cone filled with fresh concrete, lifted, and the material left to spread.
+
+Geometry (z up, base plane z = 0, cone axis the z axis):
+
+- ``scene.cone: mini`` is the Kantro mini-slump cone (38 mm bottom / 19 mm top diameter, 57 mm
+  high), ``abrams`` the Abrams cone (200 / 100 mm, 300 mm).
+- The base is a padded plane (``base_padding``, default the mortar thickness) with its own
+  material ``base_tau0`` (null: the mortar's, i.e. the base yields like the mortar; larger:
+  a rough, no-slip plate).
+- The cone is a padded cone-frustum wall, particles inside, with a smooth material
+  (``cone_tau0``, default 0: an oiled mould, no yield stress in the contact; its plastic
+  viscosity ``cone_eta_ratio`` times the mortar's, no tensile strength to speak of and no
+  hard-contact friction) so that the lift does not drag the material up.
+
+Timeline: ``t = 0 .. settle_time`` the particles, started on a jittered simple-cubic lattice at
+the zero-stress spacing ``2 r + h`` filling the cone, settle under gravity; at ``settle_time`` the
+cone starts rising at ``lift_speed``; it stops once its bottom rim is ``lift_height`` (cone height
+plus two particle diameters) above the base; then the material spreads for at least
+``spread_time`` (``solver.duration`` must cover the three phases; the check says by how much).
+
+Mass: a particle stands for its share of concrete, so the particle density is rescaled to make
+the total mass equal ``material.density`` times the cone volume ``Omega`` (the lattice cannot fill
+the cone's corners, and spheres do not fill their lattice cells).
+
+Heights and diameters are those of the particles' zero-stress cells: a particle of aggregate
+radius r and mortar h occupies a cell of half-size ``c = r + h/2`` (the lattice spacing is 2c), so
+the lattice fill has height H and base diameter D of the cone up to the lattice's granularity.
+
+- height: ``max(z_i + c_i) - p`` over the particles within the cone's top radius of the axis
+  (p the base padding: the base surface), m;
+- spread diameter: the diameter of the disc of the same area as the footprint, the convex hull
+  of the particle centres projected on the base, dilated by ``c`` (m);
+- slump: the height just before the lift minus the final height, m;
+- yield_stress_inferred: Roussel & Coussot (2005), ``tau0 = 225 rho g Omega^2 / (128 pi^2 R^5)``
+  with R half the spread diameter, Pa (the thin-layer "spread" asymptote);
+- error: ``(yield_stress_inferred - tau0) / tau0`` when the spread regime applies (``tau0 > 0``
+  and final height / spread radius <= `SPREAD_ASPECT`), else NaN; ``spread_regime`` (1/0) and
+  ``aspect_ratio`` say which.
+
+Uses: pair kernel, wall kernel (one plane, one cone), spin, hard-contact history.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..errors import InputError
+from ..result import Quantity
+from ..scene import Needs, SceneSetup
+from ..sizes import radius_range, sample_radii
+from ..walls import WallKind, WallSpec
+
+#: Cone dimensions (bottom diameter, top diameter, height), m.
+CONES = {"mini": (0.038, 0.019, 0.057), "abrams": (0.200, 0.100, 0.300)}
+#: The Roussel-Coussot spread formula is used as a check only when the final height is at most
+#: this fraction of the spread radius (its thin-layer asymptote H << R).
+SPREAD_ASPECT = 0.2
+#: Wall indices in `SceneSetup.walls`.
+BASE, CONE = 0, 1
+
+
+def cone_volume(d_bottom: float, d_top: float, height: float) -> float:
+    """Volume of a cone frustum, m^3."""
+    rb, rt = d_bottom / 2, d_top / 2
+    return math.pi * height / 3.0 * (rb * rb + rb * rt + rt * rt)
+
+
+def roussel_coussot_tau0(density: float, g: float, volume: float, radius: float) -> float:
+    """Yield stress (Pa) of a thin spread of `volume` (m^3) and final `radius` (m)."""
+    return 225.0 * density * g * volume**2 / (128.0 * math.pi**2 * radius**5)
+
+
+def _hull(points: np.ndarray) -> np.ndarray:
+    """Convex hull (counter-clockwise vertices) of 2-D `points`, Andrew's monotone chain."""
+    pts = np.unique(np.round(points, 12), axis=0)
+    if len(pts) < 3:
+        return pts
+    pts = pts[np.lexsort((pts[:, 1], pts[:, 0]))]
+
+    def cross(o, a, b):
+        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+
+    lower, upper = [], []
+    for p in pts:
+        while len(lower) >= 2 and cross(lower[-2], lower[-1], p) <= 0:
+            lower.pop()
+        lower.append(p)
+    for p in pts[::-1]:
+        while len(upper) >= 2 and cross(upper[-2], upper[-1], p) <= 0:
+            upper.pop()
+        upper.append(p)
+    return np.array(lower[:-1] + upper[:-1])
+
+
+def footprint_diameter(xy: np.ndarray, dilation: float) -> float:
+    """Diameter (m) of the disc with the area of the convex hull of `xy` dilated by `dilation`."""
+    hull = _hull(xy)
+    if len(hull) >= 3:
+        x, y = hull[:, 0], hull[:, 1]
+        area = 0.5 * abs(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
+        perim = float(np.sum(np.linalg.norm(hull - np.roll(hull, -1, axis=0), axis=1)))
+    elif len(hull) == 2:
+        area, perim = 0.0, 2.0 * float(np.linalg.norm(hull[1] - hull[0]))
+    else:
+        area, perim = 0.0, 0.0
+    total = area + perim * dilation + math.pi * dilation**2
+    return 2.0 * math.sqrt(total / math.pi)
+
+
+def geometry(cfg: dict) -> dict:
+    """Dimensions and timeline of a slump case (all SI)."""
+    sc, mat = cfg["scene"], cfg["material"]
+    d_b, d_t, H = CONES[sc["cone"]]
+    h = float(mat["mortar_thickness"])
+    r_max = radius_range(mat["aggregate_radius"])[1]
+    base_pad = h if sc["base_padding"] is None else float(sc["base_padding"])
+    cone_pad = h if sc["cone_padding"] is None else float(sc["cone_padding"])
+    lift_height = H + 2.0 * 2.0 * (r_max + h)
+    lift_time = lift_height / float(sc["lift_speed"])
+    settle = float(sc["settle_time"])
+    return dict(d_bottom=d_b, d_top=d_t, height=H, h=h, r_max=r_max, base_padding=base_pad,
+                cone_padding=cone_pad, lift_height=lift_height, lift_start=settle,
+                lift_end=settle + lift_time, min_duration=settle + lift_time + float(sc["spread_time"]),
+                volume=cone_volume(d_b, d_t, H))
+
+
+def check(cfg: dict) -> None:
+    g = geometry(cfg)
+    if cfg["solver"]["duration"] < g["min_duration"] * (1 - 1e-9):
+        raise InputError(
+            "solver.duration", cfg["solver"]["duration"],
+            f"must be >= scene.settle_time + lift_height / scene.lift_speed + scene.spread_time = "
+            f"{cfg['scene']['settle_time']:g} + {g['lift_height']:.4g} / {cfg['scene']['lift_speed']:g} + "
+            f"{cfg['scene']['spread_time']:g} = {g['min_duration']:.6g} s")
+    cell = 2 * g["r_max"] + g["h"]
+    if g["d_top"] < 2 * (g["r_max"] + 0.5 * g["h"] + g["cone_padding"]) + 1e-12 or cell > g["height"] / 3:
+        raise InputError("material.aggregate_radius", cfg["material"]["aggregate_radius"],
+                         f"particles too large for the {cfg['scene']['cone']} cone: the zero-stress cell "
+                         f"2r+h = {cell:.4g} m must be <= a third of its height {g['height']:g} m and a "
+                         f"particle must fit its top opening ({g['d_top']:g} m)")
+
+
+def lattice_fill(g: dict, r: float, h: float, jitter: float, rng: np.random.Generator) -> np.ndarray:
+    """Centres of a simple-cubic lattice (spacing 2r + h) inside the cone, each at least the
+    wall's zero-stress distance from the cone and the base, cells within the cone height."""
+    s = 2.0 * r + h
+    cone = _cone_wall(g)
+    z0 = r + 0.5 * h + g["base_padding"]
+    nz = int(math.floor((g["height"] - g["base_padding"]) / s + 1e-9))
+    rb = g["d_bottom"] / 2
+    k = int(math.ceil(rb / s)) + 1
+    ij = np.arange(-k, k + 1) * s
+    X, Y, Z = np.meshgrid(ij, ij, z0 + np.arange(nz) * s, indexing="ij")
+    pts = np.stack([X.ravel(), Y.ravel(), Z.ravel()], 1)
+    if len(pts) and nz:
+        # a half-cell offset in x and y centres the lattice on the axis only for odd counts; an
+        # offset of s/2 fits more points in a narrow cone top: take whichever fills more
+        best = None
+        for off in (0.0, 0.5 * s):
+            p = pts + np.array([off, off, 0.0])
+            keep = cone.distance(p) >= r + 0.5 * h + g["cone_padding"]
+            if best is None or keep.sum() > len(best):
+                best = p[keep]
+        pts = best
+    pts = pts + rng.uniform(-jitter, jitter, pts.shape) * s
+    return pts
+
+
+def _cone_wall(g: dict) -> WallSpec:
+    return WallSpec(kind=WallKind.CONE, origin=np.zeros(3), axis=np.array([0.0, 0.0, 1.0]),
+                    radius0=g["d_bottom"] / 2, radius1=g["d_top"] / 2, length=g["height"], inside=True,
+                    padding=g["cone_padding"], name="cone")
+
+
+def build(cfg: dict, rng: np.random.Generator) -> SceneSetup:
+    sc, mat = cfg["scene"], cfg["material"]
+    g = geometry(cfg)
+    r_max, h = g["r_max"], g["h"]
+    x = lattice_fill(g, r_max, h, float(sc["jitter"]), rng)
+    n = len(x)
+    if n == 0:
+        raise InputError("material.aggregate_radius", mat["aggregate_radius"], "no particle fits the cone")
+    r = sample_radii(mat["aggregate_radius"], n, rng)
+    hh = np.full(n, h)
+    R = r + hh
+    density = float(mat["density"]) * g["volume"] / float(np.sum(4.0 / 3.0 * math.pi * R**3))
+
+    base = WallSpec(kind=WallKind.PLANE, origin=np.zeros(3), axis=np.array([0.0, 0.0, 1.0]),
+                    padding=g["base_padding"], name="base",
+                    material={} if sc["base_tau0"] is None else {"tau0": float(sc["base_tau0"])})
+    cone = _cone_wall(g)
+    cone.material = {"tau0": float(sc["cone_tau0"]), "eta_inf": float(mat["eta_inf"]) * float(sc["cone_eta_ratio"]),
+                     "sigma_t": 1.0e-3 * float(mat["E_Nm"]), "alpha_a": 0.0}
+    walls = [base, cone]
+
+    gravity = np.asarray(cfg["solver"]["gravity"], float)
+    g_mag = float(np.linalg.norm(gravity))
+    cell = r + 0.5 * hh  # zero-stress half-cell of each particle
+    state = {"h0": None}
+    lift_v = np.array([0.0, 0.0, float(sc["lift_speed"])])
+
+    def height(sim) -> float:
+        x = sim.positions()
+        rho = np.hypot(x[:, 0], x[:, 1])
+        central = rho <= max(g["d_top"] / 2, 2.0 * r_max + h)
+        sel = central if central.any() else np.ones(n, bool)
+        return float(np.max(x[sel, 2] + cell[sel]) - g["base_padding"])
+
+    def diameter(sim) -> float:
+        x = sim.positions()
+        return footprint_diameter(x[:, :2], float(np.mean(cell)))
+
+    def on_event(sim, t):
+        if abs(t - g["lift_start"]) <= 0.5 * sim.dt:
+            state["h0"] = height(sim)
+            state["d0"] = diameter(sim)
+            sim.set_wall_velocity(CONE, lift_v)
+        if abs(t - g["lift_end"]) <= 0.5 * sim.dt:
+            sim.set_wall_velocity(CONE, np.zeros(3))
+
+    def measure(sim):
+        rim = float(sim.wall_position(CONE)[2])
+        return {
+            "pile_height": (height(sim), "m", "height of the material on the axis (top of the zero-stress cells above the base)"),
+            "footprint_diameter": (diameter(sim), "m", "diameter of the disc of the footprint's area"),
+            "cone_rim_height": (rim, "m", "height of the cone's bottom rim above the base"),
+        }
+
+    def finish(sim):
+        hf = height(sim)
+        d = diameter(sim)
+        h0 = state["h0"] if state["h0"] is not None else float("nan")
+        R_spread = 0.5 * d
+        tau_inf = roussel_coussot_tau0(float(mat["density"]), g_mag, g["volume"], R_spread)
+        aspect = hf / R_spread
+        tau0 = float(mat["tau0"])
+        regime = tau0 > 0 and aspect <= SPREAD_ASPECT
+        metrics = {
+            "slump": Quantity(h0 - hf, "m", "slump: height before the lift minus final height"),
+            "spread_diameter": Quantity(d, "m", "final spread diameter (area-equivalent, footprint hull)"),
+            "yield_stress_inferred": Quantity(tau_inf, "Pa", "yield stress from the spread, Roussel-Coussot "
+                                                            "tau0 = 225 rho g Omega^2 / (128 pi^2 R^5)"),
+            "initial_height": Quantity(h0, "m", "height of the material on the axis just before the lift"),
+            "final_height": Quantity(hf, "m", "final height of the material on the axis"),
+            "aspect_ratio": Quantity(aspect, "1", "final height over spread radius"),
+            "spread_regime": Quantity(float(regime), "1",
+                                      f"1 when the Roussel-Coussot spread regime applies (tau0 > 0 and "
+                                      f"final height / spread radius <= {SPREAD_ASPECT:g}), else 0"),
+            "cone_volume": Quantity(g["volume"], "m3", "cone volume Omega (the specimen volume)"),
+        }
+        err = (tau_inf - tau0) / tau0 if regime else float("nan")
+        return metrics, (err, "1", "relative difference of the Roussel-Coussot inferred yield stress from "
+                                   "material.tau0 where the spread regime applies (spread_regime = 1), else NaN")
+
+    reach = 12.0 * g["d_bottom"] + 0.5
+    return SceneSetup(
+        x=x, aggregate_radius=r, mortar_thickness=hh, density=density, walls=walls,
+        needs=Needs(spin=True, orientation="q" in cfg["output"]["fields"], hard_contacts=True),
+        bounds=(np.array([-reach, -reach, -0.05 * g["height"]]),
+                np.array([reach, reach, g["height"] + g["lift_height"] + 0.5])),
+        events=[g["lift_start"], g["lift_end"]], on_event=on_event, measure=measure, finish=finish,
+    )
