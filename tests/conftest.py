@@ -14,7 +14,7 @@ os.environ.setdefault("WARP_CACHE_PATH", os.path.join(os.path.dirname(__file__),
 def _warp_cpu():
     import warp as wp
 
-    wp.config.quiet = True
+    wp.config.log_level = 30  # warnings only: no banner, no per-module load lines on stdout
     wp.init()
     yield
 
