@@ -4,8 +4,9 @@
 positions in float64 (a creeping particle moves 1e-9 m a step, below float32 spacing at 1 m),
 and, when orientation is tracked, the incremental rotation ``dalpha = dt w(t+dt)`` applied to a
 unit quaternion. Thread 0 also advances the step counter and the simulated time, which live on
-the device so that a captured graph replays them, and any particle that has moved more than
-half the neighbour skin raises the rebuild flag.
+the device so that a captured graph replays them. A particle that has moved a quarter of the
+neighbour skin asks for a list rebuild (done between chunks of steps); one that has moved half
+of it marks the list as possibly stale, which the run-time guard reports.
 """
 from __future__ import annotations
 
@@ -35,7 +36,8 @@ def integrate_kernel(*, spin: bool, orientation: bool, insertion: bool):
         step: wp.array(dtype=wp.int32),
         time: wp.array(dtype=wp.float64),
         x_ref: wp.array(dtype=wp.vec3d),
-        half_skin_sq: wp.float64,
+        trigger_sq: wp.float64,
+        stale_sq: wp.float64,
         rebuild: wp.array(dtype=wp.int32),
     ):
         i = wp.tid()
@@ -50,8 +52,11 @@ def integrate_kernel(*, spin: bool, orientation: bool, insertion: bool):
         x_new = x[i] + wp.vec3d(v_new * dt)
         x[i] = x_new
         moved = x_new - x_ref[i]
-        if wp.dot(moved, moved) > half_skin_sq:
-            rebuild[0] = 1  # the neighbour list may miss a contact from the next step on
+        moved_sq = wp.dot(moved, moved)
+        if moved_sq > trigger_sq:
+            rebuild[0] = 1  # rebuild the neighbour list at the next chunk boundary
+            if moved_sq > stale_sq:
+                rebuild[1] = 1  # past half the skin: the list may have missed a contact
         if wp.static(spin):
             w_new = w[i] + dt * inv_inertia[i] * torque[i]
             w[i] = w_new

@@ -123,7 +123,7 @@ class State:
         step: (1,) int32 steps taken. time: (1,) float64 simulated time, s.
         overflow: (1,) int32, count of hard contacts that found no free history slot.
         neighbours: Verlet list, (N, M) int32; neighbour_count: (N,) int32; x_ref: positions at
-            the last list build, m, (N,) vec3d; rebuild: (1,) int32 flag, 1 when the list is stale;
+            the last list build, m, (N,) vec3d; rebuild: (2,) int32 flags: [0] rebuild wanted, [1] the list went stale;
             neighbour_overflow: (1,) int32, the largest count that did not fit M (0 when none).
         wall_near: per particle, a bit per wall contact it may touch before the next list build,
             (N,) int32 (empty without walls).
@@ -266,7 +266,7 @@ def build(
         neighbours=wp.zeros((n, neighbour_slots), dtype=wp.int32, device=device),
         neighbour_count=wp.zeros(n, dtype=wp.int32, device=device),
         x_ref=wp.zeros(n, dtype=wp.vec3d, device=device),
-        rebuild=wp.ones(1, dtype=wp.int32, device=device),
+        rebuild=wp.array([1, 0], dtype=wp.int32, device=device),
         neighbour_overflow=wp.zeros(1, dtype=wp.int32, device=device),
         wall_near=wp.full(n, -1, dtype=wp.int32, device=device) if f.walls else _empty(wp.int32, device),
     )

@@ -17,7 +17,7 @@ from .errors import CaseFailure
 from .model import build as build_model, upload_walls
 from .result import CaseResult, Quantity
 from .scene import SceneSetup
-from .solver import Solver
+from .solver import CHUNK, Solver
 from .timestep import choose_dt
 
 #: Per-particle output fields: name -> (state attribute, units, long_name).
@@ -174,6 +174,10 @@ class Simulation:
         out = ((x < lo) | (x > hi)).any(1)
         if out.any():
             raise CaseFailure(f"{int(out.sum())} particle(s) left the domain {np.round(lo, 4).tolist()}..{np.round(hi, 4).tolist()} m", step)
+        if self.solver.list_went_stale():
+            raise CaseFailure("particles moved more than half the neighbour skin within one chunk of "
+                              f"{CHUNK} steps (faster than {self.solver.skin / 4 / (CHUNK * self.dt):.3g} m/s); "
+                              "lower solver.dt", step)
         if self.solver.neighbour_overflow():
             raise CaseFailure(
                 f"a particle had {self.solver.neighbour_overflow()} neighbours, more than the "

@@ -16,9 +16,14 @@ from .model import Model, State
 
 #: Largest number of hash-grid cells per axis (the grid wraps beyond ``dims * cell``).
 MAX_GRID_DIM = 128
-#: Verlet skin as a fraction of the largest outer diameter: the list is rebuilt once a particle
-#: has moved half of it. Larger skins rebuild less often but check more candidates a step.
+#: Verlet skin as a fraction of the largest outer diameter. A particle that has moved a quarter
+#: of it asks for a rebuild; the list stays exact until one has moved half of it. Larger skins
+#: rebuild less often but check more candidates a step.
 SKIN_FRACTION = 0.1
+#: Steps per graph replay; the rebuild flag is read between chunks. Between a rebuild request
+#: (a quarter skin) and a stale list (half a skin) a particle must cover a quarter skin within
+#: one chunk: with typical 1e-6 s steps and 7 mm particles that is > 15 m/s, beyond the guard.
+CHUNK = 10
 
 
 def grid_dims(extent: np.ndarray, cell: float, n_particles: int) -> tuple[int, int, int]:
@@ -65,8 +70,11 @@ class Solver:
         # Graphs pay on both devices: on the CPU a replay skips the Python launch overhead
         # (about 3x faster for small scenes).
         self.use_graph = use_graph
-        self._graph = None
+        self._graphs: dict = {}
+        self._warm = False
+        self._rebuild_now = False
 
+        self.rebuilds = 0
         self._fit_neighbour_list()
 
     # -- neighbour list -------------------------------------------------------------------
@@ -89,6 +97,7 @@ class Solver:
                 device=self.device,
             )
         s.rebuild.zero_()
+        self.rebuilds += 1
 
     def _fit_neighbour_list(self) -> None:
         """Build the list once and give it room for twice the densest neighbourhood found, so
@@ -103,8 +112,13 @@ class Solver:
             self._build_neighbours()
 
     def request_rebuild(self) -> None:
-        """Mark the neighbour list stale (after particles were inserted or moved by the host)."""
-        self.state.rebuild.fill_(1)
+        """Ask for a list rebuild before the next step (after particles were inserted or moved
+        by the host, or walls changed their motion)."""
+        self._rebuild_now = True
+
+    def list_went_stale(self) -> bool:
+        """True if a particle moved more than half the skin before its list was rebuilt."""
+        return bool(self.state.rebuild.numpy()[1])
 
     def neighbour_overflow(self) -> int:
         return int(self.state.neighbour_overflow.numpy()[0])
@@ -117,7 +131,6 @@ class Solver:
         self._forces()
 
     def _step_kernels(self) -> None:
-        wp.capture_if(self.state.rebuild, on_true=self._build_neighbours)
         self._forces()
         self._integrate_step()
 
@@ -159,30 +172,43 @@ class Solver:
             self._integrate,
             dim=m.n_particles,
             inputs=[m.inv_mass, m.inv_inertia, m.world, m.gravity, m.dt, s.force, s.torque, s.active],
-            outputs=[s.x, s.v, s.w, s.q, s.step, s.time, s.x_ref, (0.5 * self.skin) ** 2, s.rebuild],
+            outputs=[s.x, s.v, s.w, s.q, s.step, s.time, s.x_ref, (0.25 * self.skin) ** 2, (0.5 * self.skin) ** 2,
+                     s.rebuild],
             device=self.device,
         )
 
     def advance(self, n_steps: int) -> None:
-        """Take `n_steps` steps (no host synchronisation on CUDA)."""
-        if n_steps <= 0:
-            return
+        """Take `n_steps` steps: graph replays of `CHUNK` steps, the neighbour list rebuilt
+        between chunks when a particle asked for it (one small device-to-host read a chunk)."""
+        while n_steps > 0:
+            if self._rebuild_now or self.state.rebuild.numpy()[0]:
+                self._build_neighbours()
+                self._rebuild_now = False
+            k = min(n_steps, CHUNK)
+            self._replay(k)
+            n_steps -= k
+
+    def _replay(self, k: int) -> None:
         if not self.use_graph:
-            for _ in range(n_steps):
+            for _ in range(k):
                 self._step_kernels()
             return
-        if self._graph is None:
-            self._step_kernels()  # first step outside capture: compiles modules, sizes buffers
-            n_steps -= 1
-            with wp.ScopedCapture(device=self.device) as capture:
+        if k not in self._graphs:
+            if not self._warm:  # compile modules and size buffers outside any capture
                 self._step_kernels()
-            self._graph = capture.graph  # capturing does not execute the step
-        for _ in range(n_steps):
-            wp.capture_launch(self._graph)
+                self._warm = True
+                k -= 1
+                if k == 0:
+                    return
+            with wp.ScopedCapture(device=self.device) as capture:
+                for _ in range(k):
+                    self._step_kernels()
+            self._graphs[k] = capture.graph  # capturing does not execute the steps
+        wp.capture_launch(self._graphs[k])
 
     def invalidate_graph(self) -> None:
-        """Drop the captured graph (after arrays were replaced, not merely written)."""
-        self._graph = None
+        """Drop the captured graphs (after arrays were replaced, not merely written)."""
+        self._graphs = {}
 
     # -- host views -----------------------------------------------------------------------
     @property

@@ -12,8 +12,8 @@ Geometry (z up, base plane z = 0, cone axis the z axis):
   viscosity ``cone_eta_ratio`` times the mortar's, no tensile strength to speak of and no
   hard-contact friction) so that the lift does not drag the material up.
 
-Timeline: ``t = 0 .. settle_time`` the particles, started on a jittered simple-cubic lattice at
-the zero-stress spacing ``2 r + h`` filling the cone, settle under gravity; at ``settle_time`` the
+Timeline: ``t = 0 .. settle_time`` the particles, started on a jittered face-centred cubic lattice
+with neighbours at the zero-stress distance ``2 r + h``, filling the cone, settle under gravity; at ``settle_time`` the
 cone starts rising at ``lift_speed``; it stops once its bottom rim is ``lift_height`` (cone height
 plus two particle diameters) above the base; then the material spreads for at least
 ``spread_time`` (``solver.duration`` must cover the three phases; the check says by how much).
@@ -30,7 +30,9 @@ the lattice fill has height H and base diameter D of the cone up to the lattice'
   (p the base padding: the base surface), m;
 - spread diameter: the diameter of the disc of the same area as the footprint, the convex hull
   of the particle centres projected on the base, dilated by ``c`` (m);
-- slump: the height just before the lift minus the final height, m;
+- slump: as in the standard test, the cone (mould) height minus the final height, m (the height
+  just before the lift is ``initial_height``: the lattice fill is a little below H and settles in
+  the mould by a few millimetres, more for a low yield stress);
 - yield_stress_inferred: Roussel & Coussot (2005), ``tau0 = 225 rho g Omega^2 / (128 pi^2 R^5)``
   with R half the spread diameter, Pa (the thin-layer "spread" asymptote);
 - error: ``(yield_stress_inferred - tau0) / tau0`` when the spread regime applies (``tau0 > 0``
@@ -56,6 +58,9 @@ CONES = {"mini": (0.038, 0.019, 0.057), "abrams": (0.200, 0.100, 0.300)}
 #: The Roussel-Coussot spread formula is used as a check only when the final height is at most
 #: this fraction of the spread radius (its thin-layer asymptote H << R).
 SPREAD_ASPECT = 0.2
+#: Fill: lattice points at least ``r + FILL_MARGIN * h + p`` from the cone core (the zero-stress
+#: distance is ``r + h/2 + p``; a little closer fills the cone better, in soft compression).
+FILL_MARGIN = 0.25
 #: Wall indices in `SceneSetup.walls`.
 BASE, CONE = 0, 1
 
@@ -91,6 +96,59 @@ def _hull(points: np.ndarray) -> np.ndarray:
             upper.pop()
         upper.append(p)
     return np.array(lower[:-1] + upper[:-1])
+
+
+def contact_pairs(x: np.ndarray, R: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Index pairs (i < j) of particles whose outer spheres overlap (``|x_i - x_j| < R_i + R_j``),
+    by a cell grid of size ``2 max R`` (NumPy, vectorised)."""
+    n = len(x)
+    if n < 2:
+        return np.zeros(0, int), np.zeros(0, int)
+    c = 2.0 * float(R.max())
+    cell = np.floor((x - x.min(0)) / c).astype(np.int64)
+    dims = cell.max(0) + 3
+    cell += 1
+    key = (cell[:, 0] * dims[1] + cell[:, 1]) * dims[2] + cell[:, 2]
+    order = np.argsort(key, kind="stable")
+    skey = key[order]
+    I, J = [], []
+    for dx in (-1, 0, 1):
+        for dy in (-1, 0, 1):
+            for dz in (-1, 0, 1):
+                k2 = key + (dx * dims[1] + dy) * dims[2] + dz
+                lo = np.searchsorted(skey, k2, "left")
+                hi = np.searchsorted(skey, k2, "right")
+                cnt = hi - lo
+                i = np.repeat(np.arange(n), cnt)
+                start = np.repeat(lo - np.cumsum(cnt) + cnt, cnt)
+                j = order[np.arange(len(i)) + start]
+                keep = i < j
+                I.append(i[keep])
+                J.append(j[keep])
+    i, j = np.concatenate(I), np.concatenate(J)
+    d = np.linalg.norm(x[i] - x[j], axis=1)
+    touch = d < R[i] + R[j]
+    return i[touch], j[touch]
+
+
+def main_body(x: np.ndarray, R: np.ndarray) -> np.ndarray:
+    """Mask of the largest cluster of touching particles (outer spheres overlapping): the
+    specimen without the particles that broke away (a detached coated sphere can roll on the
+    base for ever, the DFC law has no rolling resistance)."""
+    n = len(x)
+    i, j = contact_pairs(x, R)
+    lab = np.arange(n)
+    while True:
+        m = np.minimum(lab[i], lab[j])
+        new = lab.copy()
+        np.minimum.at(new, i, m)
+        np.minimum.at(new, j, m)
+        new = new[new]
+        if np.array_equal(new, lab):
+            break
+        lab = new
+    big = np.bincount(lab, minlength=n).argmax()
+    return lab == big
 
 
 def footprint_diameter(xy: np.ndarray, dilation: float) -> float:
@@ -141,30 +199,38 @@ def check(cfg: dict) -> None:
                          f"particle must fit its top opening ({g['d_top']:g} m)")
 
 
+def fcc_lattice(lo: np.ndarray, hi: np.ndarray, spacing: float) -> np.ndarray:
+    """Points of a face-centred cubic lattice with nearest-neighbour distance `spacing`, cube
+    axes along x, y, z, covering the box `lo`..`hi` (the origin is a lattice point)."""
+    a = spacing * math.sqrt(2.0)
+    basis = np.array([[0, 0, 0], [0.5, 0.5, 0], [0.5, 0, 0.5], [0, 0.5, 0.5]]) * a
+    k_lo = np.floor(lo / a).astype(int) - 1
+    k_hi = np.ceil(hi / a).astype(int) + 1
+    ax = [np.arange(k_lo[d], k_hi[d] + 1) * a for d in range(3)]
+    cells = np.stack(np.meshgrid(*ax, indexing="ij"), -1).reshape(-1, 1, 3)
+    pts = (cells + basis[None]).reshape(-1, 3)
+    return pts[np.all((pts >= lo - 1e-12) & (pts <= hi + 1e-12), axis=1)]
+
+
 def lattice_fill(g: dict, r: float, h: float, jitter: float, rng: np.random.Generator) -> np.ndarray:
-    """Centres of a simple-cubic lattice (spacing 2r + h) inside the cone, each at least the
-    wall's zero-stress distance from the cone and the base, cells within the cone height."""
+    """Centres of a face-centred cubic lattice (nearest neighbours at the zero-stress distance
+    ``2r + h``) filling the cone: each centre at least ``r + FILL_MARGIN h + p`` from the cone
+    core, the bottom layer at the zero-stress distance from the base, the top layer's slab
+    (half a layer spacing above the centres) within the cone height; lightly jittered."""
     s = 2.0 * r + h
+    dz = s / math.sqrt(2.0)  # layer spacing of FCC along a cube axis
     cone = _cone_wall(g)
     z0 = r + 0.5 * h + g["base_padding"]
-    nz = int(math.floor((g["height"] - g["base_padding"]) / s + 1e-9))
     rb = g["d_bottom"] / 2
-    k = int(math.ceil(rb / s)) + 1
-    ij = np.arange(-k, k + 1) * s
-    X, Y, Z = np.meshgrid(ij, ij, z0 + np.arange(nz) * s, indexing="ij")
-    pts = np.stack([X.ravel(), Y.ravel(), Z.ravel()], 1)
-    if len(pts) and nz:
-        # a half-cell offset in x and y centres the lattice on the axis only for odd counts; an
-        # offset of s/2 fits more points in a narrow cone top: take whichever fills more
-        best = None
-        for off in (0.0, 0.5 * s):
-            p = pts + np.array([off, off, 0.0])
-            keep = cone.distance(p) >= r + 0.5 * h + g["cone_padding"]
-            if best is None or keep.sum() > len(best):
-                best = p[keep]
-        pts = best
-    pts = pts + rng.uniform(-jitter, jitter, pts.shape) * s
-    return pts
+    best = np.zeros((0, 3))
+    for off in ((0.0, 0.0), (0.25, 0.25), (0.5, 0.0), (0.25, 0.0)):
+        shift = np.array([off[0] * s, off[1] * s, z0])
+        pts = fcc_lattice(np.array([-rb, -rb, 0.0]) - shift, np.array([rb, rb, g["height"]]) - shift, s) + shift
+        keep = (pts[:, 2] >= z0 - 1e-12) & (pts[:, 2] + 0.5 * dz <= g["height"] + 1e-12)
+        keep &= cone.distance(pts) >= r + FILL_MARGIN * h + g["cone_padding"]
+        if keep.sum() > len(best):
+            best = pts[keep]
+    return best + rng.uniform(-jitter, jitter, best.shape) * s
 
 
 def _cone_wall(g: dict) -> WallSpec:
@@ -200,36 +266,37 @@ def build(cfg: dict, rng: np.random.Generator) -> SceneSetup:
     state = {"h0": None}
     lift_v = np.array([0.0, 0.0, float(sc["lift_speed"])])
 
-    def height(sim) -> float:
+    def shape(sim) -> tuple[float, float, int]:
+        """(height, spread diameter, detached particles) of the main body now."""
         x = sim.positions()
-        rho = np.hypot(x[:, 0], x[:, 1])
+        body = main_body(x, R)
+        xb, cb = x[body], cell[body]
+        rho = np.hypot(xb[:, 0], xb[:, 1])
         central = rho <= max(g["d_top"] / 2, 2.0 * r_max + h)
-        sel = central if central.any() else np.ones(n, bool)
-        return float(np.max(x[sel, 2] + cell[sel]) - g["base_padding"])
-
-    def diameter(sim) -> float:
-        x = sim.positions()
-        return footprint_diameter(x[:, :2], float(np.mean(cell)))
+        sel = central if central.any() else np.ones(len(xb), bool)
+        height = float(np.max(xb[sel, 2] + cb[sel]) - g["base_padding"])
+        return height, footprint_diameter(xb[:, :2], float(np.mean(cb))), int(n - body.sum())
 
     def on_event(sim, t):
         if abs(t - g["lift_start"]) <= 0.5 * sim.dt:
-            state["h0"] = height(sim)
-            state["d0"] = diameter(sim)
+            state["h0"], state["d0"], _ = shape(sim)
             sim.set_wall_velocity(CONE, lift_v)
         if abs(t - g["lift_end"]) <= 0.5 * sim.dt:
             sim.set_wall_velocity(CONE, np.zeros(3))
 
     def measure(sim):
         rim = float(sim.wall_position(CONE)[2])
+        height, diameter, detached = shape(sim)
         return {
-            "pile_height": (height(sim), "m", "height of the material on the axis (top of the zero-stress cells above the base)"),
-            "footprint_diameter": (diameter(sim), "m", "diameter of the disc of the footprint's area"),
+            "pile_height": (height, "m", "height of the material on the axis (top of the zero-stress cells "
+                                         "above the base surface)"),
+            "footprint_diameter": (diameter, "m", "diameter of the disc with the area of the material's footprint"),
+            "detached_particles": (float(detached), "1", "particles not connected to the main body"),
             "cone_rim_height": (rim, "m", "height of the cone's bottom rim above the base"),
         }
 
     def finish(sim):
-        hf = height(sim)
-        d = diameter(sim)
+        hf, d, detached = shape(sim)
         h0 = state["h0"] if state["h0"] is not None else float("nan")
         R_spread = 0.5 * d
         tau_inf = roussel_coussot_tau0(float(mat["density"]), g_mag, g["volume"], R_spread)
@@ -237,7 +304,7 @@ def build(cfg: dict, rng: np.random.Generator) -> SceneSetup:
         tau0 = float(mat["tau0"])
         regime = tau0 > 0 and aspect <= SPREAD_ASPECT
         metrics = {
-            "slump": Quantity(h0 - hf, "m", "slump: height before the lift minus final height"),
+            "slump": Quantity(g["height"] - hf, "m", "slump: cone height minus final height of the material on the axis"),
             "spread_diameter": Quantity(d, "m", "final spread diameter (area-equivalent, footprint hull)"),
             "yield_stress_inferred": Quantity(tau_inf, "Pa", "yield stress from the spread, Roussel-Coussot "
                                                             "tau0 = 225 rho g Omega^2 / (128 pi^2 R^5)"),
@@ -247,6 +314,7 @@ def build(cfg: dict, rng: np.random.Generator) -> SceneSetup:
             "spread_regime": Quantity(float(regime), "1",
                                       f"1 when the Roussel-Coussot spread regime applies (tau0 > 0 and "
                                       f"final height / spread radius <= {SPREAD_ASPECT:g}), else 0"),
+            "detached": Quantity(float(detached), "1", "particles not connected to the main body at the end"),
             "cone_volume": Quantity(g["volume"], "m3", "cone volume Omega (the specimen volume)"),
         }
         err = (tau_inf - tau0) / tau0 if regime else float("nan")

@@ -1,0 +1,668 @@
+"""Scene ``print``: extrusion of fresh concrete through a moving nozzle, layer upon layer.
+
+Geometry (all SI; see ``docs/scenes-print.md`` for the full description and the reasons):
+
+- Substrate: a padded plane whose *surface* (core + padding) is z = 0.
+- Nozzle: a padded inside cylinder of finite length, axis vertical, moving with the nozzle; its
+  core radius is ``D/2 + p`` so that the material surface in the bore (core minus padding) has
+  the diameter ``D = nozzle_diameter``. Its open bottom (the tip) is ``layer_height`` above the
+  substrate surface for layer 1, ``k * layer_height`` for layer k.
+- Piston: a padded plane inside the bore (normal -z) that pushes the column of material down
+  (positive displacement, like a ram extruder). After each batch cycle it jumps back up by one
+  pattern spacing and a new batch of particles is inserted right under it.
+- Path: layer k runs along +x (k even, from x = 0) or -x (k odd, from x = path_length) at
+  ``nozzle_speed``; between layers the nozzle rises by ``layer_height`` at ``nozzle_speed``
+  while it keeps extruding; after the last pass extrusion stops and the nozzle lifts off by one
+  nozzle diameter and stays.
+
+Volume bookkeeping. Each particle stands for the volume of concrete ``V_p = m / rho_c``
+(``rho_c = material.density``, the fresh-concrete density). The particle density is rescaled to
+``rho_s = rho_c * <R_e^3> / (phi <R^3>)``: a particle represents its *effective* sphere (radius
+``R_e = r + h/2``, the distance at which two particles or a particle and a padded wall are at
+zero stress) at the packing fraction ``phi = pi / sqrt(18)`` of a face-centred-cubic lattice at the
+zero-stress distance; for equal particles ``V_p`` is exactly the fcc cell volume
+``(2 R_e)^3 / sqrt(2)``. Batches are inserted at times that make the inserted volume follow the
+flux ``Q = extrusion_speed * pi D^2 / 4``: the cycle after batch k lasts ``V_k / Q``, during which
+the piston descends one batch spacing ``s_z``. Near the bore wall a batch pattern cannot be as
+dense as the bulk (the wall effect), so the column moves somewhat faster than the mean speed
+``extrusion_speed``; the volume flux, which is what the process sets, is exact.
+
+Uses: pair kernel, wall kernel (plane, cylinder, plane), spin, hard-contact history, insertion.
+Error estimate: the mass-conservation residual ``|V_deposited - Q T| / (Q T)`` at the end of
+extrusion ``T`` (deposited: the volume of material out of the bore).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import InputError
+from ..result import Quantity
+from ..scene import Needs, SceneSetup
+from ..sizes import radius_range, sample_radii
+from ..walls import WallKind, WallSpec
+
+HAS_WALLS = True
+
+#: Packing fraction of the effective spheres that a particle's volume of concrete refers to (fcc).
+PACKING = math.pi / math.sqrt(18.0)
+#: Seeded jitter of inserted particles, fraction of the pattern spacing.
+JITTER = 0.05
+#: Length of the material column in the bore below the piston's lowest position, in nozzle
+#: diameters (the bore is this plus one batch spacing plus a margin long).
+COLUMN_DIAMETERS = 1.0
+#: A layer has collapsed where its height falls below this fraction of the layer height ...
+COLLAPSE_HEIGHT = 0.5
+#: ... or its width exceeds this multiple of the stadium width of the extruded area.
+COLLAPSE_WIDTH = 2.0
+#: A station is a gap (the strand is torn) when its area is below this fraction of the expected.
+TORN_AREA = 0.1
+#: Smallest number of particles a batch pattern must have (else the nozzle is too narrow).
+MIN_BATCH = 3
+#: Wall index of the substrate, the nozzle bore and the piston in `SceneSetup.walls`.
+SUBSTRATE, NOZZLE, PISTON = 0, 1, 2
+
+
+# ----------------------------------------------------------------------------- geometry
+
+
+def ring_pattern(rho_max: float, a: float) -> list[np.ndarray]:
+    """Centres of a batch as concentric rings filling a disc of radius `rho_max` (outermost
+    first, each an (n, 2) array): points of a ring at least `a` apart (chord), each ring rotated
+    to stay at least `a` from the rings outside it and about ``a sqrt(3)/2`` inside the previous
+    one (as rows of a hexagonal packing), plus a centre point where it fits."""
+    rings: list[np.ndarray] = []
+    placed = np.zeros((0, 2))
+    rho = rho_max
+    while rho >= 0.5 * a - 1e-12:
+        found = None
+        r_try = rho
+        while r_try >= 0.5 * a - 1e-12 and found is None:
+            n = max(1, int(math.floor(math.pi / math.asin(min(1.0, a / (2.0 * r_try))) + 1e-9)))
+            best_d, best = -1.0, None
+            for rot in np.linspace(0.0, 2.0 * math.pi / n, 24, endpoint=False):
+                ang = rot + 2.0 * math.pi * np.arange(n) / n
+                pts = r_try * np.stack([np.cos(ang), np.sin(ang)], 1)
+                d = np.inf if len(placed) == 0 else float(np.min(np.linalg.norm(pts[:, None] - placed[None], axis=2)))
+                if d > best_d:
+                    best_d, best = d, pts
+            if best_d >= a * (1 - 1e-9):
+                found = best
+            else:
+                r_try -= 0.05 * a
+        if found is None:
+            break
+        rings.append(found)
+        placed = np.concatenate([placed, found])
+        rho = r_try - a * math.sqrt(3.0) / 2.0
+    if len(placed) == 0 or float(np.min(np.linalg.norm(placed, axis=1))) >= a * (1 - 1e-9):
+        rings.append(np.zeros((1, 2)))
+    return rings
+
+
+def _rotate_rings(rings: list[np.ndarray]) -> np.ndarray:
+    out = []
+    for ring in rings:
+        n = len(ring)
+        if n > 1:
+            c, s = math.cos(math.pi / n), math.sin(math.pi / n)
+            ring = ring @ np.array([[c, s], [-s, c]])
+        out.append(ring)
+    return np.concatenate(out)
+
+
+def batch_patterns(rho_max: float, a: float) -> tuple[list[np.ndarray], float]:
+    """The two alternating batch patterns (n, 2) and the batch spacing s_z (m).
+
+    The second pattern rotates each ring of the first by half its angular spacing and leaves
+    out the centre point (which cannot be staggered), so that consecutive batches nest: s_z is
+    the smallest vertical distance at which every particle of one batch is at least `a` from
+    every particle of the next."""
+    rings = ring_pattern(rho_max, a)
+    A = np.concatenate(rings)
+    B = _rotate_rings([r for r in rings if not (len(r) == 1 and not r.any())])
+    if len(B) == 0:  # a single centre point: a plain stack
+        return [A, A], a
+    d2 = np.min(np.sum((A[:, None] - B[None]) ** 2, axis=2))
+    s_z = math.sqrt(max(a * a - d2, (0.5 * a) ** 2))
+    return [A, B], s_z
+
+
+def _sphere_below(u: np.ndarray, R: np.ndarray) -> np.ndarray:
+    """Fraction of the volume of a sphere of radius R lying below a plane at height u above its
+    centre (u may be negative)."""
+    u = np.clip(u, -R, R)
+    return 0.5 + 0.75 * u / R - 0.25 * (u / R) ** 3
+
+
+def slab_fraction(xc: np.ndarray, R: np.ndarray, lo: float, hi: float) -> np.ndarray:
+    """Fraction of each sphere (centre coordinate `xc`, radius `R`) between planes lo < hi."""
+    return _sphere_below(hi - xc, R) - _sphere_below(lo - xc, R)
+
+
+@dataclass
+class Segment:
+    t0: float
+    t1: float
+    p0: np.ndarray  # nozzle tip centre at t0, m
+    vel: np.ndarray  # m/s
+    layer: int
+    extruding: bool
+    kind: str  # pass | rise | lift | rest
+
+
+@dataclass
+class Plan:
+    """Nozzle kinematics: a list of constant-velocity segments."""
+
+    segments: list
+
+    def index(self, t: float) -> int:
+        for k, s in enumerate(self.segments):
+            if t < s.t1:
+                return k
+        return len(self.segments) - 1
+
+    def at(self, t: float):
+        s = self.segments[self.index(t)]
+        return s.p0 + s.vel * (t - s.t0), s.vel, s
+
+    @property
+    def boundaries(self) -> list[float]:
+        return [s.t1 for s in self.segments if math.isfinite(s.t1)]
+
+
+@dataclass
+class Geometry:
+    """Everything derived from a print config, m / s / m^3."""
+
+    D: float
+    V: float
+    U: float
+    t: float
+    layers: int
+    Lp: float
+    p_s: float
+    p_n: float
+    r_min: float
+    r_max: float
+    h: float
+    a: float
+    Q: float
+    A_th: float
+    W_st: float
+    stations: np.ndarray
+    slab: float
+    T_pass: float
+    T_rise: float
+    T_ext: float
+    T_lift: float
+
+    @property
+    def Re_max(self) -> float:
+        return self.r_max + 0.5 * self.h
+
+    @property
+    def rho_max(self) -> float:
+        """Largest radial position of an inserted centre: zero stress with the bore wall."""
+        return 0.5 * self.D - self.Re_max
+
+
+def geometry(cfg: dict) -> Geometry:
+    sc, mat = cfg["scene"], cfg["material"]
+    D, V, U, t = (float(sc[k]) for k in ("nozzle_diameter", "nozzle_speed", "extrusion_speed", "layer_height"))
+    layers, Lp = int(sc["layers"]), float(sc["path_length"])
+    h = float(mat["mortar_thickness"])
+    p_s = h if sc.get("substrate_padding") is None else float(sc["substrate_padding"])
+    p_n = h if sc.get("nozzle_padding") is None else float(sc["nozzle_padding"])
+    r_min, r_max = radius_range(mat["aggregate_radius"])
+    a = 2.0 * r_max + h  # zero-stress distance of the two largest particles
+    Q = U * math.pi * D * D / 4.0
+    A_th = Q / V
+    W_st = A_th / t + t * (1.0 - math.pi / 4.0)
+    n_st = int(sc["stations"])
+    if n_st == 1:
+        st = np.array([0.5 * Lp])
+        spacing = Lp - 2.0 * D
+    else:
+        st = np.linspace(D, Lp - D, n_st)
+        spacing = (Lp - 2.0 * D) / (n_st - 1)
+    slab = float(np.clip(spacing, 2.0 * a, D))
+    T_pass = Lp / V
+    T_rise = t / V
+    return Geometry(D=D, V=V, U=U, t=t, layers=layers, Lp=Lp, p_s=p_s, p_n=p_n, r_min=r_min, r_max=r_max,
+                    h=h, a=a, Q=Q, A_th=A_th, W_st=W_st, stations=st, slab=slab, T_pass=T_pass,
+                    T_rise=T_rise, T_ext=layers * T_pass + (layers - 1) * T_rise, T_lift=D / V)
+
+
+def plan(g: Geometry) -> Plan:
+    segs = []
+    t0 = 0.0
+    for k in range(g.layers):
+        direction = 1.0 if k % 2 == 0 else -1.0
+        x0 = 0.0 if direction > 0 else g.Lp
+        z = (k + 1) * g.t
+        segs.append(Segment(t0, t0 + g.T_pass, np.array([x0, 0.0, z]), np.array([direction * g.V, 0, 0]), k, True, "pass"))
+        t0 += g.T_pass
+        if k < g.layers - 1:
+            x1 = g.Lp if direction > 0 else 0.0
+            segs.append(Segment(t0, t0 + g.T_rise, np.array([x1, 0.0, z]), np.array([0, 0, g.V]), k, True, "rise"))
+            t0 += g.T_rise
+    last = segs[-1]
+    p_end = last.p0 + last.vel * (last.t1 - last.t0)
+    segs.append(Segment(t0, t0 + g.T_lift, p_end, np.array([0, 0, g.V]), g.layers - 1, False, "lift"))
+    segs.append(Segment(t0 + g.T_lift, math.inf, p_end + np.array([0, 0, g.D]), np.zeros(3), g.layers - 1, False, "rest"))
+    return Plan(segs)
+
+
+# ----------------------------------------------------------------------------- checks
+
+
+def check(cfg: dict) -> None:
+    g = geometry(cfg)
+    Re = g.Re_max
+    if g.t < 2.0 * Re:
+        raise InputError("scene.layer_height", g.t,
+                         f"must be >= the effective diameter of the largest particle 2 (r + h/2) = {2 * Re:.4g} m "
+                         "(a layer is at least one particle thick)")
+    if g.rho_max <= 0 or len(np.concatenate(ring_pattern(g.rho_max, g.a))) < MIN_BATCH:
+        raise InputError("scene.nozzle_diameter", g.D,
+                         f"must hold at least {MIN_BATCH} particles across (largest effective diameter "
+                         f"{2 * Re:.4g} m): use a wider nozzle or smaller particles")
+    if g.Lp <= 2.0 * g.D:
+        raise InputError("scene.path_length", g.Lp,
+                         f"must be > 2 nozzle diameters = {2 * g.D:.4g} m (stations leave out one diameter "
+                         "at each end of a pass)")
+    dur = float(cfg["solver"]["duration"])
+    if dur < g.T_ext * (1 - 1e-9):
+        raise InputError("solver.duration", dur,
+                         f"must be >= the print time {g.T_ext:.6g} s (layers * path_length / nozzle_speed "
+                         "+ the rises between layers) for this print")
+
+
+# ----------------------------------------------------------------------------- build
+
+
+@dataclass
+class Batches:
+    """The particles in insertion order: batch index, in-plane offset from the nozzle axis,
+    radii, and the schedule."""
+
+    batch: np.ndarray  # (N,) batch of each particle, prefill batches first
+    offset: np.ndarray  # (N, 3) offset from the piston-relative batch plane: (dx, dy, dz)
+    r: np.ndarray
+    volume: np.ndarray  # V_p per particle, m^3
+    n_prefill: int  # prefill batches (active at t = 0)
+    times: np.ndarray  # insertion time of extrusion batch k (k = 0..), s
+    speeds: np.ndarray  # piston speed (relative to the nozzle) of cycle c (c = 0 is the prefill cycle), m/s
+    cycle_start: np.ndarray  # start time of cycle c, s
+    s_z: float
+    rho_s: float
+
+
+def make_batches(g: Geometry, cfg: dict, rng: np.random.Generator) -> Batches:
+    mat = cfg["material"]
+    patterns, s_z = batch_patterns(g.rho_max, g.a)
+    n_pre = max(2, int(math.ceil(COLUMN_DIAMETERS * g.D / s_z)))
+    # how many particles: prefill plus the flux over the print, with room for the last cycle
+    V_guess = (4.0 / 3.0) * math.pi * (0.5 * g.a) ** 3 / PACKING
+    mean_n = np.mean([len(p) for p in patterns])
+    n_ext = int(math.ceil(g.Q * g.T_ext / (V_guess * mean_n) * 1.5)) + 4
+    pool_n = int((n_pre + n_ext) * max(len(p) for p in patterns))
+    r_pool = sample_radii(mat["aggregate_radius"], pool_n, rng)
+    h = g.h
+    R, Re = r_pool + h, r_pool + 0.5 * h
+    ratio = np.mean(Re**3) / (PACKING * np.mean(R**3))  # rho_s / rho_c
+    vol_pool = ratio * (4.0 / 3.0) * math.pi * R**3
+    batch, offs, radii, vols = [], [], [], []
+    used = 0
+    batch_volume = []
+    k = 0
+    t = 0.0
+    times, speeds, starts = [], [], [0.0]
+    while True:
+        pat = patterns[k % 2]
+        n = len(pat)
+        if used + n > pool_n:
+            raise RuntimeError("internal: radius pool exhausted")  # pragma: no cover
+        rr = r_pool[used:used + n]
+        vv = vol_pool[used:used + n]
+        used += n
+        jit = JITTER * g.a * rng.uniform(-1.0, 1.0, (n, 2))
+        dz = -JITTER * g.a * rng.uniform(0.0, 1.0, n)
+        batch.append(np.full(n, k))
+        offs.append(np.column_stack([pat + jit, dz]))
+        radii.append(rr)
+        vols.append(vv)
+        Vk = float(vv.sum())
+        batch_volume.append(Vk)
+        if k >= n_pre:  # an extrusion batch, inserted at t
+            times.append(t)
+            starts.append(t)
+        if k >= n_pre - 1:  # the cycle that follows the top batch of the column
+            speeds.append(s_z * g.Q / Vk)
+            t += Vk / g.Q
+            if t >= g.T_ext:
+                break
+        k += 1
+    return Batches(
+        batch=np.concatenate(batch), offset=np.concatenate(offs), r=np.concatenate(radii),
+        volume=np.concatenate(vols), n_prefill=n_pre, times=np.array(times), speeds=np.array(speeds),
+        cycle_start=np.array(starts), s_z=s_z, rho_s=float(mat["density"]) * ratio,
+    )
+
+
+@dataclass
+class Section:
+    """One layer at one station: area (m^2), width (m), top (m), height (m), particles."""
+
+    area: float
+    width: float
+    top: float
+    height: float
+    count: int
+
+
+def _cluster(y: np.ndarray, Re: np.ndarray) -> np.ndarray:
+    """Mask of the largest run of particles along y with no gap wider than their diameters
+    (a stray particle that has rolled away does not widen the strand)."""
+    order = np.argsort(y)
+    ys, rs = y[order], Re[order]
+    gaps = (ys[1:] - rs[1:]) - (ys[:-1] + rs[:-1])
+    cut = np.flatnonzero(gaps > 2.0 * np.maximum(rs[1:], rs[:-1]))
+    edges = np.concatenate([[0], cut + 1, [len(ys)]])
+    sizes = np.diff(edges)
+    k = int(np.argmax(sizes))
+    keep = np.zeros(len(y), bool)
+    keep[order[edges[k]:edges[k + 1]]] = True
+    return keep
+
+
+def sections(x: np.ndarray, Re: np.ndarray, vol: np.ndarray, layer: np.ndarray, g: Geometry,
+             layers=None) -> dict:
+    """Per (layer, station) cross-sections of the strand.
+
+    Area: the volume each particle represents times the fraction of its effective sphere inside
+    the slab ``|x - x_s| < slab/2``, over the slab thickness (so that the areas integrate to the
+    deposited volume). Width: extent in y of the effective spheres (radius ``r + h/2``) of the
+    layer's particles whose centres are in the slab, over the largest cluster (no gap wider than
+    a particle diameter). Top: the highest effective-sphere top; height: top minus the top of the
+    layer below (the substrate surface z = 0 for the first layer).
+
+    Returns {(k, s): Section}.
+    """
+    out = {}
+    layers = range(g.layers) if layers is None else layers
+    half = 0.5 * g.slab
+    for s, xs in enumerate(g.stations):
+        base = 0.0
+        for k in layers:
+            sel = layer == k
+            if not sel.any():
+                out[(k, s)] = Section(0.0, 0.0, base, 0.0, 0)
+                continue
+            xi, Ri, Vi = x[sel], Re[sel], vol[sel]
+            frac = slab_fraction(xi[:, 0], Ri, xs - half, xs + half)
+            area = float(np.sum(Vi * frac) / g.slab)
+            inside = np.abs(xi[:, 0] - xs) < half
+            if not inside.any():
+                out[(k, s)] = Section(area, 0.0, base, 0.0, 0)
+                continue
+            yi, zi, ri = xi[inside, 1], xi[inside, 2], Ri[inside]
+            keep = _cluster(yi, ri)
+            width = float(np.max(yi[keep] + ri[keep]) - np.min(yi[keep] - ri[keep]))
+            top = float(np.max(zi[keep] + ri[keep]))
+            out[(k, s)] = Section(area, width, top, top - base, int(inside.sum()))
+            base = top
+    return out
+
+
+class PrintScene:
+    """State of one print case on the host: the plan, the batches, layer tags, hooks."""
+
+    def __init__(self, cfg: dict, rng: np.random.Generator):
+        self.cfg = cfg
+        g = self.g = geometry(cfg)
+        self.plan = plan(g)
+        b = self.b = make_batches(g, cfg, rng)
+        self.h = g.h
+        self.n = len(b.r)
+        self.Re = b.r + 0.5 * g.h
+        self.R = b.r + g.h
+        self.vol = b.volume
+        self.layer = np.full(self.n, -1, int)  # layer that deposited each particle (-1: not yet)
+        self.next_batch = b.n_prefill  # index of the next batch to insert
+        self.cycle = 0  # current piston cycle (0: the prefill cycle)
+        self.piston_top = (0.5 + (b.n_prefill - 1)) * b.s_z + (g.r_max + 0.5 * g.h + g.p_n)
+        self.bore_length = self.piston_top + g.r_max + g.h
+        self.piston_frozen = None  # piston height above the tip once extrusion stopped
+        self.V_dep_end = None  # deposited volume at the end of extrusion
+        self.tops_done = {}  # layer -> per-station tops of that layer when its pass ended
+        self.first_of = np.searchsorted(b.batch, np.arange(b.batch.max() + 2))
+
+    # -- kinematics ---------------------------------------------------------------------
+    def piston_height(self, t: float) -> float:
+        """Piston core height above the tip, m."""
+        if self.piston_frozen is not None:
+            return self.piston_frozen
+        c = self.cycle
+        return self.piston_top - self.b.speeds[c] * (t - self.b.cycle_start[c])
+
+    def batch_positions(self, k: int, tip: np.ndarray, piston: float) -> tuple[np.ndarray, slice]:
+        lo, hi = self.first_of[k], self.first_of[k + 1]
+        off = self.b.offset[lo:hi]
+        plane = tip[2] + piston - (self.g.r_max + 0.5 * self.g.h + self.g.p_n)
+        x = np.column_stack([tip[0] + off[:, 0], tip[1] + off[:, 1], plane + off[:, 2]])
+        return x, slice(lo, hi)
+
+    def walls(self) -> list[WallSpec]:
+        g = self.g
+        tip, vel, _ = self.plan.at(0.0)
+        sub = WallSpec(kind=WallKind.PLANE, origin=np.array([0.0, 0.0, -g.p_s]), axis=np.array([0.0, 0.0, 1.0]),
+                       padding=g.p_s, name="substrate")
+        bore = WallSpec(kind=WallKind.CYLINDER, origin=tip.copy(), axis=np.array([0.0, 0.0, 1.0]), velocity=vel.copy(),
+                        radius0=0.5 * g.D + g.p_n, length=self.bore_length, inside=True, padding=g.p_n, name="nozzle")
+        piston = WallSpec(kind=WallKind.PLANE, origin=tip + np.array([0.0, 0.0, self.piston_top]),
+                          axis=np.array([0.0, 0.0, -1.0]),
+                          velocity=vel + np.array([0.0, 0.0, -self.b.speeds[0]]), padding=g.p_n, name="piston")
+        return [sub, bore, piston]
+
+    def _place(self, sim, k: int, pos: np.ndarray, vel: np.ndarray) -> None:
+        spec = sim.model.wall_specs[0][k]
+        spec.velocity = np.asarray(vel, float).copy()
+        spec.origin = np.asarray(pos, float) - spec.velocity * sim.time
+
+    # -- bookkeeping ----------------------------------------------------------------------
+    def in_bore(self, x: np.ndarray, idx: np.ndarray, t: float) -> np.ndarray:
+        """Fraction (0..1) of the effective spheres of particles `idx` (centres `x`) still
+        inside the nozzle: the part above the tip plane, for centres within the bore radius."""
+        tip, _, _ = self.plan.at(t)
+        rho = np.hypot(x[:, 0] - tip[0], x[:, 1] - tip[1])
+        within = (rho < 0.5 * self.g.D + self.g.p_n) & (x[:, 2] < tip[2] + self.bore_length + self.R[idx])
+        return np.where(within, 1.0 - _sphere_below(tip[2] - x[:, 2], self.Re[idx]), 0.0)
+
+    def deposited_volume(self, sim) -> float:
+        idx = np.flatnonzero(sim.active_mask())
+        x = sim.positions()[idx]
+        return float(np.sum(self.vol[idx] * (1.0 - self.in_bore(x, idx, sim.time))))
+
+    def extruded_volume(self, t: float) -> float:
+        return self.g.Q * min(t, self.g.T_ext)
+
+    def tag(self, sim) -> None:
+        """Give particles that have left the bore the layer being printed."""
+        act = sim.active_mask()
+        new = act & (self.layer < 0)
+        if not new.any():
+            return
+        idx = np.flatnonzero(new)
+        out = self.in_bore(sim.positions()[idx], idx, sim.time) < 0.5
+        _, _, seg = self.plan.at(sim.time)
+        self.layer[idx[out]] = seg.layer
+
+    # -- hooks ----------------------------------------------------------------------------
+    def on_event(self, sim, t: float) -> None:
+        from ..model import upload_walls
+
+        now = sim.time
+        self.tag(sim)
+        tip, vel, seg = self.plan.at(now)
+        b = self.b
+        k_ext = self.next_batch - b.n_prefill
+        half_step = 0.5 * sim.dt
+        if seg.extruding and k_ext < len(b.times) and now >= b.times[k_ext] - half_step:
+            self.cycle = k_ext + 1
+            x, sl = self.batch_positions(self.next_batch, tip, self.piston_top)
+            v = np.tile(vel + np.array([0.0, 0.0, -b.speeds[self.cycle]]), (sl.stop - sl.start, 1))
+            sim.activate(np.arange(sl.start, sl.stop), x, v)
+            self.next_batch += 1
+        if not seg.extruding and self.piston_frozen is None:
+            self.piston_frozen = self.piston_height(self.g.T_ext)
+            self.V_dep_end = self.deposited_volume(sim)
+        piston = self.piston_height(now)
+        self._place(sim, NOZZLE, tip, vel)
+        pv = vel if self.piston_frozen is not None else vel + np.array([0.0, 0.0, -b.speeds[self.cycle]])
+        self._place(sim, PISTON, tip + np.array([0.0, 0.0, piston]), pv)
+        upload_walls(sim.model)
+        # a pass just ended: remember its tops (for the height loss of lower layers)
+        idx = self.plan.index(now)
+        if idx > 0:
+            prev = self.plan.segments[idx - 1]
+            if prev.kind == "pass" and prev.layer not in self.tops_done and now - prev.t1 < 2 * sim.dt + 1e-12:
+                sec = self.sections(sim, layers=[prev.layer])
+                self.tops_done[prev.layer] = np.array([sec[(prev.layer, s)].top for s in range(len(self.g.stations))])
+
+    def sections(self, sim, layers=None) -> dict:
+        act = sim.active_mask() & (self.layer >= 0)
+        x = sim.positions()
+        return sections(x[act], self.Re[act], self.vol[act], self.layer[act], self.g, layers)
+
+    def ready(self, t: float) -> list[tuple[int, int]]:
+        """(layer, station) pairs the nozzle has passed by at least one diameter."""
+        out = []
+        g = self.g
+        for seg in self.plan.segments:
+            if seg.kind != "pass" or seg.t0 > t:
+                continue
+            x_now = seg.p0[0] + seg.vel[0] * (min(t, seg.t1) - seg.t0)
+            for s, xs in enumerate(g.stations):
+                passed = (x_now - xs) * np.sign(seg.vel[0]) >= g.D or t >= seg.t1
+                if passed:
+                    out.append((seg.layer, s))
+        return out
+
+    def summary(self, sim, pairs) -> dict:
+        g = self.g
+        sec = self.sections(sim)
+        rows = [sec[p] for p in pairs]
+        if not rows:
+            nan = float("nan")
+            return dict(width=nan, height=nan, area=nan, top0=nan, collapsed=nan, torn=nan, stack=nan)
+        width = np.array([r.width for r in rows])
+        height = np.array([r.height for r in rows])
+        area = np.array([r.area for r in rows])
+        tops0 = [sec[p].top for p in pairs if p[0] == 0]
+        top_layer = max(p[0] for p in pairs)
+        stack = [sec[p].top for p in pairs if p[0] == top_layer]
+        torn = bool(np.any(area < TORN_AREA * g.A_th))
+        collapsed = bool(np.any(height < COLLAPSE_HEIGHT * g.t) or np.any(width > COLLAPSE_WIDTH * g.W_st))
+        return dict(width=float(width.mean()), height=float(height.mean()), area=float(area.mean() / g.A_th),
+                    top0=float(np.mean(tops0)) if tops0 else float("nan"), collapsed=float(collapsed),
+                    torn=float(torn), stack=float(np.mean(stack)))
+
+    def measure(self, sim) -> dict:
+        self.tag(sim)
+        t = sim.time
+        s = self.summary(sim, self.ready(t))
+        nozzle_outside = self._outside_count(sim)
+        return {
+            "deposited_volume": (self.deposited_volume(sim), "m3", "volume of concrete out of the nozzle"),
+            "extruded_volume": (self.extruded_volume(t), "m3", "flux times extrusion time, Q min(t, T)"),
+            "strand_width": (s["width"], "m", "strand width, mean over the stations passed"),
+            "strand_height": (s["height"], "m", "strand layer height, mean over the stations passed"),
+            "area_ratio": (s["area"], "1", "strand cross-section over (pi D^2/4) U/V, mean over the stations passed"),
+            "bottom_layer_top": (s["top0"], "m", "top of the first layer, mean over the stations passed"),
+            "nozzle_outside": (float(nozzle_outside), "1",
+                               "particles outside the bore radius within the nozzle's height (should be 0)"),
+        }
+
+    def _outside_count(self, sim) -> int:
+        act = sim.active_mask()
+        x = sim.positions()[act]
+        tip, _, _ = self.plan.at(sim.time)
+        rho = np.hypot(x[:, 0] - tip[0], x[:, 1] - tip[1])
+        s = x[:, 2] - tip[2]
+        return int(np.sum((rho > 0.5 * self.g.D + self.g.p_n) & (s > 0) & (s < self.bore_length)))
+
+    def finish(self, sim):
+        g = self.g
+        pairs = [(k, s) for k in range(g.layers) for s in range(len(g.stations))]
+        self.tag(sim)
+        s = self.summary(sim, pairs)
+        sec = self.sections(sim)
+        loss = float("nan")
+        if 0 in self.tops_done:
+            now0 = np.array([sec[(0, st)].top for st in range(len(g.stations))])
+            loss = float(np.mean(self.tops_done[0] - now0))
+        V_dep = self.V_dep_end if self.V_dep_end is not None else self.deposited_volume(sim)
+        T = min(sim.time, g.T_ext)
+        V_ext = g.Q * T
+        metrics = {
+            "strand_width": Quantity(s["width"], "m", "strand width (extent of the effective spheres r + h/2 in y), "
+                                                     "mean over stations and layers"),
+            "strand_height": Quantity(s["height"], "m", "layer height of the strand (top minus the top of the layer "
+                                                       "below), mean over stations and layers"),
+            "area_ratio": Quantity(s["area"], "1", "strand cross-section (volume represented / slab thickness) over "
+                                                  "the mass-conservation area (pi D^2/4) U/V, mean over stations and layers"),
+            "stadium_width": Quantity(g.W_st, "m", "width of a stadium of the extruded area and the layer height, "
+                                                   "A/t + t (1 - pi/4)"),
+            "width_ratio": Quantity(s["width"] / g.W_st, "1", "strand width over the stadium width"),
+            "stack_height": Quantity(s["stack"], "m", "top of the last layer above the substrate, mean over stations"),
+            "height_loss": Quantity(loss, "m", "drop of the first layer's top between the end of its pass and the end "
+                                               "of the run, mean over stations"),
+            "collapsed": Quantity(s["collapsed"], "1", f"1 if a layer at a station is lower than {COLLAPSE_HEIGHT:g} "
+                                                      f"layer heights or wider than {COLLAPSE_WIDTH:g} stadium widths"),
+            "torn": Quantity(s["torn"], "1", f"1 if a layer has a gap: a station with less than {TORN_AREA:g} of "
+                                             "the expected cross-section"),
+            "deposited_volume": Quantity(V_dep, "m3", "volume of concrete out of the nozzle at the end of extrusion"),
+            "extruded_volume": Quantity(V_ext, "m3", "extrusion flux times extrusion time"),
+        }
+        err = abs(V_dep - V_ext) / V_ext if V_ext > 0 else float("nan")
+        return metrics, (err, "1", "mass-conservation residual |V_deposited - Q T| / (Q T) at the end of extrusion T "
+                                   "(startup, batch granularity and material held back in the nozzle)")
+
+
+def build(cfg: dict, rng: np.random.Generator) -> SceneSetup:
+    scene = PrintScene(cfg, rng)
+    g, b = scene.g, scene.b
+    n = scene.n
+    # parking: a line far below the substrate, spaced by more than two outer diameters
+    R_out = g.r_max + g.h
+    x = np.zeros((n, 3))
+    x[:, 0] = np.arange(n) * 2.5 * R_out
+    x[:, 2] = -1.0 - 10 * R_out
+    v = np.zeros((n, 3))
+    active = np.zeros(n, bool)
+    tip, vel, _ = scene.plan.at(0.0)
+    # prefill: batches stacked from the tip up to just below the piston
+    for k in range(b.n_prefill):
+        piston = scene.piston_top - (b.n_prefill - 1 - k) * b.s_z
+        xk, sl = scene.batch_positions(k, tip, piston)
+        x[sl] = xk
+        v[sl] = vel + np.array([0.0, 0.0, -b.speeds[0]])
+        active[sl] = True
+    walls = scene.walls()
+    z_top = g.layers * g.t + g.D + scene.bore_length + g.D
+    margin = g.D + g.W_st
+    bounds = (np.array([-margin, -margin, -(g.p_s + R_out)]), np.array([g.Lp + margin, margin, z_top]))
+    events = sorted({0.0, *b.times.tolist(), *scene.plan.boundaries})
+    setup = SceneSetup(
+        x=x, aggregate_radius=b.r.copy(), mortar_thickness=np.full(n, g.h), density=b.rho_s, v=v, active=active,
+        walls=walls, needs=Needs(spin=True, orientation="q" in cfg["output"]["fields"], hard_contacts=True,
+                                 insertion=True),
+        bounds=bounds, events=events, on_event=scene.on_event, measure=scene.measure, finish=scene.finish,
+    )
+    setup.scene = scene  # for tests and scripts
+    return setup
