@@ -428,12 +428,24 @@ SCENES: dict[str, dict[str, Spec]] = {
                               le=1),
     },
     "shear": {
-        "shear_rate": num(10.0, "s-1", "imposed shear rate", gt=0),
-        "gap": num(0.02, "m", "shear gap", gt=0),
-        "length": num(0.04, "m", "cell length", gt=0),
-        "width": num(0.04, "m", "cell width", gt=0),
-        "normal_stress": num(0.0, "Pa", "normal stress on the plates", ge=0),
-        "periodic": flag(False, "periodic cell", "true: periodic in the shear plane"),
+        "shear_rate": num(10.0, "s-1", "imposed shear rate", gt=0,
+                          doc="the plates move at -/+ shear_rate * gap / 2 along x"),
+        "gap": num(0.02, "m", "shear gap", gt=0, doc="between the padded plate surfaces, along z"),
+        "length": num(0.04, "m", "cell length", gt=0, doc="along the shear direction x"),
+        "width": num(0.04, "m", "cell width", gt=0, doc="along y, between the side walls"),
+        "normal_stress": num(0.0, "Pa", "normal stress on the plates", ge=0,
+                             doc="only 0 is supported: the plates are velocity-controlled"),
+        "periodic": flag(False, "periodic cell", "only false is supported (no periodic boundaries "
+                         "in the engine): the cell is open at its x ends, measured in its centre"),
+        "steady_strain": num(2.0, "1", "shear strain before the stress is averaged", ge=0),
+        "central_fraction": num(0.5, "1", "fraction of the length measured, in each plate's frame",
+                                gt=0, le=1),
+        "plate_tau0": num(5000.0, "Pa", "yield stress of the plate contacts (roughness)", ge=0),
+        "plate_padding": num(None, "m", "plate padding", ge=0, null="the mortar thickness"),
+        "side_walls": flag(True, "smooth side walls", "true: smooth fixed walls hold the material "
+                           "along y"),
+        "jitter": num(0.05, "1", "random jitter of the fill lattice, fraction of the spacing",
+                      ge=0, lt=0.5),
     },
 }
 

@@ -16,8 +16,13 @@ import warp as wp
 
 
 @functools.cache
-def integrate_kernel(*, spin: bool, orientation: bool, insertion: bool):
-    """The integration kernel for one combination of features."""
+def integrate_kernel(*, spin: bool, orientation: bool, insertion: bool, verlet: bool = False):
+    """The integration kernel for one combination of features.
+
+    With `verlet` it is the first half of velocity Verlet instead: half kick with the old
+    forces, drift, and a predicted end-of-step velocity ``v_half + dt/2 a_old`` for the force
+    evaluation (velocity-dependent DFC stresses need it for second order); `verlet_kick_kernel`
+    then completes the step with the new forces."""
 
     @wp.kernel(module="unique")
     def integrate(
@@ -39,6 +44,8 @@ def integrate_kernel(*, spin: bool, orientation: bool, insertion: bool):
         trigger_sq: wp.float64,
         stale_sq: wp.float64,
         rebuild: wp.array(dtype=wp.int32),
+        v_half: wp.array(dtype=wp.vec3f),
+        w_half: wp.array(dtype=wp.vec3f),
     ):
         i = wp.tid()
         if i == 0:
@@ -47,8 +54,14 @@ def integrate_kernel(*, spin: bool, orientation: bool, insertion: bool):
         if wp.static(insertion):
             if active[i] == 0:
                 return
-        v_new = v[i] + dt * (force[i] * inv_mass[i] + gravity[world[i]])
-        v[i] = v_new
+        accel = force[i] * inv_mass[i] + gravity[world[i]]
+        v_new = v[i] + dt * accel
+        if wp.static(verlet):
+            v_new = v[i] + 0.5 * dt * accel
+            v_half[i] = v_new
+            v[i] = v_new + 0.5 * dt * accel
+        else:
+            v[i] = v_new
         x_new = x[i] + wp.vec3d(v_new * dt)
         x[i] = x_new
         moved = x_new - x_ref[i]
@@ -58,8 +71,14 @@ def integrate_kernel(*, spin: bool, orientation: bool, insertion: bool):
             if moved_sq > stale_sq:
                 rebuild[1] = 1  # past half the skin: the list may have missed a contact
         if wp.static(spin):
-            w_new = w[i] + dt * inv_inertia[i] * torque[i]
-            w[i] = w_new
+            alpha = inv_inertia[i] * torque[i]
+            w_new = w[i] + dt * alpha
+            if wp.static(verlet):
+                w_new = w[i] + 0.5 * dt * alpha
+                w_half[i] = w_new
+                w[i] = w_new + 0.5 * dt * alpha
+            else:
+                w[i] = w_new
             if wp.static(orientation):
                 angle = wp.length(w_new) * dt
                 if angle > 0.0:
@@ -67,3 +86,33 @@ def integrate_kernel(*, spin: bool, orientation: bool, insertion: bool):
                     q[i] = wp.normalize(dq * q[i])
 
     return integrate
+
+
+@functools.cache
+def verlet_kick_kernel(*, spin: bool, insertion: bool):
+    """Second half of velocity Verlet: ``v = v_half + dt/2 a_new`` (and the same for spin)."""
+
+    @wp.kernel(module="unique")
+    def verlet_kick(
+        inv_mass: wp.array(dtype=wp.float32),
+        inv_inertia: wp.array(dtype=wp.float32),
+        world: wp.array(dtype=wp.int32),
+        gravity: wp.array(dtype=wp.vec3f),
+        dt: wp.float32,
+        force: wp.array(dtype=wp.vec3f),
+        torque: wp.array(dtype=wp.vec3f),
+        active: wp.array(dtype=wp.int32),
+        v_half: wp.array(dtype=wp.vec3f),
+        w_half: wp.array(dtype=wp.vec3f),
+        v: wp.array(dtype=wp.vec3f),
+        w: wp.array(dtype=wp.vec3f),
+    ):
+        i = wp.tid()
+        if wp.static(insertion):
+            if active[i] == 0:
+                return
+        v[i] = v_half[i] + 0.5 * dt * (force[i] * inv_mass[i] + gravity[world[i]])
+        if wp.static(spin):
+            w[i] = w_half[i] + 0.5 * dt * inv_inertia[i] * torque[i]
+
+    return verlet_kick

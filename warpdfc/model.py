@@ -33,6 +33,7 @@ class Features:
         grouped: more than one world (grouped neighbour grid).
         energy: per-particle energy bookkeeping (dissipated, stored, supplied by walls), for the
             energy-balance error indicator.
+        verlet: velocity Verlet (second order) instead of the paper's symplectic Euler.
     """
 
     spin: bool
@@ -43,9 +44,11 @@ class Features:
     box_faces: int
     grouped: bool
     energy: bool
+    verlet: bool = False
 
     @staticmethod
-    def decide(setups: list[SceneSetup], materials: list[dict], *, energy: bool = True) -> "Features":
+    def decide(setups: list[SceneSetup], materials: list[dict], *, energy: bool = True,
+               integrator: str = "symplectic_euler") -> "Features":
         needs = setups[0].needs
         hard_shear = any(float(m["alpha_a"]) > 0.0 for m in materials) or any(
             float(wall_material(m, w.material)["alpha_a"]) > 0.0 for m, s in zip(materials, setups) for w in s.walls
@@ -60,6 +63,7 @@ class Features:
             box_faces=max([w.n_contacts for w in walls], default=1),
             grouped=len(setups) > 1,
             energy=energy,
+            verlet=integrator == "velocity_verlet",
         )
 
 
@@ -127,6 +131,7 @@ class State:
             neighbour_overflow: (1,) int32, the largest count that did not fit M (0 when none).
         wall_near: per particle, a bit per wall contact it may touch before the next list build,
             (N,) int32 (empty without walls).
+        v_half, w_half: mid-step velocity and spin of velocity Verlet (empty otherwise).
     """
 
     x: wp.array
@@ -150,6 +155,8 @@ class State:
     rebuild: wp.array
     neighbour_overflow: wp.array
     wall_near: wp.array
+    v_half: wp.array
+    w_half: wp.array
 
 
 def _empty(dtype, device, ndim=1):
@@ -172,9 +179,10 @@ def build(
     device,
     energy: bool = True,
     neighbour_slots: int = 32,
+    integrator: str = "symplectic_euler",
 ) -> tuple[Model, State]:
     """Model and State for one world per setup (all setups of the same scene kind)."""
-    features = Features.decide(setups, materials, energy=energy)
+    features = Features.decide(setups, materials, energy=energy, integrator=integrator)
     n_worlds = len(setups)
     n_walls = len(setups[0].walls)
     for s in setups:
@@ -269,6 +277,8 @@ def build(
         rebuild=wp.array([1, 0], dtype=wp.int32, device=device),
         neighbour_overflow=wp.zeros(1, dtype=wp.int32, device=device),
         wall_near=wp.full(n, -1, dtype=wp.int32, device=device) if f.walls else _empty(wp.int32, device),
+        v_half=wp.zeros(n, dtype=wp.vec3f, device=device) if f.verlet else _empty(wp.vec3f, device),
+        w_half=wp.zeros(n, dtype=wp.vec3f, device=device) if (f.verlet and f.spin) else _empty(wp.vec3f, device),
     )
     return model, state
 

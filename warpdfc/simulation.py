@@ -72,6 +72,7 @@ class Simulation:
                 self.dt,
                 history_slots=int(sol.get("history_slots", 12)),
                 device=device,
+                integrator=sol.get("integrator", "symplectic_euler"),
             )
             lo, hi = self.setup.bounds
             x0 = self.setup.x

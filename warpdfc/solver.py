@@ -11,7 +11,7 @@ import numpy as np
 import warp as wp
 
 from .kernels_contact import neighbour_kernel, pair_kernel, wall_cull_kernel, wall_kernel
-from .kernels_integrate import integrate_kernel
+from .kernels_integrate import integrate_kernel, verlet_kick_kernel
 from .model import Model, State
 
 #: Largest number of hash-grid cells per axis (the grid wraps beyond ``dims * cell``).
@@ -66,7 +66,9 @@ class Solver:
             else None
         )
         self._cull = wall_cull_kernel(box_faces=f.box_faces) if f.walls else None
-        self._integrate = integrate_kernel(spin=f.spin, orientation=f.orientation, insertion=f.insertion)
+        self._integrate = integrate_kernel(spin=f.spin, orientation=f.orientation, insertion=f.insertion,
+                                           verlet=f.verlet)
+        self._kick = verlet_kick_kernel(spin=f.spin, insertion=f.insertion) if f.verlet else None
         # Graphs pay on both devices: on the CPU a replay skips the Python launch overhead
         # (about 3x faster for small scenes).
         self.use_graph = use_graph
@@ -76,6 +78,8 @@ class Solver:
 
         self.rebuilds = 0
         self._fit_neighbour_list()
+        if self._kick is not None:
+            self._forces()  # velocity Verlet starts from the forces of the initial state
 
     # -- neighbour list -------------------------------------------------------------------
     def _build_neighbours(self) -> None:
@@ -131,8 +135,23 @@ class Solver:
         self._forces()
 
     def _step_kernels(self) -> None:
-        self._forces()
+        if self._kick is None:  # symplectic Euler: forces at t, then v(t+dt), x(t+dt)
+            self._forces()
+            self._integrate_step()
+            return
+        # velocity Verlet: the forces of the step before are in state.force (computed once
+        # at the start for the first step)
         self._integrate_step()
+        self._forces()
+        m, s = self.model, self.state
+        wp.launch(
+            self._kick,
+            dim=m.n_particles,
+            inputs=[m.inv_mass, m.inv_inertia, m.world, m.gravity, m.dt, s.force, s.torque, s.active, s.v_half,
+                    s.w_half],
+            outputs=[s.v, s.w],
+            device=self.device,
+        )
 
     def _forces(self) -> None:
         m, s = self.model, self.state
@@ -173,7 +192,7 @@ class Solver:
             dim=m.n_particles,
             inputs=[m.inv_mass, m.inv_inertia, m.world, m.gravity, m.dt, s.force, s.torque, s.active],
             outputs=[s.x, s.v, s.w, s.q, s.step, s.time, s.x_ref, (0.25 * self.skin) ** 2, (0.5 * self.skin) ** 2,
-                     s.rebuild],
+                     s.rebuild, s.v_half, s.w_half],
             device=self.device,
         )
 

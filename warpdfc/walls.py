@@ -8,6 +8,10 @@ wall's own zero-stress distance ``L0 = r + h/2 + p``.
 A wall moves rigidly with a constant `velocity` (m/s); its position at time t is
 ``origin + velocity * t``. A scene that changes a wall's motion (a nozzle turning at the end of
 a pass) calls `WallSpec.retarget` between chunks of steps.
+
+A cylinder of finite length with ``inside=True`` is a thin-walled tube (a nozzle): the distance is
+to the shell segment itself, so material on either side of it, or under its rims, is pushed off;
+an infinite inside cylinder is the surface of a solid with a cylindrical hole.
 """
 from __future__ import annotations
 
@@ -151,6 +155,9 @@ class WallSpec:
         if self.kind in (WallKind.CYLINDER, WallKind.CONE):
             s = d @ a
             rho = np.linalg.norm(d - np.outer(s, a), axis=1)
+            if self.kind == WallKind.CYLINDER and self.inside and self.length > 0:
+                # a finite inside cylinder is a thin tube: unsigned distance to its shell
+                return np.hypot(np.clip(s, 0.0, self.length) - s, self.radius0 - rho)
             if self.kind == WallKind.CYLINDER:
                 gap = self.radius0 - rho
             else:
@@ -208,15 +215,24 @@ def wall_contact(wall: Wall, face: wp.int32, x: wp.vec3d, t: wp.float64):
             u = radial / rho
         else:
             u = _any_perpendicular(a)
-        if wall.inside == 1:
+        if wall.inside == 1 and wall.length > 0.0:
+            # finite inside cylinder = thin-walled tube (a nozzle), padded on both faces and
+            # round its rims: distance to the shell segment s in [0, length] at radius0, so that
+            # material outside the tube or under its rim is pushed off, never pulled through
+            c2 = wp.vec2f(wp.clamp(s, 0.0, wall.length) - s, wall.radius0 - rho)  # to the shell
+            L = wp.length(c2)
+            e_N = u
+            if L > 0.0:
+                e_N = (c2[0] * a + c2[1] * u) / L
+        elif wall.inside == 1:
             L = wall.radius0 - rho
             e_N = u
         else:
             L = rho - wall.radius0
             e_N = -u
-        if wall.length > 0.0:
-            if s < 0.0 or s > wall.length:
-                valid = False
+            if wall.length > 0.0:
+                if s < 0.0 or s > wall.length:
+                    valid = False
     elif wall.kind == 2:  # cone frustum, closest point on the generator in the (s, rho) plane
         s = wp.dot(d, a)
         radial = d - s * a
