@@ -57,7 +57,7 @@ def _compare_with_reference(x, v, w, r, h, planes, steps, dt, gravity=(0, 0, -9.
                              record_every=steps // 10)
     got = [sim.positions().copy()]
     for _ in range(10):
-        sim.solver.advance(steps // 10)
+        sim.advance(steps // 10)
         got.append(sim.positions().copy())
     R = np.asarray(r) + np.asarray(h)
     err = np.abs(np.array(got) - expected["x"]).max(axis=(0, 2)) / R
@@ -117,7 +117,7 @@ def test_isolated_cluster_conserves_linear_and_angular_momentum():
     x, r, h, v, w = _cluster()
     sim = _sim(make_setup(x, r, h, v=v, w=w), gravity=[0, 0, 0])
     p0, L0 = _momenta(sim)
-    sim.solver.advance(3000)
+    sim.advance(3000)
     p1, L1 = _momenta(sim)
     m, R = sim.model.mass_np, r + h
     p_scale = (m * np.linalg.norm(v, axis=1)).sum()
@@ -133,7 +133,7 @@ def test_dissipation_never_negative_and_energy_balance_closes():
     sim = _sim(make_setup(x, r, h, v=v, w=w))
     dissipated = []
     for _ in range(20):
-        sim.solver.advance(200)
+        sim.advance(200)
         e = sim.energies()
         dissipated.append(e["dissipated"])
     per_particle = sim.state.energy.numpy()[:, 0]
@@ -149,7 +149,7 @@ def test_resting_particle_reaches_static_equilibrium():
     gap = ref.static_equilibrium_gap(r, h, p, ref.Material(**MAT), m, 9.81)
     sim = _sim(make_setup([[0, 0, gap + 3e-4]], r, h, walls=[_plane(padding=p)]))
     for _ in range(30):
-        sim.solver.advance(5000)
+        sim.advance(5000)
         if abs(sim.velocities()[0, 2]) < 1e-6 and sim.time > 0.02:
             break
     z = sim.positions()[0, 2]
@@ -162,7 +162,7 @@ def test_resting_particle_reaches_static_equilibrium():
 def test_float64_positions_do_not_freeze_slow_creep_far_from_origin():
     sim = _sim(make_setup([[1.0, 0.0, 0.0]], 2e-3, 1.5e-3, v=[[1e-3, 0, 0]]), dt=1e-6, gravity=[0, 0, 0],
                check_dt=False)
-    sim.solver.advance(10000)
+    sim.advance(10000)
     moved = sim.positions()[0, 0] - 1.0
     assert moved == pytest.approx(1e-5, rel=0.01)
     # in float32 the same update rounds away entirely at 1 m: this is why positions are float64
@@ -176,7 +176,7 @@ def test_history_slot_overflow_stops_the_case_with_a_clear_reason():
     # a particle pressed into two neighbours at once: two hard contacts, one slot
     x = np.array([[0, 0, 0], [3.9e-3, 0, 0], [-3.9e-3, 0, 0]], float)
     sim = _sim(make_setup(x, r, h), history_slots=1, gravity=[0, 0, 0])
-    sim.solver.advance(3)
+    sim.advance(3)
     with pytest.raises(CaseFailure, match="history slots"):
         sim.check()
 
@@ -190,7 +190,7 @@ def test_nan_guard_trips_on_unstable_step():
                dt=5e-4, check_dt=False, gravity=[0, 0, 0])
     with pytest.raises(CaseFailure, match="NaN|runaway|left the domain") as failure:
         for _ in range(50):
-            sim.solver.advance(10)
+            sim.advance(10)
             sim.check()
     assert 0 < failure.value.step <= 500
 

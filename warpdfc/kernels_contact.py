@@ -80,7 +80,7 @@ def neighbour_kernel(*, grouped: bool, insertion: bool, half: bool):
                     neighbours[i, count] = j
                 count += 1
         if count > capacity:
-            wp.atomic_max(overflow, 0, count)
+            wp.atomic_max(overflow, world[i], count)
             count = capacity
         neighbour_count[i] = count
 
@@ -195,7 +195,7 @@ def pair_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: boo
                     if slot < 0:
                         slot = free
                         if free < 0:
-                            wp.atomic_add(overflow, 0, 1)
+                            wp.atomic_add(overflow, world[i], 1)
             s_tot, eps_T_new, diss = dfc_stress(mat, eps_N, eps_a, e_N, de, eps_T, dt)
             if wp.static(history):
                 if slot >= 0:

@@ -44,6 +44,7 @@ def integrate_kernel(*, spin: bool, orientation: bool, insertion: bool, verlet: 
         trigger_sq: wp.float64,
         stale_sq: wp.float64,
         rebuild: wp.array(dtype=wp.int32),
+        stale: wp.array(dtype=wp.int32),
         v_half: wp.array(dtype=wp.vec3f),
         w_half: wp.array(dtype=wp.vec3f),
     ):
@@ -69,7 +70,7 @@ def integrate_kernel(*, spin: bool, orientation: bool, insertion: bool, verlet: 
         if moved_sq > trigger_sq:
             rebuild[0] = 1  # rebuild the neighbour list at the next chunk boundary
             if moved_sq > stale_sq:
-                rebuild[1] = 1  # past half the skin: the list may have missed a contact
+                stale[world[i]] = 1  # past half the skin: the list may have missed a contact
         if wp.static(spin):
             alpha = inv_inertia[i] * torque[i]
             w_new = w[i] + dt * alpha

@@ -125,10 +125,10 @@ class State:
         wall_hist: tangential strain per particle-wall contact, (N, wall_slots) vec3f.
         energy: per particle (dissipated, stored elastic, supplied by moving walls), J, vec3d.
         step: (1,) int32 steps taken. time: (1,) float64 simulated time, s.
-        overflow: (1,) int32, count of hard contacts that found no free history slot.
+        overflow: (W,) int32, per world, hard contacts that found no free history slot.
         neighbours: Verlet list, (N, M) int32; neighbour_count: (N,) int32; x_ref: positions at
-            the last list build, m, (N,) vec3d; rebuild: (2,) int32 flags: [0] rebuild wanted, [1] the list went stale;
-            neighbour_overflow: (1,) int32, the largest count that did not fit M (0 when none).
+            the last list build, m, (N,) vec3d; rebuild: (1,) int32 flag, rebuild wanted; stale: (W,) int32, 1 where a world's list went stale;
+            neighbour_overflow: (W,) int32, per world the largest count that did not fit M (0: none).
         wall_near: per particle, a bit per wall contact it may touch before the next list build,
             (N,) int32 (empty without walls).
         v_half, w_half: mid-step velocity and spin of velocity Verlet (empty otherwise).
@@ -153,6 +153,7 @@ class State:
     neighbour_count: wp.array
     x_ref: wp.array
     rebuild: wp.array
+    stale: wp.array
     neighbour_overflow: wp.array
     wall_near: wp.array
     v_half: wp.array
@@ -270,12 +271,13 @@ def build(
         energy=wp.zeros(n, dtype=wp.vec3d, device=device) if f.energy else _empty(wp.vec3d, device),
         step=wp.zeros(1, dtype=wp.int32, device=device),
         time=wp.zeros(1, dtype=wp.float64, device=device),
-        overflow=wp.zeros(1, dtype=wp.int32, device=device),
+        overflow=wp.zeros(n_worlds, dtype=wp.int32, device=device),
         neighbours=wp.zeros((n, neighbour_slots), dtype=wp.int32, device=device),
         neighbour_count=wp.zeros(n, dtype=wp.int32, device=device),
         x_ref=wp.zeros(n, dtype=wp.vec3d, device=device),
-        rebuild=wp.array([1, 0], dtype=wp.int32, device=device),
-        neighbour_overflow=wp.zeros(1, dtype=wp.int32, device=device),
+        rebuild=wp.ones(1, dtype=wp.int32, device=device),
+        stale=wp.zeros(n_worlds, dtype=wp.int32, device=device),
+        neighbour_overflow=wp.zeros(n_worlds, dtype=wp.int32, device=device),
         wall_near=wp.full(n, -1, dtype=wp.int32, device=device) if f.walls else _empty(wp.int32, device),
         v_half=wp.zeros(n, dtype=wp.vec3f, device=device) if f.verlet else _empty(wp.vec3f, device),
         w_half=wp.zeros(n, dtype=wp.vec3f, device=device) if (f.verlet and f.spin) else _empty(wp.vec3f, device),

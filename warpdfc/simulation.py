@@ -46,75 +46,97 @@ def resolve_device(name: str = "auto") -> str:
     return name
 
 
-class Simulation:
-    """One case on one device.
+class World:
+    """One case (world) of a `Simulation`: its config, scene and particle slice, and the host
+    API that scenes use (positions, insertion, wall motion, energies). Every array it returns
+    holds this world's particles only.
 
-    Args:
-        config: validated, resolved case config.
-        setup: the scene's `SceneSetup` (built from `config` when None).
-        device: Warp device name.
+    Attributes:
+        index: world index. config: resolved case config. setup: its `SceneSetup`.
+        particles: slice of this world's particles in the model's arrays.
+        failure: the `CaseFailure` that stopped this world, or None.
     """
 
-    def __init__(self, config: dict, *, device: str = "cpu", setup: Optional[SceneSetup] = None):
-        self.config = config
-        self.device = device
-        self.setup = setup if setup is not None else scenes.build(config)
-        sol = config["solver"]
-        self.dt = choose_dt(config, walls=bool(self.setup.walls))
-        self.duration = float(sol["duration"])
-        self.interval = float(config["output"]["interval"])
+    def __init__(self, sim: "Simulation", index: int, config: dict, setup: SceneSetup, particles: slice):
+        self.sim, self.index, self.config, self.setup, self.particles = sim, index, config, setup, particles
         self.fields = list(config["output"]["fields"])
-        with wp.ScopedDevice(device):
-            self.model, self.state = build_model(
-                [self.setup],
-                [config["material"]],
-                [sol["gravity"]],
-                self.dt,
-                history_slots=int(sol.get("history_slots", 12)),
-                device=device,
-                integrator=sol.get("integrator", "symplectic_euler"),
-            )
-            lo, hi = self.setup.bounds
-            x0 = self.setup.x
-            extent = np.where(np.isfinite(hi - lo), np.minimum(hi - lo, np.ptp(x0, 0) * 3 + 1e-9), np.ptp(x0, 0))
-            self.solver = Solver(self.model, self.state, extent=extent)
-        self._gravity = np.asarray(sol["gravity"], float)
+        self.failure: Optional[CaseFailure] = None
+        self._gravity = np.asarray(config["solver"]["gravity"], float)
         self._e0 = None
+        self._scale = 0.0
+        self.store = {name: [] for name in self.fields}
+        self.series: dict = {}
 
-    # -- host views ---------------------------------------------------------------------
+    # engine views shared by all worlds
+    @property
+    def model(self):
+        return self.sim.model
+
+    @property
+    def state(self):
+        return self.sim.state
+
+    @property
+    def solver(self):
+        return self.sim.solver
+
+    @property
+    def dt(self) -> float:
+        return self.sim.dt
+
     @property
     def time(self) -> float:
-        return self.solver.time
+        return self.sim.time
 
     @property
     def steps(self) -> int:
-        return self.solver.steps
+        return self.sim.steps
 
+    @property
+    def n_particles(self) -> int:
+        return self.particles.stop - self.particles.start
+
+    # -- host views of this world -------------------------------------------------------
     def positions(self) -> np.ndarray:
-        return self.state.x.numpy()
+        """Centres, m, (n, 3) float64."""
+        return self.sim.host("x")[self.particles]
 
     def velocities(self) -> np.ndarray:
-        return self.state.v.numpy().astype(np.float64)
+        """Velocities, m/s, (n, 3)."""
+        return self.sim.host("v")[self.particles].astype(np.float64)
+
+    def spins(self) -> np.ndarray:
+        """Spins, 1/s, (n, 3) (zeros without spin)."""
+        if not self.model.features.spin:
+            return np.zeros((self.n_particles, 3))
+        return self.sim.host("w")[self.particles].astype(np.float64)
+
+    def forces(self) -> np.ndarray:
+        """Contact forces of the last step (pairs and walls), N, (n, 3)."""
+        return self.sim.host("force")[self.particles].astype(np.float64)
+
+    def masses(self) -> np.ndarray:
+        return self.model.mass_np[self.particles]
 
     def active_mask(self) -> np.ndarray:
         if self.model.features.insertion:
-            return self.state.active.numpy().astype(bool)
-        return np.ones(self.model.n_particles, bool)
+            return self.sim.host("active")[self.particles].astype(bool)
+        return np.ones(self.n_particles, bool)
 
     def energies(self) -> dict:
-        """Kinetic, gravitational (relative to z = 0 along g), stored elastic, dissipated and
-        wall-supplied energy over the active particles, J."""
+        """Kinetic, gravitational (relative to the origin along g), stored elastic, dissipated
+        and wall-supplied energy over the active particles, J."""
         act = self.active_mask()
-        m = self.model.mass_np[act]
+        m = self.masses()[act]
         v = self.velocities()[act]
         ek = 0.5 * float(np.sum(m * np.sum(v * v, 1)))
         if self.model.features.spin:
-            w = self.state.w.numpy().astype(np.float64)[act]
-            ek += 0.5 * float(np.sum(self.model.inertia_np[act] * np.sum(w * w, 1)))
+            w = self.spins()[act]
+            ek += 0.5 * float(np.sum(self.model.inertia_np[self.particles][act] * np.sum(w * w, 1)))
         eg = -float(np.sum(m * (self.positions()[act] @ self._gravity)))
         out = {"kinetic": ek, "gravitational": eg}
         if self.model.features.energy:
-            e = self.state.energy.numpy()
+            e = self.sim.host("energy")[self.particles]
             out.update(dissipated=float(e[:, 0].sum()), stored=float(e[:, 1].sum()), supplied=float(e[:, 2].sum()))
         return out
 
@@ -126,7 +148,6 @@ class Simulation:
         total = e["kinetic"] + e["gravitational"] + e.get("stored", 0.0) + e.get("dissipated", 0.0) - e.get("supplied", 0.0)
         if self._e0 is None:
             self._e0 = (total, e["gravitational"])
-            self._scale = 0.0
         self._scale = max(
             self._scale,
             e["kinetic"] + abs(e["gravitational"] - self._e0[1]) + abs(e.get("stored", 0.0)) + e.get("dissipated", 0.0),
@@ -135,33 +156,27 @@ class Simulation:
 
     # -- host-side changes by scenes (between chunks of steps) ------------------------------
     def activate(self, indices, x, v=None) -> None:
-        """Insert particles `indices` at centres `x` (m, (k, 3)) with velocity `v` (m/s)."""
-        idx = np.asarray(indices, int)
-        pos = self.state.x.numpy()
-        vel = self.state.v.numpy()
-        act = self.state.active.numpy()
-        pos[idx] = np.asarray(x, float)
-        vel[idx] = 0.0 if v is None else np.asarray(v, float)
-        act[idx] = 1
-        self.state.x.assign(pos)
-        self.state.v.assign(vel)
-        self.state.active.assign(act)
+        """Insert this world's particles `indices` at centres `x` (m, (k, 3)), velocity `v` (m/s)."""
+        idx = np.asarray(indices, int) + self.particles.start
+        self.sim.write("x", idx, np.asarray(x, float))
+        self.sim.write("v", idx, 0.0 if v is None else np.asarray(v, float))
+        self.sim.write("active", idx, 1)
         self.solver.request_rebuild()
 
-    def set_wall_velocity(self, index: int, velocity, *, world: int = 0) -> None:
+    def set_wall_velocity(self, index: int, velocity) -> None:
         """From now on move wall `index` with `velocity` (m/s), continuing from where it is."""
-        self.model.wall_specs[world][index].retarget(self.time, velocity)
+        self.model.wall_specs[self.index][index].retarget(self.time, velocity)
         upload_walls(self.model)
         self.solver.request_rebuild()  # the near-wall masks assumed the old motion
 
-    def wall_position(self, index: int, *, world: int = 0) -> np.ndarray:
+    def wall_position(self, index: int) -> np.ndarray:
         """Where wall `index`'s origin is now, m."""
-        return self.model.wall_specs[world][index].position_at(self.time)
+        return self.model.wall_specs[self.index][index].position_at(self.time)
 
     # -- guard ----------------------------------------------------------------------------
     def check(self) -> None:
-        """Stop the case (CaseFailure) on NaN/Inf, runaway speed, lost particles or history
-        overflow; cheap enough to run every few thousand steps."""
+        """Stop the case (CaseFailure) on NaN/Inf, runaway speed, lost particles, or a
+        neighbour list or history that overflowed; cheap enough for every few thousand steps."""
         step = self.steps
         act = self.active_mask()
         x = self.positions()[act]
@@ -175,27 +190,26 @@ class Simulation:
         out = ((x < lo) | (x > hi)).any(1)
         if out.any():
             raise CaseFailure(f"{int(out.sum())} particle(s) left the domain {np.round(lo, 4).tolist()}..{np.round(hi, 4).tolist()} m", step)
-        if self.solver.list_went_stale():
+        if self.solver.list_went_stale(self.index):
             raise CaseFailure("particles moved more than half the neighbour skin within one chunk of "
                               f"{CHUNK} steps (faster than {self.solver.skin / 4 / (CHUNK * self.dt):.3g} m/s); "
                               "lower solver.dt", step)
-        if self.solver.neighbour_overflow():
+        if self.solver.neighbour_overflow(self.index):
             raise CaseFailure(
-                f"a particle had {self.solver.neighbour_overflow()} neighbours, more than the "
+                f"a particle had {self.solver.neighbour_overflow(self.index)} neighbours, more than the "
                 f"{self.state.neighbours.shape[1]} its list holds (the packing compacted far beyond its start)", step)
-        if self.model.features.history and self.solver.history_overflow():
+        if self.model.features.history and self.solver.history_overflow(self.index):
             raise CaseFailure(
                 f"a particle had more hard contacts than its {self.state.hist_id.shape[1]} history slots; "
                 "raise solver.history_slots", step)
 
-    # -- run ------------------------------------------------------------------------------
-    def _snapshot(self, store: dict, series: dict) -> None:
+    # -- output ---------------------------------------------------------------------------
+    def snapshot(self) -> None:
         act = self.active_mask()
         for name in self.fields:
-            attr = FIELDS[name][0]
-            a = getattr(self.state, attr).numpy().astype(np.float64).reshape(self.model.n_particles, -1)
+            a = self.sim.host(FIELDS[name][0])[self.particles].astype(np.float64).reshape(self.n_particles, -1)
             a[~act] = np.nan
-            store[name].append(a)
+            self.store[name].append(a)
         residual, scale = self.energy_residual()
         e = self.energies()
         rows = {
@@ -208,40 +222,9 @@ class Simulation:
         if self.setup.measure is not None:
             rows.update(self.setup.measure(self))
         for k, (val, units, long_name) in rows.items():
-            series.setdefault(k, ([], units, long_name))[0].append(float(val))
+            self.series.setdefault(k, ([], units, long_name))[0].append(float(val))
 
-    def run(self, progress: Optional[Callable[[float, int], None]] = None) -> CaseResult:
-        dt = self.dt
-        total = int(round(self.duration / dt))
-        per_snapshot = self.interval / dt
-        snapshot_steps = [int(round(k * per_snapshot)) for k in range(int(math.floor(self.duration / self.interval + 1e-9)) + 1)]
-        event_steps = sorted({int(math.ceil(t / dt - 1e-9)) for t in self.setup.events if 0 <= t < self.duration})
-        store = {name: [] for name in self.fields}
-        series: dict = {}
-        start = _time.perf_counter()
-        with wp.ScopedDevice(self.device):
-            step = 0
-            if 0 in event_steps and self.setup.on_event is not None:
-                self.setup.on_event(self, 0.0)
-            self._snapshot(store, series)
-            stops = sorted(set(snapshot_steps[1:] + event_steps + [total]))
-            for stop in stops:
-                while step < stop:
-                    n = min(stop - step, GUARD_STEPS)
-                    self.solver.advance(n)
-                    step += n
-                    if step < stop:
-                        self.check()
-                    if progress is not None:
-                        progress(step * dt, step)
-                self.check()
-                if stop in event_steps and self.setup.on_event is not None:
-                    self.setup.on_event(self, stop * dt)
-                if stop in snapshot_steps[1:]:
-                    self._snapshot(store, series)
-            wp.synchronize_device(self.device)
-        wall = _time.perf_counter() - start
-
+    def result(self, wall_time: float) -> CaseResult:
         metrics, err = {}, None
         if self.setup.finish is not None:
             metrics, err = self.setup.finish(self)
@@ -249,35 +232,219 @@ class Simulation:
             residual, scale = self.energy_residual()
             err = (abs(residual) / scale if scale > 0 else 0.0, "1",
                    "relative energy-balance residual at the end (time-discretisation error of the explicit scheme)")
-        n = self.model.n_particles
-        times = np.arange(len(snapshot_steps)) * self.interval
-        fields = {k: np.stack(v) for k, v in store.items()}
+        n_snap = len(next(iter(self.series.values()))[0])
         return CaseResult(
-            times=times,
-            fields=fields,
-            field_units={k: FIELDS[k][1:] for k in fields},
+            times=np.arange(n_snap) * self.sim.interval,
+            fields={k: np.stack(v) for k, v in self.store.items()},
+            field_units={k: FIELDS[k][1:] for k in self.store},
             particle_data={
                 "aggregate_radius": Quantity(self.setup.aggregate_radius.astype(np.float64), "m", "aggregate radius r"),
                 "mortar_thickness": Quantity(self.setup.mortar_thickness.astype(np.float64), "m", "mortar layer thickness h"),
-                "mass": Quantity(self.model.mass_np.astype(np.float64), "kg", "particle mass"),
+                "mass": Quantity(self.masses().astype(np.float64), "kg", "particle mass"),
             },
-            series={k: Quantity(np.asarray(vals), u, ln) for k, (vals, u, ln) in series.items()},
+            series={k: Quantity(np.asarray(vals), u, ln) for k, (vals, u, ln) in self.series.items()},
             metrics=metrics,
             error=float(err[0]),
             error_units=err[1],
             error_description=err[2],
-            steps=total,
-            dt=dt,
-            n_particles=n,
-            wall_time=wall,
-            device=str(self.device),
+            steps=self.sim.total_steps,
+            dt=self.dt,
+            n_particles=self.n_particles,
+            wall_time=wall_time,
+            device=str(self.sim.device),
         )
+
+
+#: Solver settings that every world of one launch must share.
+SHARED_KEYS = ("duration", "integrator", "history_slots")
+
+
+class Simulation:
+    """One or more cases of the same scene kind on one device, stepped together: one launch per
+    kernel for all worlds (per-world materials, walls and gravity; a grouped neighbour grid).
+
+    Args:
+        config: a validated, resolved case config, or a list of them (one world each); they
+            must share ``solver.duration``, ``output.interval`` and the scene kind.
+        setup: the `SceneSetup` (or list, one per config); built from the configs when None.
+        device: Warp device name.
+
+    All worlds take the smallest of their time steps, so a world's result equals the same case
+    run alone with that ``solver.dt``. With one config, the `World` API is also available on
+    the simulation itself (``sim.positions()``, ``sim.check()``, ...).
+    """
+
+    def __init__(self, config, *, device: str = "cpu", setup=None):
+        configs = [config] if isinstance(config, dict) else list(config)
+        setups = setup if isinstance(setup, (list, tuple)) else ([setup] if setup is not None else None)
+        if setups is None:
+            setups = [scenes.build(c) for c in configs]
+        self.configs, self.device = configs, device
+        first = configs[0]
+        for c in configs[1:]:
+            for key in SHARED_KEYS:
+                if c["solver"].get(key) != first["solver"].get(key):
+                    raise ValueError(f"worlds of one simulation must share solver.{key}")
+            if c["output"]["interval"] != first["output"]["interval"] or c["scene"]["kind"] != first["scene"]["kind"]:
+                raise ValueError("worlds of one simulation must share output.interval and scene.kind")
+        sol = first["solver"]
+        self.dt = min(choose_dt(c, walls=bool(s.walls)) for c, s in zip(configs, setups))
+        self.duration = float(sol["duration"])
+        self.interval = float(first["output"]["interval"])
+        self.total_steps = int(round(self.duration / self.dt))
+        self._host_cache: dict = {}
+        with wp.ScopedDevice(device):
+            self.model, self.state = build_model(
+                setups,
+                [c["material"] for c in configs],
+                [c["solver"]["gravity"] for c in configs],
+                self.dt,
+                history_slots=int(sol.get("history_slots", 12)),
+                device=device,
+                integrator=sol.get("integrator", "symplectic_euler"),
+            )
+            extent = np.max([_extent(s) for s in setups], axis=0)
+            self.solver = Solver(self.model, self.state, extent=extent)
+        self.worlds, start = [], 0
+        for k, (c, s) in enumerate(zip(configs, setups)):
+            self.worlds.append(World(self, k, c, s, slice(start, start + s.n_particles)))
+            start += s.n_particles
+
+    # -- shared host access ---------------------------------------------------------------
+    @property
+    def time(self) -> float:
+        return self.solver.time
+
+    @property
+    def steps(self) -> int:
+        return self.solver.steps
+
+    def host(self, name: str) -> np.ndarray:
+        """A host copy of state array `name`, made once per chunk of steps for all worlds."""
+        epoch = self.solver.version
+        if self._host_cache.get("_epoch") != epoch:
+            self._host_cache = {"_epoch": epoch}
+        if name not in self._host_cache:
+            self._host_cache[name] = getattr(self.state, name).numpy()
+        return self._host_cache[name]
+
+    def write(self, name: str, index, values) -> None:
+        """Set ``state.<name>[index] = values`` on the device (between chunks of steps)."""
+        a = self.host(name).copy()
+        a[index] = values
+        getattr(self.state, name).assign(a)
+        self._host_cache.pop(name, None)
+
+    def advance(self, n_steps: int) -> None:
+        self.solver.advance(n_steps)
+
+    def __getattr__(self, name):  # a single-world simulation speaks for its world
+        worlds = self.__dict__.get("worlds")
+        if worlds is not None and len(worlds) == 1 and hasattr(World, name):
+            return getattr(worlds[0], name)
+        raise AttributeError(name)
+
+    # -- failures of one world in a batch --------------------------------------------------
+    def _retire(self, world: World, failure: CaseFailure) -> None:
+        """Stop a failed world without disturbing the others: its particles are parked far
+        away, spread out, at rest and without gravity."""
+        world.failure = failure
+        sl = world.particles
+        n = world.n_particles
+        spacing = 4.0 * self.model.max_outer_radius
+        park = np.zeros((n, 3))
+        park[:, 0] = np.arange(n) * spacing
+        park[:, 1] = 1.0e3 * (world.index + 1)
+        park[:, 2] = -1.0e3
+        self.write("x", sl, park)
+        self.write("v", sl, 0.0)
+        if self.model.features.spin:
+            self.write("w", sl, 0.0)
+        g = self.model.gravity.numpy()
+        g[world.index] = 0.0
+        self.model.gravity.assign(g)
+        self.solver.request_rebuild()
+
+    def _check_all(self) -> None:
+        for world in self.worlds:
+            if world.failure is None:
+                try:
+                    world.check()
+                except CaseFailure as failure:
+                    if len(self.worlds) == 1:
+                        raise
+                    self._retire(world, failure)
+
+    # -- run ------------------------------------------------------------------------------
+    def run_all(self, progress: Optional[Callable[[float, int], None]] = None) -> list:
+        """Run every world to the end; a `CaseResult` per world, or its `CaseFailure`."""
+        dt = self.dt
+        total = self.total_steps
+        per_snapshot = self.interval / dt
+        snapshot_steps = [int(round(k * per_snapshot)) for k in range(int(math.floor(self.duration / self.interval + 1e-9)) + 1)]
+        events: dict = {}
+        for world in self.worlds:
+            for t in world.setup.events:
+                if 0 <= t < self.duration and world.setup.on_event is not None:
+                    events.setdefault(int(math.ceil(t / dt - 1e-9)), []).append(world)
+        start = _time.perf_counter()
+        live = lambda: [w for w in self.worlds if w.failure is None]  # noqa: E731
+        with wp.ScopedDevice(self.device):
+            step = 0
+            for world in events.get(0, []):
+                world.setup.on_event(world, 0.0)
+            for world in self.worlds:
+                world.snapshot()
+            stops = sorted(set(snapshot_steps[1:] + list(events) + [total]))
+            for stop in stops:
+                while step < stop and live():
+                    n = min(stop - step, GUARD_STEPS)
+                    self.advance(n)
+                    step += n
+                    if step < stop:
+                        self._check_all()
+                    if progress is not None:
+                        progress(step * dt, step)
+                if not live():
+                    break
+                self._check_all()
+                for world in events.get(stop, []):
+                    if world.failure is None:
+                        world.setup.on_event(world, stop * dt)
+                if stop in snapshot_steps[1:]:
+                    for world in live():
+                        world.snapshot()
+            wp.synchronize_device(self.device)
+        wall = (_time.perf_counter() - start) / len(self.worlds)
+        return [w.failure if w.failure is not None else w.result(wall) for w in self.worlds]
+
+    def run(self, progress: Optional[Callable[[float, int], None]] = None) -> CaseResult:
+        """Run a single-world simulation; raises its `CaseFailure`."""
+        if len(self.worlds) != 1:
+            raise ValueError("run() is for one world; use run_all()")
+        out = self.run_all(progress)[0]
+        if isinstance(out, CaseFailure):
+            raise out
+        return out
+
+
+def _extent(setup: SceneSetup) -> np.ndarray:
+    lo, hi = setup.bounds
+    span = np.ptp(setup.x, 0)
+    return np.where(np.isfinite(hi - lo), np.minimum(hi - lo, span * 3 + 1e-9), span)
 
 
 def run_case(config: dict, *, device: str = "cpu", progress=None) -> CaseResult:
     """Run one validated case config on `device`."""
     device = resolve_device(device)
     return Simulation(config, device=device).run(progress)
+
+
+def run_batch(configs: list, *, device: str = "cpu", progress=None) -> list:
+    """Run several validated case configs of one scene kind as one multi-world simulation; a
+    `CaseResult` or `CaseFailure` per config, in order."""
+    device = resolve_device(device)
+    return Simulation(configs, device=device).run_all(progress)
 
 
 def bench_config(particles: int) -> dict:
@@ -299,12 +466,12 @@ def bench(device: str = "auto", particles: int = 32000, steps: int = 200, *, war
     device = resolve_device(device)
     sim = Simulation(bench_config(particles), device=device)
     with wp.ScopedDevice(device):
-        sim.solver.advance(warmup)
+        sim.advance(warmup)
         wp.synchronize_device(device)
         rates = []
         for _ in range(repeats):
             t0 = _time.perf_counter()
-            sim.solver.advance(steps)
+            sim.advance(steps)
             wp.synchronize_device(device)
             rates.append(particles * steps / (_time.perf_counter() - t0))
         sim.check()

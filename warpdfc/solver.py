@@ -77,6 +77,7 @@ class Solver:
         self._rebuild_now = False
 
         self.rebuilds = 0
+        self.version = 0  # bumped whenever the device state changes: host copies are then stale
         self._fit_neighbour_list()
         if self._kick is not None:
             self._forces()  # velocity Verlet starts from the forces of the initial state
@@ -108,7 +109,7 @@ class Solver:
         that later compaction fits; a later overflow stops the case (see `check`)."""
         s = self.state
         self._build_neighbours()
-        need = max(int(s.neighbour_overflow.numpy()[0]), int(s.neighbour_count.numpy().max(initial=0)))
+        need = max(int(s.neighbour_overflow.numpy().max()), int(s.neighbour_count.numpy().max(initial=0)))
         capacity = max(16, 2 * need)
         if capacity != s.neighbours.shape[1]:
             s.neighbours = wp.zeros((self.model.n_particles, capacity), dtype=wp.int32, device=self.device)
@@ -120,12 +121,13 @@ class Solver:
         by the host, or walls changed their motion)."""
         self._rebuild_now = True
 
-    def list_went_stale(self) -> bool:
-        """True if a particle moved more than half the skin before its list was rebuilt."""
-        return bool(self.state.rebuild.numpy()[1])
+    def list_went_stale(self, world: int = 0) -> bool:
+        """True if a particle of `world` moved more than half the skin before a list rebuild."""
+        return bool(self.state.stale.numpy()[world])
 
-    def neighbour_overflow(self) -> int:
-        return int(self.state.neighbour_overflow.numpy()[0])
+    def neighbour_overflow(self, world: int = 0) -> int:
+        """The largest neighbour count of `world` that did not fit the list (0: none)."""
+        return int(self.state.neighbour_overflow.numpy()[world])
 
     # -- one step -------------------------------------------------------------------------
     def compute_forces(self) -> None:
@@ -133,6 +135,7 @@ class Solver:
         (neighbour list refreshed first; no integration). For tests and diagnostics."""
         self._build_neighbours()
         self._forces()
+        self.version += 1
 
     def _step_kernels(self) -> None:
         if self._kick is None:  # symplectic Euler: forces at t, then v(t+dt), x(t+dt)
@@ -192,13 +195,14 @@ class Solver:
             dim=m.n_particles,
             inputs=[m.inv_mass, m.inv_inertia, m.world, m.gravity, m.dt, s.force, s.torque, s.active],
             outputs=[s.x, s.v, s.w, s.q, s.step, s.time, s.x_ref, (0.25 * self.skin) ** 2, (0.5 * self.skin) ** 2,
-                     s.rebuild, s.v_half, s.w_half],
+                     s.rebuild, s.stale, s.v_half, s.w_half],
             device=self.device,
         )
 
     def advance(self, n_steps: int) -> None:
         """Take `n_steps` steps: graph replays of `CHUNK` steps, the neighbour list rebuilt
         between chunks when a particle asked for it (one small device-to-host read a chunk)."""
+        self.version += 1
         while n_steps > 0:
             if self._rebuild_now or self.state.rebuild.numpy()[0]:
                 self._build_neighbours()
@@ -238,8 +242,9 @@ class Solver:
     def time(self) -> float:
         return float(self.state.time.numpy()[0])
 
-    def history_overflow(self) -> int:
-        return int(self.state.overflow.numpy()[0])
+    def history_overflow(self, world: int = 0) -> int:
+        """Hard contacts of `world` that found no free history slot (0: none)."""
+        return int(self.state.overflow.numpy()[world])
 
 
 def stable_dt_bounds(

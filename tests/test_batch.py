@@ -1,0 +1,51 @@
+"""Several cases as one multi-world launch: each world equals its case run alone."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from conftest import engine_config
+
+
+def _bed(tau0, eta_inf, n=60, dt=None):
+    solver = {"duration": 0.004, **({"dt": dt} if dt else {})}
+    cfg = engine_config(material={"tau0": tau0, "eta_inf": eta_inf}, solver=solver,
+                        output={"interval": 0.002, "fields": ["x", "v"]})
+    cfg["scene"] = {"kind": "bed", "particles": n, "lattice_spacing": None, "jitter": 0.05, "box_aspect": 1.0}
+    return cfg
+
+
+def test_each_world_of_a_batch_equals_its_case_run_alone():
+    from warpdfc.simulation import Simulation
+
+    configs = [_bed(50.0, 20.0), _bed(400.0, 40.0, n=45), _bed(0.0, 10.0)]
+    batch = Simulation(configs, device="cpu")
+    results = batch.run_all()
+    assert len(results) == 3
+    for cfg, got in zip(configs, results):
+        alone = Simulation({**cfg, "solver": {**cfg["solver"], "dt": batch.dt, "check_dt": False}}, device="cpu").run()
+        assert got.steps == alone.steps and got.dt == alone.dt
+        np.testing.assert_allclose(got.fields["x"], alone.fields["x"], rtol=0, atol=1e-9)
+        np.testing.assert_allclose(got.fields["v"], alone.fields["v"], rtol=0, atol=1e-6)
+        np.testing.assert_allclose(got.series["kinetic_energy"].value, alone.series["kinetic_energy"].value,
+                                   rtol=1e-4, atol=1e-12)
+    # the worlds did differ from each other (the test compares something)
+    assert np.abs(results[0].fields["x"][-1] - results[2].fields["x"][-1]).max() > 1e-7
+
+
+def test_a_failing_world_does_not_stop_the_others():
+    from warpdfc.errors import CaseFailure
+    from warpdfc.simulation import Simulation
+
+    ok = _bed(100.0, 20.0)
+    bad = _bed(100.0, 20.0)
+    bad["material"] = {**bad["material"], "E_Nm": 2e6, "sigma_t": None}
+    bad["solver"] = {**bad["solver"], "dt": 4e-4, "check_dt": False}
+    ok["solver"] = {**ok["solver"], "dt": 4e-4, "check_dt": False}
+    # soft and barely viscous: stable at 4e-4 s, where the stiff world blows up
+    ok["material"] = {**ok["material"], "E_Nm": 1e3, "E_Na": 1e6, "kappa0": 1.0, "eta_inf": 1.0, "tau0": 1.0}
+    sim = Simulation([ok, bad], device="cpu")
+    first, second = sim.run_all()
+    assert isinstance(second, CaseFailure)
+    assert not isinstance(first, CaseFailure), first
+    assert np.isfinite(first.fields["x"]).all()
