@@ -125,7 +125,6 @@ BAD = [
     (["--device", "gpu"], ["--device", "gpu", "cuda:N"]),
     (["--workers", "0"], ["--workers", "0", ">= 1"]),
     (["--workers", "two"], ["--workers", "two"]),
-    (["--executor", "batch"], ["--executor batch is not available yet"]),
     (["--executor", "dask"], ["--executor dask is not available yet"]),
     (["--executor", "slurm"], ["--executor", "slurm", "local"]),
     (["--scheduler", "tcp://h:8786"], ["--scheduler", "dask"]),
@@ -279,3 +278,15 @@ def test_end_to_end_on_the_real_engine(tmp_path):
     assert p.returncode == 0, p.stderr
     with xr.open_dataset(out / "sweep.nc") as a, xr.open_dataset(pool / "sweep.nc") as b:
         xr.testing.assert_identical(a.drop_vars("wall_time"), b.drop_vars("wall_time"))
+
+    # both cases as one two-world launch: the same files and the same numbers
+    batched = tmp_path / "batched"
+    p = subprocess.run(base + ["--out", str(batched), "--executor", "batch", "--quiet"], capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    with xr.open_dataset(out / "sweep.nc") as a, xr.open_dataset(batched / "sweep.nc") as b:
+        assert list(a["case"].values) == list(b["case"].values)
+        xr.testing.assert_allclose(a.drop_vars(["wall_time", "status"]), b.drop_vars(["wall_time", "status"]))
+        assert list(b["status"].values) == ["ok", "ok"]
+    for cid in ids:
+        with xr.open_dataset(out / "cases" / f"{cid}.nc") as a, xr.open_dataset(batched / "cases" / f"{cid}.nc") as b:
+            np.testing.assert_allclose(a["x"].values, b["x"].values, rtol=0, atol=1e-9)

@@ -11,7 +11,7 @@ An executor is a function ``executor(jobs, *, engine, workers, scheduler, progre
 each `Job` (normally through `run_job`) and yields ``(job, summary)`` as each finishes; register
 it in `EXECUTORS`. ``local`` runs cases one after another in this process, or with ``workers > 1``
 in a pool of spawned processes, one whole case per process at a time (Warp on CPU runs a case on
-one thread).
+one thread). ``batch`` runs all cases that can share a launch as one multi-world simulation.
 """
 from __future__ import annotations
 
@@ -34,7 +34,7 @@ from warpdfc import output
 from warpdfc.errors import CaseFailure, InputError
 from warpdfc.progress import Progress
 
-UNAVAILABLE_EXECUTORS = ("batch", "dask")
+UNAVAILABLE_EXECUTORS = ("dask",)
 
 
 def run_case(config: dict, *, device: str, progress=None):
@@ -92,8 +92,19 @@ def run_job(job: Job, engine=None, progress=None) -> dict:
     engine = engine or run_case
     start = time.perf_counter()
     try:
-        result = engine(job.config, device=job.device, progress=progress)
-        ds = output.case_dataset(result, job.case_id, job.config, job.meta)
+        outcome = engine(job.config, device=job.device, progress=progress)
+    except Exception as exc:
+        outcome = exc
+    return record_outcome(job, outcome, start)
+
+
+def record_outcome(job: Job, outcome, start: float) -> dict:
+    """Write the case file of `job` for `outcome` (a CaseResult, or the exception that stopped
+    the case) and return its sweep row; never raises."""
+    try:
+        if isinstance(outcome, BaseException):
+            raise outcome
+        ds = output.case_dataset(outcome, job.case_id, job.config, job.meta)
         output.write_netcdf(ds, job.path)
         return output.case_summary(ds)
     except Exception as exc:
@@ -134,7 +145,35 @@ def local(jobs, *, engine, workers, scheduler, progress):
         pool.shutdown(wait=True, cancel_futures=True)
 
 
-EXECUTORS = {"local": local}
+def batch_key(job: Job) -> tuple:
+    """Cases with equal keys can share one multi-world launch (see `warpdfc.simulation.Simulation`)."""
+    c = job.config
+    sol = c["solver"]
+    return (job.device, c["scene"]["kind"], sol["duration"], sol["integrator"], sol["history_slots"],
+            c["output"]["interval"], len(c["scene"].get("walls") or []))
+
+
+def batch(jobs, *, engine, workers, scheduler, progress):
+    """Run the cases that share a scene kind (and duration, output interval, ...) as one
+    multi-world simulation each: one launch per kernel for all of them. Every case still gets
+    its own file and row; a case that fails at run time is recorded and the others go on."""
+    from warpdfc.simulation import run_batch
+
+    groups: dict = {}
+    for job in jobs:
+        groups.setdefault(batch_key(job), []).append(job)
+    for group in groups.values():
+        progress.start_case(f"batch of {len(group)}" if len(group) > 1 else group[0].case_id, group[0].duration)
+        start = time.perf_counter()
+        try:
+            outcomes = run_batch([j.config for j in group], device=group[0].device, progress=progress.step)
+        except Exception as exc:  # the whole launch failed (e.g. out of memory): every case records it
+            outcomes = [exc] * len(group)
+        for job, outcome in zip(group, outcomes):
+            yield job, record_outcome(job, outcome, start)
+
+
+EXECUTORS = {"local": local, "batch": batch}
 
 
 def check_executor(name: str, workers: int, scheduler: str | None):
