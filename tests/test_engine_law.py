@@ -146,8 +146,10 @@ def _wall_geometry(spec, x):
         gap = C - np.array([s, rho])
         L = np.linalg.norm(gap)
         n2 = gap / L
-        e = n2[0] * a + n2[1] * u
-        return [(L, e)] if spec.inside else [(-L, -e)]
+        return [(L, n2[0] * a + n2[1] * u)]  # the particle is on the wall's open side
+    if not spec.inside:
+        q = np.clip(x, spec.origin - spec.half, spec.origin + spec.half)
+        return [(np.linalg.norm(q - x), (q - x) / np.linalg.norm(q - x))]
     out = []
     for k in range(3):
         for sign in (-1.0, 1.0):
@@ -174,6 +176,10 @@ def _wall_cases():
                                 velocity=np.array([0.0, 0.0, 0.01])),
         "box-inside": WallSpec(kind=WallKind.BOX, origin=np.array([0.0, 0.0, 0.0]), half=np.array([0.02, 0.03, 0.04]),
                                inside=True, padding=1e-3),
+        "cone-outside": WallSpec(kind=WallKind.CONE, origin=np.array([0.01, 0.0, 0.0]), axis=np.array([0.0, 0.0, 1.0]),
+                                 radius0=0.03, radius1=0.012, length=0.05, inside=False, padding=1e-3),
+        "box-outside": WallSpec(kind=WallKind.BOX, origin=np.array([0.0, 0.0, -0.01]), half=np.array([0.02, 0.01, 0.03]),
+                                inside=False, padding=1e-3, velocity=np.array([0.0, 0.0, -0.03])),
     }
 
 
@@ -214,13 +220,13 @@ def test_wall_law_matches_numpy_reference(wall_name):
             u = np.array([math.cos(phi), math.sin(phi), 0.0])
             gen = np.array([spec.length, spec.radius1 - spec.radius0])
             inward = np.array([gen[1], -gen[0]]) / np.linalg.norm(gen)  # towards the axis
-            s_rho = np.array([0.0, spec.radius0]) + t * gen + L * inward
+            s_rho = np.array([0.0, spec.radius0]) + t * gen + (L if spec.inside else -L) * inward
             x = spec.origin + s_rho[0] * spec.axis + s_rho[1] * u
         else:
             face = rng.integers(6)
             axis_k, sign = face // 2, (1 if face % 2 else -1)
             x = spec.origin + rng.uniform(-0.3, 0.3, 3) * spec.half
-            x[axis_k] = spec.origin[axis_k] + sign * (spec.half[axis_k] - L)
+            x[axis_k] = spec.origin[axis_k] + sign * (spec.half[axis_k] + (-L if spec.inside else L))
         xs.append(x)
         rs.append(r)
         hs.append(h)
