@@ -20,7 +20,7 @@ import functools
 
 import warp as wp
 
-from .law import Material, dfc_stress
+from .law import Material, dfc_stress, viscous_tensors
 from .walls import Wall, wall_contact
 
 PI = wp.constant(3.14159265358979)
@@ -88,13 +88,16 @@ def neighbour_kernel(*, grouped: bool, insertion: bool, half: bool):
 
 
 @functools.cache
-def pair_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: bool, half: bool):
+def pair_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: bool, half: bool, implicit: bool):
     """The particle-pair force kernel for one combination of features (over the Verlet list).
 
     With `half` (the CPU choice) each pair is evaluated once, by its lower-index particle, which
     adds the reaction to the other with atomics: half the law evaluations of the gather. On the
     CPU threads run one after another, so the result is still deterministic. Without `half`
-    (the GPU choice) it is a pure gather. The caller zeroes `force`/`torque` first for `half`."""
+    (the GPU choice) it is a pure gather. The caller zeroes `force`/`torque` first for `half`.
+
+    With `implicit`, each particle also sums the linearised viscous resistance of its contacts
+    (`damping`, `damping_rot`), which the integrator treats implicitly."""
 
     @wp.kernel(module="unique")
     def pair_forces(
@@ -124,16 +127,24 @@ def pair_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: boo
         force: wp.array(dtype=wp.vec3f),
         torque: wp.array(dtype=wp.vec3f),
         overflow: wp.array(dtype=wp.int32),
+        damping: wp.array(dtype=wp.mat33f),
+        damping_rot: wp.array(dtype=wp.mat33f),
     ):
         i = wp.tid()
         f = wp.vec3f(0.0)
         m = wp.vec3f(0.0)
+        D = wp.mat33f(0.0)
+        K = wp.mat33f(0.0)
         if wp.static(insertion):
             if active[i] == 0:
                 if wp.static(not half):
                     force[i] = f
                     if wp.static(spin):
                         torque[i] = m
+                    if wp.static(implicit):
+                        damping[i] = D
+                        if wp.static(spin):
+                            damping_rot[i] = K
                 return
         xi = x[i]
         Ri = outer_radius[i]
@@ -196,7 +207,16 @@ def pair_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: boo
                         slot = free
                         if free < 0:
                             wp.atomic_add(overflow, world[i], 1)
-            s_tot, eps_T_new, diss = dfc_stress(mat, eps_N, eps_a, e_N, de, eps_T, dt)
+            s_tot, eps_T_new, diss, eta = dfc_stress(mat, eps_N, eps_a, e_N, de, eps_T, dt)
+            if wp.static(implicit):
+                D_ij, T_ij = viscous_tensors(mat, eta, area, L, e_N)
+                D = D + D_ij
+                if wp.static(spin):
+                    K = K + (a_i * a_i) * T_ij
+                if wp.static(half):
+                    wp.atomic_add(damping, j, D_ij)
+                    if wp.static(spin):
+                        wp.atomic_add(damping_rot, j, (a_j * a_j) * T_ij)
             if wp.static(history):
                 if slot >= 0:
                     hist_id[i, slot] = j
@@ -223,10 +243,18 @@ def pair_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: boo
             wp.atomic_add(force, i, f)
             if wp.static(spin):
                 wp.atomic_add(torque, i, m)
+            if wp.static(implicit):
+                wp.atomic_add(damping, i, D)
+                if wp.static(spin):
+                    wp.atomic_add(damping_rot, i, K)
         else:
             force[i] = f
             if wp.static(spin):
                 torque[i] = m
+            if wp.static(implicit):
+                damping[i] = D
+                if wp.static(spin):
+                    damping_rot[i] = K
         if wp.static(track_energy):
             e = energy[i]
             energy[i] = wp.vec3d(e[0] + wp.float64(dissipated * dt), e[1] + wp.float64(stored * dt), e[2])
@@ -282,7 +310,7 @@ def wall_cull_kernel(*, box_faces: int):
 
 
 @functools.cache
-def wall_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: bool, box_faces: int):
+def wall_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: bool, box_faces: int, implicit: bool):
     """The particle-wall force kernel; adds to the forces the pair kernel wrote.
 
     `box_faces` is the most contacts one wall can give (6 with an inside box, else 1)."""
@@ -307,6 +335,8 @@ def wall_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: boo
         wall_near: wp.array(dtype=wp.int32),
         force: wp.array(dtype=wp.vec3f),
         torque: wp.array(dtype=wp.vec3f),
+        damping: wp.array(dtype=wp.mat33f),
+        damping_rot: wp.array(dtype=wp.mat33f),
     ):
         i = wp.tid()
         if wp.static(insertion):
@@ -328,6 +358,8 @@ def wall_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: boo
         t = time[0]
         f = wp.vec3f(0.0)
         m = wp.vec3f(0.0)
+        D = wp.mat33f(0.0)
+        K = wp.mat33f(0.0)
         dissipated = float(0.0)
         stored = float(0.0)
         supplied = float(0.0)
@@ -363,7 +395,11 @@ def wall_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: boo
                     eps_T = wp.vec3f(0.0)
                     if wp.static(history):
                         eps_T = wall_hist[i, wall.slot + face]
-                    s_tot, eps_T_new, diss = dfc_stress(mat, eps_N, eps_a, e_N, de, eps_T, dt)
+                    s_tot, eps_T_new, diss, eta = dfc_stress(mat, eps_N, eps_a, e_N, de, eps_T, dt)
+                    if wp.static(implicit):
+                        D_w, T_w = viscous_tensors(mat, eta, area, L, e_N)
+                        D = D + D_w
+                        K = K + (a * a) * T_w
                     if wp.static(history):
                         wall_hist[i, wall.slot + face] = eps_T_new
                     F = area * s_tot
@@ -382,6 +418,10 @@ def wall_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: boo
         force[i] = force[i] + f
         if wp.static(spin):
             torque[i] = torque[i] + m
+        if wp.static(implicit):
+            damping[i] = damping[i] + D
+            if wp.static(spin):
+                damping_rot[i] = damping_rot[i] + K
         if wp.static(track_energy):
             e = energy[i]
             energy[i] = wp.vec3d(

@@ -16,13 +16,20 @@ import warp as wp
 
 
 @functools.cache
-def integrate_kernel(*, spin: bool, orientation: bool, insertion: bool, verlet: bool = False):
+def integrate_kernel(*, spin: bool, orientation: bool, insertion: bool, verlet: bool = False, implicit: bool = False):
     """The integration kernel for one combination of features.
 
     With `verlet` it is the first half of velocity Verlet instead: half kick with the old
     forces, drift, and a predicted end-of-step velocity ``v_half + dt/2 a_old`` for the force
     evaluation (velocity-dependent DFC stresses need it for second order); `verlet_kick_kernel`
-    then completes the step with the new forces."""
+    then completes the step with the new forces.
+
+    With `implicit` (symplectic Euler only) the viscous part is treated implicitly per particle:
+    ``(m I + 2 dt D) dv = dt (F + m g)`` with `D` the summed linearised viscous resistance of the
+    particle's contacts (and likewise for spin). A steady state (F = 0) is unchanged, so creep
+    rates are those of the explicit law, but the step no longer has a viscous stability limit:
+    the factor 2 makes the relative velocity of a pair decay monotonically, ``m / (m + 2 dt k)``
+    per step, however stiff the damping."""
 
     @wp.kernel(module="unique")
     def integrate(
@@ -47,6 +54,10 @@ def integrate_kernel(*, spin: bool, orientation: bool, insertion: bool, verlet: 
         stale: wp.array(dtype=wp.int32),
         v_half: wp.array(dtype=wp.vec3f),
         w_half: wp.array(dtype=wp.vec3f),
+        mass: wp.array(dtype=wp.float32),
+        inertia: wp.array(dtype=wp.float32),
+        damping: wp.array(dtype=wp.mat33f),
+        damping_rot: wp.array(dtype=wp.mat33f),
     ):
         i = wp.tid()
         if i == 0:
@@ -56,6 +67,10 @@ def integrate_kernel(*, spin: bool, orientation: bool, insertion: bool, verlet: 
             if active[i] == 0:
                 return
         accel = force[i] * inv_mass[i] + gravity[world[i]]
+        if wp.static(implicit):
+            eye = wp.identity(n=3, dtype=wp.float32)
+            m_i = mass[i]
+            accel = wp.inverse(m_i * eye + (2.0 * dt) * damping[i]) * (m_i * accel)
         v_new = v[i] + dt * accel
         if wp.static(verlet):
             v_new = v[i] + 0.5 * dt * accel
@@ -73,6 +88,9 @@ def integrate_kernel(*, spin: bool, orientation: bool, insertion: bool, verlet: 
                 stale[world[i]] = 1  # past half the skin: the list may have missed a contact
         if wp.static(spin):
             alpha = inv_inertia[i] * torque[i]
+            if wp.static(implicit):
+                j_i = inertia[i]
+                alpha = wp.inverse(j_i * wp.identity(n=3, dtype=wp.float32) + (2.0 * dt) * damping_rot[i]) * torque[i]
             w_new = w[i] + dt * alpha
             if wp.static(verlet):
                 w_new = w[i] + 0.5 * dt * alpha

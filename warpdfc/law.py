@@ -103,9 +103,10 @@ def dfc_stress(
         dt: time step, s.
 
     Returns:
-        (stress, eps_T_new, dissipation_density): ``s = s_N e_N + s_T + s_v`` in Pa,
-        the tangential strain to store (zero unless in hard contact), and ``s_v . de`` in
-        Pa/s (viscous power per contact area per unit length, never negative).
+        (stress, eps_T_new, dissipation_density, eta): ``s = s_N e_N + s_T + s_v`` in Pa,
+        the tangential strain to store (zero unless in hard contact), ``s_v . de`` in Pa/s
+        (viscous power per contact area per unit length, never negative), and the viscosity
+        used, Pa s (for the implicit treatment of the viscous stress).
     """
     deps_N = wp.dot(de, e_N)
     de_T = de - deps_N * e_N
@@ -131,7 +132,7 @@ def dfc_stress(
             s_T = s_T * scale
             eps_T_new = eps_T_new * scale
     dissipation = wp.dot(s_v, de)
-    return s_N * e_N + s_T + s_v, eps_T_new, dissipation
+    return s_N * e_N + s_T + s_v, eps_T_new, dissipation, eta
 
 
 def outer_radius(aggregate_radius, mortar_thickness):
@@ -143,3 +144,14 @@ def particle_mass(density, R):
     """Mass ``rho 4/3 pi R^3`` (kg) and rotational inertia ``2/5 m R^2`` (kg m^2)."""
     m = density * 4.0 / 3.0 * math.pi * R**3
     return m, 0.4 * m * R**2
+
+
+@wp.func
+def viscous_tensors(mat: Material, eta: wp.float32, area: wp.float32, L: wp.float32, e_N: wp.vec3f):
+    """Linearised viscous resistance of one contact: the force on a body is ``-D u`` for its
+    contact-point velocity ``u``, ``D = (A eta / L) (I - (1 - beta) e e^T)`` (N s/m), and the
+    moment on it is ``-arm^2 T w`` for its spin, ``T = (A eta / L) (I - e e^T)``."""
+    k = area * eta / L
+    ee = wp.outer(e_N, e_N)
+    eye = wp.identity(n=3, dtype=wp.float32)
+    return k * (eye - (1.0 - mat.beta) * ee), k * (eye - ee)

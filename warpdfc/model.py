@@ -34,6 +34,7 @@ class Features:
         energy: per-particle energy bookkeeping (dissipated, stored, supplied by walls), for the
             energy-balance error indicator.
         verlet: velocity Verlet (second order) instead of the paper's symplectic Euler.
+        implicit_viscous: viscous stresses treated implicitly per particle (``solver.viscous``).
     """
 
     spin: bool
@@ -45,10 +46,11 @@ class Features:
     grouped: bool
     energy: bool
     verlet: bool = False
+    implicit_viscous: bool = False
 
     @staticmethod
     def decide(setups: list[SceneSetup], materials: list[dict], *, energy: bool = True,
-               integrator: str = "symplectic_euler") -> "Features":
+               integrator: str = "symplectic_euler", viscous: str = "explicit") -> "Features":
         needs = setups[0].needs
         hard_shear = any(float(m["alpha_a"]) > 0.0 for m in materials) or any(
             float(wall_material(m, w.material)["alpha_a"]) > 0.0 for m, s in zip(materials, setups) for w in s.walls
@@ -64,6 +66,7 @@ class Features:
             grouped=len(setups) > 1,
             energy=energy,
             verlet=integrator == "velocity_verlet",
+            implicit_viscous=viscous == "implicit",
         )
 
 
@@ -75,7 +78,8 @@ class Model:
         n_particles, n_worlds: counts.
         outer_radius: R = r + h, m, (N,) float32.
         aggregate_radius: r, m, (N,) float32. mortar_thickness: h, m, (N,) float32.
-        mass: kg, (N,) float32 (host copy in `mass_np`). inv_mass: 1/kg. inv_inertia: 1/(kg m^2).
+        mass: kg, (N,) float32 (host copy in `mass_np`). inv_mass: 1/kg. inertia: kg m^2,
+            inv_inertia: 1/(kg m^2).
         world: world index of each particle, (N,) int32.
         materials: `Material` rows, (W * materials_per_world,); slot 0 is the mortar, slot k the
             material of wall k-1.
@@ -92,6 +96,7 @@ class Model:
     aggregate_radius: wp.array
     mortar_thickness: wp.array
     mass: wp.array
+    inertia: wp.array
     inv_mass: wp.array
     inv_inertia: wp.array
     world: wp.array
@@ -132,6 +137,8 @@ class State:
         wall_near: per particle, a bit per wall contact it may touch before the next list build,
             (N,) int32 (empty without walls).
         v_half, w_half: mid-step velocity and spin of velocity Verlet (empty otherwise).
+        damping, damping_rot: summed linearised viscous resistance per particle, N s/m and
+            N m s, (N,) mat33f (empty unless the viscous stresses are implicit).
     """
 
     x: wp.array
@@ -158,6 +165,8 @@ class State:
     wall_near: wp.array
     v_half: wp.array
     w_half: wp.array
+    damping: wp.array
+    damping_rot: wp.array
 
 
 def _empty(dtype, device, ndim=1):
@@ -181,9 +190,10 @@ def build(
     energy: bool = True,
     neighbour_slots: int = 32,
     integrator: str = "symplectic_euler",
+    viscous: str = "explicit",
 ) -> tuple[Model, State]:
     """Model and State for one world per setup (all setups of the same scene kind)."""
-    features = Features.decide(setups, materials, energy=energy, integrator=integrator)
+    features = Features.decide(setups, materials, energy=energy, integrator=integrator, viscous=viscous)
     n_worlds = len(setups)
     n_walls = len(setups[0].walls)
     for s in setups:
@@ -219,6 +229,7 @@ def build(
         aggregate_radius=arr(r, wp.float32),
         mortar_thickness=arr(h, wp.float32),
         mass=arr(mass, wp.float32),
+        inertia=arr(inertia, wp.float32),
         inv_mass=arr(1.0 / mass, wp.float32),
         inv_inertia=arr(1.0 / inertia, wp.float32),
         world=arr(world, wp.int32),
@@ -281,6 +292,10 @@ def build(
         wall_near=wp.full(n, -1, dtype=wp.int32, device=device) if f.walls else _empty(wp.int32, device),
         v_half=wp.zeros(n, dtype=wp.vec3f, device=device) if f.verlet else _empty(wp.vec3f, device),
         w_half=wp.zeros(n, dtype=wp.vec3f, device=device) if (f.verlet and f.spin) else _empty(wp.vec3f, device),
+        damping=wp.zeros(n, dtype=wp.mat33f, device=device) if f.implicit_viscous else _empty(wp.mat33f, device),
+        damping_rot=wp.zeros(n, dtype=wp.mat33f, device=device)
+        if (f.implicit_viscous and f.spin)
+        else _empty(wp.mat33f, device),
     )
     return model, state
 

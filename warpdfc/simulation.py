@@ -256,7 +256,7 @@ class World:
 
 
 #: Solver settings that every world of one launch must share.
-SHARED_KEYS = ("duration", "integrator", "history_slots")
+SHARED_KEYS = ("duration", "integrator", "history_slots", "viscous")
 
 
 class Simulation:
@@ -302,6 +302,7 @@ class Simulation:
                 history_slots=int(sol.get("history_slots", 12)),
                 device=device,
                 integrator=sol.get("integrator", "symplectic_euler"),
+                viscous=sol.get("viscous", "explicit"),
             )
             extent = np.max([_extent(s) for s in setups], axis=0)
             self.solver = Solver(self.model, self.state, extent=extent)

@@ -58,16 +58,18 @@ class Solver:
         self.half_list = not wp.get_device(self.device).is_cuda
         self._neighbours = neighbour_kernel(grouped=f.grouped, insertion=f.insertion, half=self.half_list)
         self._pair = pair_kernel(
-            history=f.history, spin=f.spin, insertion=f.insertion, track_energy=f.energy, half=self.half_list
+            history=f.history, spin=f.spin, insertion=f.insertion, track_energy=f.energy, half=self.half_list,
+            implicit=f.implicit_viscous,
         )
         self._wall = (
-            wall_kernel(history=f.history, spin=f.spin, insertion=f.insertion, track_energy=f.energy, box_faces=f.box_faces)
+            wall_kernel(history=f.history, spin=f.spin, insertion=f.insertion, track_energy=f.energy,
+                        box_faces=f.box_faces, implicit=f.implicit_viscous)
             if f.walls
             else None
         )
         self._cull = wall_cull_kernel(box_faces=f.box_faces) if f.walls else None
         self._integrate = integrate_kernel(spin=f.spin, orientation=f.orientation, insertion=f.insertion,
-                                           verlet=f.verlet)
+                                           verlet=f.verlet, implicit=f.implicit_viscous)
         self._kick = verlet_kick_kernel(spin=f.spin, insertion=f.insertion) if f.verlet else None
         # Graphs pay on both devices: on the CPU a replay skips the Python launch overhead
         # (about 3x faster for small scenes).
@@ -163,6 +165,10 @@ class Solver:
             s.force.zero_()
             if m.features.spin:
                 s.torque.zero_()
+            if m.features.implicit_viscous:
+                s.damping.zero_()
+                if m.features.spin:
+                    s.damping_rot.zero_()
         wp.launch(
             self._pair,
             dim=n,
@@ -172,7 +178,7 @@ class Solver:
                 s.x, s.v, s.w, s.active, s.step,
                 s.hist_id, s.hist_eps, s.hist_stamp, s.energy,
             ],
-            outputs=[s.force, s.torque, s.overflow],
+            outputs=[s.force, s.torque, s.overflow, s.damping, s.damping_rot],
             device=self.device,
         )
         if self._wall is not None:
@@ -184,7 +190,7 @@ class Solver:
                     m.materials_per_world, m.dt, s.time, s.x, s.v, s.w, s.active, s.wall_hist, s.energy,
                     s.wall_near,
                 ],
-                outputs=[s.force, s.torque],
+                outputs=[s.force, s.torque, s.damping, s.damping_rot],
                 device=self.device,
             )
 
@@ -195,7 +201,7 @@ class Solver:
             dim=m.n_particles,
             inputs=[m.inv_mass, m.inv_inertia, m.world, m.gravity, m.dt, s.force, s.torque, s.active],
             outputs=[s.x, s.v, s.w, s.q, s.step, s.time, s.x_ref, (0.25 * self.skin) ** 2, (0.5 * self.skin) ** 2,
-                     s.rebuild, s.stale, s.v_half, s.w_half],
+                     s.rebuild, s.stale, s.v_half, s.w_half, m.mass, m.inertia, s.damping, s.damping_rot],
             device=self.device,
         )
 
@@ -256,6 +262,7 @@ def stable_dt_bounds(
     coordination: int,
     spin: bool = True,
     wall_padding: float | None = None,
+    implicit_viscous: bool = False,
 ) -> dict:
     """Explicit stability bounds (s) of the model page for the smallest particle.
 
@@ -265,7 +272,8 @@ def stable_dt_bounds(
     includes rotation (``1/m_t = 1/m_i + 1/m_j + a_i^2/j_i + a_j^2/j_j``), which is 3.5 times
     smaller than the normal one for equal particles and so often rules.
 
-    Returns a dict with ``elastic``, ``viscous`` and ``bound`` (their minimum).
+    Returns a dict with ``elastic``, ``viscous`` and ``bound`` (their minimum, or the elastic
+    bound alone when the viscous stresses are implicit).
     """
     r, h = float(aggregate_radius), float(mortar_thickness)
     R = r + h
@@ -300,4 +308,5 @@ def stable_dt_bounds(
         c_n = Z * beta * eta0 * area / L
         c_t = Z * eta0 * area / L
         viscous = min(viscous, 2.0 * m_n / c_n, 2.0 * m_t / c_t)
-    return {"elastic": elastic, "viscous": viscous, "bound": min(elastic, viscous)}
+    return {"elastic": elastic, "viscous": viscous,
+            "bound": elastic if implicit_viscous else min(elastic, viscous)}

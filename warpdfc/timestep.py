@@ -22,6 +22,7 @@ def bounds_for(cfg: dict, *, walls: bool = True) -> dict:
         coordination=int(cfg["solver"].get("coordination", 12)),
         spin=True,
         wall_padding=h if walls else None,
+        implicit_viscous=cfg["solver"].get("viscous", "explicit") == "implicit",
     )
 
 
@@ -37,13 +38,18 @@ def choose_dt(cfg: dict, *, walls: bool = True) -> float:
 
 
 def check_dt(cfg: dict, *, walls: bool = True) -> None:
-    """Refuse a fixed ``solver.dt`` above the stable bound (unless ``solver.check_dt: false``)."""
+    """Refuse a fixed ``solver.dt`` above the stable bound (unless ``solver.check_dt: false``),
+    and combinations the integrators do not offer."""
+    if cfg["solver"].get("viscous") == "implicit" and cfg["solver"].get("integrator") == "velocity_verlet":
+        raise InputError("solver.viscous", "implicit",
+                         "implicit viscous stresses go with integrator symplectic_euler only; "
+                         "use viscous: explicit with velocity_verlet")
     dt = cfg["solver"]["dt"]
     if dt == "auto" or not cfg["solver"].get("check_dt", True):
         return
     b = bounds_for(cfg, walls=walls)
     if float(dt) > b["bound"]:
-        rule = "viscous" if b["viscous"] <= b["elastic"] else "elastic"
+        rule = "viscous" if b["bound"] == b["viscous"] < b["elastic"] else "elastic"
         raise InputError(
             "solver.dt",
             dt,
