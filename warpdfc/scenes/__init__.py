@@ -29,9 +29,11 @@ def check_scene(cfg: dict) -> None:
     module = scene_module(cfg["scene"]["kind"])
     if hasattr(module, "check"):
         module.check(cfg)
+    from ..limits import check_limits
     from ..timestep import check_dt
 
     check_dt(cfg, walls=bool(getattr(module, "HAS_WALLS", True)))
+    check_limits(cfg)
 
 
 def build(cfg: dict, rng: np.random.Generator | None = None) -> SceneSetup:
