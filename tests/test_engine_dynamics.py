@@ -37,7 +37,7 @@ def test_neighbour_list_equals_brute_force_with_negative_coordinates():
     sim.solver._build_neighbours()
     count = sim.state.neighbour_count.numpy()
     nbr = sim.state.neighbours.numpy()
-    found = {(i, int(j)) for i in range(n) for j in nbr[i, : count[i]]}
+    found = {(i, int(j)) for i in range(n) for j in nbr[: count[i], i]}
     if sim.solver.half_list:  # each pair listed once, by its lower index
         assert all(i < j for i, j in found)
         found |= {(j, i) for i, j in found}

@@ -86,8 +86,8 @@ def test_pair_law_matches_numpy_reference(name):
     for p, regime in enumerate(regimes):
         if regime == "hard":
             i, j = 2 * p, 2 * p + 1
-            hid[i, 0], heps[i, 0], hstamp[i, 0] = j, stored[p], now - 1
-            hid[j, 0], heps[j, 0], hstamp[j, 0] = i, -stored[p], now - 1
+            hid[0, i], heps[0, i], hstamp[0, i] = j, stored[p], now - 1
+            hid[0, j], heps[0, j], hstamp[0, j] = i, -stored[p], now - 1
     state.hist_id.assign(hid)
     state.hist_eps.assign(heps)
     state.hist_stamp.assign(hstamp)
@@ -115,8 +115,8 @@ def test_pair_law_matches_numpy_reference(name):
         if regime == "none":
             assert np.all(F[i] == 0) and np.all(M[i] == 0)
         if regime == "hard":
-            slot = int(np.flatnonzero(hid_new[i] == j)[0])
-            np.testing.assert_allclose(heps_new[i, slot], exp["eps_T_new"], rtol=0,
+            slot = int(np.flatnonzero(hid_new[:, i] == j)[0])
+            np.testing.assert_allclose(heps_new[slot, i], exp["eps_T_new"], rtol=0,
                                        atol=1e-4 * np.linalg.norm(exp["eps_T_new"]), err_msg=ctx)
     assert seen == set(REGIMES)
 

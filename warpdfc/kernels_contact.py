@@ -10,6 +10,9 @@ round-off. Hard-contact shear history is private to the thread that owns the par
 keeps, in K fixed slots, the neighbour id, the stored tangential strain and the step at which the
 slot was last used. A slot not used in the previous step is free.
 
+Per-particle tables (neighbour list, history slots) are stored slot-major, ``[slot, particle]``,
+so that neighbouring threads read neighbouring addresses (coalesced on GPUs, streaming on CPUs).
+
 Kernels are specialised at compile time (`wp.static`) for the features a scene needs, so a scene
 without history or spin compiles and launches none of that code. `pair_kernel` and `wall_kernel`
 return one kernel per feature combination; each is compiled once and cached on disk by Warp.
@@ -59,7 +62,7 @@ def neighbour_kernel(*, grouped: bool, insertion: bool, half: bool):
                 neighbour_count[i] = 0
                 return
         Ri = outer_radius[i]
-        capacity = neighbours.shape[1]
+        capacity = neighbours.shape[0]
         query = wp.hash_grid_query(grid, xi, wp.float64(Ri + max_outer_radius + skin))
         if wp.static(grouped):
             query = wp.hash_grid_query(grid, xi, wp.float64(Ri + max_outer_radius + skin), world[i])
@@ -77,7 +80,7 @@ def neighbour_kernel(*, grouped: bool, insertion: bool, half: bool):
             reach = Ri + outer_radius[j] + skin
             if wp.dot(dx, dx) < reach * reach:
                 if count < capacity:
-                    neighbours[i, count] = j
+                    neighbours[count, i] = j
                 count += 1
         if count > capacity:
             wp.atomic_max(overflow, world[i], count)
@@ -158,12 +161,12 @@ def pair_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: boo
         now = step[0]
         n_slots = int(0)
         if wp.static(history):
-            n_slots = hist_id.shape[1]
+            n_slots = hist_id.shape[0]
         dissipated = float(0.0)
         stored = float(0.0)
 
         for k in range(neighbour_count[i]):
-            j = neighbours[i, k]
+            j = neighbours[k, i]
             Rj = outer_radius[j]
             dx = wp.vec3f(x[j] - xi)  # float64 difference, then float32: the offset is small
             L2 = wp.dot(dx, dx)
@@ -196,10 +199,10 @@ def pair_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: boo
                 if eps_N < eps_a:
                     free = int(-1)
                     for s in range(n_slots):
-                        stamp = hist_stamp[i, s]
-                        if stamp >= now - 1 and hist_id[i, s] == j:
+                        stamp = hist_stamp[s, i]
+                        if stamp >= now - 1 and hist_id[s, i] == j:
                             slot = s
-                            eps_T = hist_eps[i, s]
+                            eps_T = hist_eps[s, i]
                             break
                         if free < 0 and stamp < now - 1:
                             free = s
@@ -219,9 +222,9 @@ def pair_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: boo
                         wp.atomic_add(damping_rot, j, (a_j * a_j) * T_ij)
             if wp.static(history):
                 if slot >= 0:
-                    hist_id[i, slot] = j
-                    hist_eps[i, slot] = eps_T_new
-                    hist_stamp[i, slot] = now
+                    hist_id[slot, i] = j
+                    hist_eps[slot, i] = eps_T_new
+                    hist_stamp[slot, i] = now
             F = area * s_tot
             f = f + F
             if wp.static(spin):
@@ -394,14 +397,14 @@ def wall_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: boo
                     mat = materials[wid * materials_per_world + wall.material]
                     eps_T = wp.vec3f(0.0)
                     if wp.static(history):
-                        eps_T = wall_hist[i, wall.slot + face]
+                        eps_T = wall_hist[wall.slot + face, i]
                     s_tot, eps_T_new, diss, eta = dfc_stress(mat, eps_N, eps_a, e_N, de, eps_T, dt)
                     if wp.static(implicit):
                         D_w, T_w = viscous_tensors(mat, eta, area, L, e_N)
                         D = D + D_w
                         K = K + (a * a) * T_w
                     if wp.static(history):
-                        wall_hist[i, wall.slot + face] = eps_T_new
+                        wall_hist[wall.slot + face, i] = eps_T_new
                     F = area * s_tot
                     f = f + F
                     if wp.static(spin):
@@ -412,9 +415,9 @@ def wall_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: boo
                         supplied += wp.dot(F, wall.velocity)
                 else:
                     if wp.static(history):
-                        old = wall_hist[i, wall.slot + face]
+                        old = wall_hist[wall.slot + face, i]
                         if old[0] != 0.0 or old[1] != 0.0 or old[2] != 0.0:
-                            wall_hist[i, wall.slot + face] = wp.vec3f(0.0)
+                            wall_hist[wall.slot + face, i] = wp.vec3f(0.0)
         force[i] = force[i] + f
         if wp.static(spin):
             torque[i] = torque[i] + m

@@ -125,13 +125,13 @@ class State:
             (empty without spin). q: orientation, (N,) quatf (empty unless tracked).
         force: N, torque: N m, (N,) vec3f; the contact forces of the last step.
         active: 1 for inserted particles, (N,) int32 (empty without insertion).
-        hist_id, hist_eps, hist_stamp: hard-contact history, (N, K): neighbour index,
+        hist_id, hist_eps, hist_stamp: hard-contact history, (K, N): neighbour index,
             tangential strain (1), step of last use; empty without history.
-        wall_hist: tangential strain per particle-wall contact, (N, wall_slots) vec3f.
+        wall_hist: tangential strain per particle-wall contact, (wall_slots, N) vec3f.
         energy: per particle (dissipated, stored elastic, supplied by moving walls), J, vec3d.
         step: (1,) int32 steps taken. time: (1,) float64 simulated time, s.
         overflow: (W,) int32, per world, hard contacts that found no free history slot.
-        neighbours: Verlet list, (N, M) int32; neighbour_count: (N,) int32; x_ref: positions at
+        neighbours: Verlet list, (M, N) int32 (slot-major); neighbour_count: (N,) int32; x_ref: positions at
             the last list build, m, (N,) vec3d; rebuild: (1,) int32 flag, rebuild wanted; stale: (W,) int32, 1 where a world's list went stale;
             neighbour_overflow: (W,) int32, per world the largest count that did not fit M (0: none).
         wall_near: per particle, a bit per wall contact it may touch before the next list build,
@@ -267,23 +267,23 @@ def build(
         active=arr(stack("active", lambda s: np.ones(s.n_particles, bool)).astype(np.int32), wp.int32)
         if f.insertion
         else _empty(wp.int32, device),
-        hist_id=wp.full((n, history_slots), -1, dtype=wp.int32, device=device)
+        hist_id=wp.full((history_slots, n), -1, dtype=wp.int32, device=device)
         if f.history
         else _empty(wp.int32, device, 2),
-        hist_eps=wp.zeros((n, history_slots), dtype=wp.vec3f, device=device)
+        hist_eps=wp.zeros((history_slots, n), dtype=wp.vec3f, device=device)
         if f.history
         else _empty(wp.vec3f, device, 2),
-        hist_stamp=wp.full((n, history_slots), -1000, dtype=wp.int32, device=device)
+        hist_stamp=wp.full((history_slots, n), -1000, dtype=wp.int32, device=device)
         if f.history
         else _empty(wp.int32, device, 2),
-        wall_hist=wp.zeros((n, max(wall_slots, 1)), dtype=wp.vec3f, device=device)
+        wall_hist=wp.zeros((max(wall_slots, 1), n), dtype=wp.vec3f, device=device)
         if (f.history and f.walls)
         else _empty(wp.vec3f, device, 2),
         energy=wp.zeros(n, dtype=wp.vec3d, device=device) if f.energy else _empty(wp.vec3d, device),
         step=wp.zeros(1, dtype=wp.int32, device=device),
         time=wp.zeros(1, dtype=wp.float64, device=device),
         overflow=wp.zeros(n_worlds, dtype=wp.int32, device=device),
-        neighbours=wp.zeros((n, neighbour_slots), dtype=wp.int32, device=device),
+        neighbours=wp.zeros((neighbour_slots, n), dtype=wp.int32, device=device),
         neighbour_count=wp.zeros(n, dtype=wp.int32, device=device),
         x_ref=wp.zeros(n, dtype=wp.vec3d, device=device),
         rebuild=wp.ones(1, dtype=wp.int32, device=device),

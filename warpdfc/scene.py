@@ -51,6 +51,9 @@ class SceneSetup:
         measure: per-snapshot scalar metrics: ``measure(sim) -> {name: (value, units, long_name)}``.
         finish: final metrics and error: ``finish(sim) -> (metrics dict of Quantity,
             (error, units, description) or None)``.
+        max_neighbours: room in each particle's neighbour list; None lets the engine size it
+            from the initial packing (a scene that inserts particles into an empty domain
+            should say how dense it will get).
     """
 
     x: np.ndarray
@@ -67,6 +70,7 @@ class SceneSetup:
     on_event: Optional[Callable] = None
     measure: Optional[Callable] = None
     finish: Optional[Callable] = None
+    max_neighbours: Optional[int] = None
 
     @property
     def n_particles(self) -> int:

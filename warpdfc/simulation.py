@@ -197,10 +197,10 @@ class World:
         if self.solver.neighbour_overflow(self.index):
             raise CaseFailure(
                 f"a particle had {self.solver.neighbour_overflow(self.index)} neighbours, more than the "
-                f"{self.state.neighbours.shape[1]} its list holds (the packing compacted far beyond its start)", step)
+                f"{self.state.neighbours.shape[0]} its list holds (the packing compacted far beyond its start)", step)
         if self.model.features.history and self.solver.history_overflow(self.index):
             raise CaseFailure(
-                f"a particle had more hard contacts than its {self.state.hist_id.shape[1]} history slots; "
+                f"a particle had more hard contacts than its {self.state.hist_id.shape[0]} history slots; "
                 "raise solver.history_slots", step)
 
     # -- output ---------------------------------------------------------------------------
@@ -305,7 +305,8 @@ class Simulation:
                 viscous=sol.get("viscous", "explicit"),
             )
             extent = np.max([_extent(s) for s in setups], axis=0)
-            self.solver = Solver(self.model, self.state, extent=extent)
+            self.solver = Solver(self.model, self.state, extent=extent,
+                                 min_neighbours=max(s.max_neighbours or 0 for s in setups))
         self.worlds, start = [], 0
         for k, (c, s) in enumerate(zip(configs, setups)):
             self.worlds.append(World(self, k, c, s, slice(start, start + s.n_particles)))

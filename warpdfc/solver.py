@@ -43,9 +43,10 @@ class Solver:
         model, state: from `warpdfc.model.build`.
         extent: size (m) of the region the particles occupy, per axis, to size the grid.
         use_graph: capture the step in a graph (CUDA graph, or Warp's CPU graph).
+        min_neighbours: give every neighbour list room for at least this many.
     """
 
-    def __init__(self, model: Model, state: State, *, extent, use_graph: bool = True):
+    def __init__(self, model: Model, state: State, *, extent, use_graph: bool = True, min_neighbours: int = 0):
         self.model, self.state = model, state
         f = model.features
         self.device = model.device
@@ -79,6 +80,7 @@ class Solver:
         self._rebuild_now = False
 
         self.rebuilds = 0
+        self.min_neighbours = int(min_neighbours)
         self.version = 0  # bumped whenever the device state changes: host copies are then stale
         self._fit_neighbour_list()
         if self._kick is not None:
@@ -112,9 +114,9 @@ class Solver:
         s = self.state
         self._build_neighbours()
         need = max(int(s.neighbour_overflow.numpy().max()), int(s.neighbour_count.numpy().max(initial=0)))
-        capacity = max(16, 2 * need)
-        if capacity != s.neighbours.shape[1]:
-            s.neighbours = wp.zeros((self.model.n_particles, capacity), dtype=wp.int32, device=self.device)
+        capacity = max(16, 2 * need, self.min_neighbours)
+        if capacity != s.neighbours.shape[0]:
+            s.neighbours = wp.zeros((capacity, self.model.n_particles), dtype=wp.int32, device=self.device)
             s.neighbour_overflow.zero_()
             self._build_neighbours()
 
