@@ -29,6 +29,10 @@ from .walls import Wall, wall_contact
 PI = wp.constant(3.14159265358979)
 #: A slot's step stamp before first use: older than any previous step.
 STALE = -1000
+#: Module options of the force kernels. Fast math (FMA contraction, cheaper division, square
+#: root and log) makes the CPU pair kernel about a fifth faster; the law tests against the
+#: float64 oracle hold with it (their tolerance is float32 round-off, 2e-4 relative).
+FORCE_KERNEL_OPTIONS = {"fast_math": True}
 #: Threshold strain handed to the law when a pair is not in hard contact (below any strain).
 NOT_HARD = wp.constant(-1.0e30)
 
@@ -102,7 +106,7 @@ def pair_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: boo
     With `implicit`, each particle also sums the linearised viscous resistance of its contacts
     (`damping`, `damping_rot`), which the integrator treats implicitly."""
 
-    @wp.kernel(module="unique")
+    @wp.kernel(module="unique", module_options=FORCE_KERNEL_OPTIONS)
     def pair_forces(
         # model (static)
         outer_radius: wp.array(dtype=wp.float32),
@@ -318,7 +322,7 @@ def wall_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: boo
 
     `box_faces` is the most contacts one wall can give (6 with an inside box, else 1)."""
 
-    @wp.kernel(module="unique")
+    @wp.kernel(module="unique", module_options=FORCE_KERNEL_OPTIONS)
     def wall_forces(
         walls: wp.array(dtype=Wall),
         walls_per_world: wp.int32,
