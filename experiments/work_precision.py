@@ -1,0 +1,392 @@
+"""Work-precision diagram of convergence sweeps: error against wall time, one line per time
+treatment (``solver.integrator`` x ``solver.viscous``), with the observed order of convergence.
+
+    python experiments/work_precision.py results/convergence-settle                # one sweep
+    python experiments/work_precision.py results/convergence-settle results/convergence-rest \\
+        --out docs/work_precision.png                                             # several
+    python experiments/work_precision.py results/convergence-size --metric spread_diameter
+
+Each argument is a sweep's output folder (or its ``sweep.nc``). Cases are grouped by their time
+treatment and by every swept parameter except the refinement parameter, which is ``solver.dt``
+when it is swept, else ``material.aggregate_radius`` (a particle-size study). Per case the error
+is measured
+
+- against an **analytic answer** where the config has one: a single particle on one horizontal
+  padded plane under gravity that has come to rest (final speed below `REST_SPEED`) rests at the
+  height where the plane's elastic push balances its weight, ``A(L) (-s_N(L)) = m g``
+  (`equilibrium_gap`, solved here from the model page's wall law; the test suite checks it
+  against the float64 oracle); the error is the distance of the final centre from that height;
+- otherwise against the **finest case** of its group: the largest distance between the two
+  cases' particle centres over all snapshots (same particles, same snapshot times), or, with
+  ``--metric NAME``, the difference of that scalar metric of sweep.nc (``--metric error`` takes
+  each case's own ``error`` as it is, for scenes whose error already is against an analytic
+  answer, e.g. the mass balance of a printed strand).
+
+The **observed order** comes from successive differences ``d_k = |q(s_k) - q(s_k+1)|`` of
+neighbouring refinements (``p = log(d_k / d_k+1) / log(s_k / s_k+1)``), which the finest case's own
+error does not bias; the fitted order is the least-squares slope of ``log d`` against ``log s``
+over the differences above the round-off floor. With positions, that floor is
+``FLOOR_FACTOR * eps32 * v_max * T`` (velocities are float32: a step's velocity is rounded by
+``eps32 |v|``; over the run that moves a position by up to about ``eps32 v_max T``).
+
+Prints one table (a row per case, then the fitted order per group) and writes a PNG (matplotlib
+Agg): error against wall time, log-log (the work-precision diagram), and error against the
+refinement parameter with the integrators' nominal slopes for comparison.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+#: A particle whose final speed is below this (m/s) counts as at rest.
+REST_SPEED = 1e-6
+#: Float32 machine epsilon (velocities and the contact law are float32).
+EPS32 = float(np.finfo(np.float32).eps)
+#: Differences below FLOOR_FACTOR * eps32 * v_max * T are taken as round-off, not fitted.
+FLOOR_FACTOR = 4.0
+#: Nominal orders of the time treatments (for the reference slopes and the summary).
+NOMINAL_ORDER = {"symplectic_euler": 1, "velocity_verlet": 2}
+
+
+# ----------------------------------------------------------------------------- analytic answer
+
+
+def _wall_push(L: float, r: float, h: float, p: float, mat: dict) -> float:
+    """Elastic force (N) with which a padded plane pushes a particle whose centre is `L` from
+    its core surface (positive: away from the plane); the model page's wall law."""
+    R = r + h
+    if L >= R + p:
+        return 0.0
+    L0 = r + 0.5 * h + p
+    eps = math.log(L / L0)
+    eps_a = math.log(r / L0)
+    E_Nm, E_Na = float(mat["E_Nm"]), float(mat["E_Na"])
+    if eps >= 0.0:
+        s = E_Nm * eps
+        if mat.get("sigma_t") is not None:
+            s = min(s, float(mat["sigma_t"]))
+    elif eps >= eps_a:
+        s = E_Nm * eps
+    else:
+        s = E_Nm * eps_a + E_Na * (eps - eps_a)
+    a = L - p
+    area = math.pi * R * R if a < 0 else math.pi * max(R * R - a * a, 0.0)
+    return -area * s
+
+
+def equilibrium_gap(r: float, h: float, p: float, mat: dict, weight: float) -> float:
+    """Distance (m) from the plane's core surface at which a particle of `weight` (N) rests:
+    ``A(L) (-s_N(L)) = weight``, by bisection on (0, L0] (the push falls strictly with L)."""
+    L0 = r + 0.5 * h + p
+    if weight <= 0.0:
+        return L0
+    lo, hi = 0.5 * L0, L0
+    while _wall_push(lo, r, h, p, mat) < weight:
+        lo *= 0.5
+        if lo < 1e-12:
+            raise ValueError("no equilibrium: the plane cannot carry the particle")
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        if mid <= lo or mid >= hi:
+            break
+        if _wall_push(mid, r, h, p, mat) > weight:
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
+
+
+def analytic_rest_position(cfg: dict, case) -> np.ndarray | None:
+    """The analytic resting centre (3,) of a case, or None when the case has none: a
+    ``particles`` scene of one particle, one plane wall facing against gravity, the particle at
+    rest at the end (final speed < `REST_SPEED`; needs the ``v`` field)."""
+    sc = cfg.get("scene", {})
+    walls = sc.get("walls") or []
+    if sc.get("kind") != "particles" or len(walls) != 1 or walls[0].get("type") != "plane":
+        return None
+    if case.sizes.get("particle") != 1 or "v" not in case or "x" not in case:
+        return None
+    g = np.asarray(cfg["solver"]["gravity"], float)
+    n = np.asarray(walls[0]["normal"], float)
+    n = n / np.linalg.norm(n)
+    gmag = float(np.linalg.norm(g))
+    if gmag == 0.0 or abs(float(n @ g) + gmag) > 1e-9 * gmag:
+        return None  # the plane must face straight up against gravity
+    v_end = np.asarray(case["v"].values[-1, 0], float)
+    if not np.isfinite(v_end).all() or float(np.linalg.norm(v_end)) >= REST_SPEED:
+        return None
+    mat = cfg["material"]
+    r = float(case["aggregate_radius"].values[0])
+    h = float(case["mortar_thickness"].values[0])
+    m = float(case["mass"].values[0])
+    p = walls[0].get("padding")
+    p = h if p is None else float(p)
+    gap = equilibrium_gap(r, h, p, mat, m * gmag)
+    x_end = np.asarray(case["x"].values[-1, 0], float)
+    point = np.asarray(walls[0]["point"], float)
+    # keep the in-plane position, put the centre `gap` above the core surface
+    return x_end - ((x_end - point) @ n - gap) * n
+
+
+# ----------------------------------------------------------------------------- loading
+
+
+@dataclass
+class Case:
+    id: str
+    config: dict
+    method: str
+    group: tuple
+    refinement: float
+    dt: float
+    steps: int
+    wall_time: float
+    energy_residual: float
+    metric: float = math.nan
+    times: np.ndarray | None = None
+    x: np.ndarray | None = None
+    v_max: float = math.nan
+    analytic: np.ndarray | None = None
+    error: float = math.nan
+    reference: str = ""
+    diff_next: float = math.nan
+    order: float = math.nan
+
+
+@dataclass
+class Group:
+    sweep: str
+    method: str
+    label: str
+    refinement_key: str
+    cases: list = field(default_factory=list)
+    fitted_order: float = math.nan
+    fitted_pairs: int = 0
+    reference: str = ""
+
+
+def _open(path):
+    import xarray as xr
+
+    with xr.open_dataset(path) as ds:
+        return ds.load()
+
+
+def method_of(cfg: dict) -> str:
+    sol = cfg["solver"]
+    return f"{sol.get('integrator', 'symplectic_euler')}/{sol.get('viscous', 'explicit')}"
+
+
+def load_sweep(path, metric: str | None = None) -> tuple[str, list[Group]]:
+    """The groups of one sweep (ok cases only), each sorted from the coarsest refinement."""
+    path = Path(path)
+    nc = path / "sweep.nc" if path.is_dir() else path
+    root = nc.parent
+    ds = _open(nc)
+    keys = {name: ds[name].attrs.get("config_key", name) for name in ds.coords if name != "case"}
+    by_key = {k: n for n, k in keys.items()}
+    if "solver.dt" in by_key:
+        ref_key = "solver.dt"
+    elif "material.aggregate_radius" in by_key:
+        ref_key = "material.aggregate_radius"
+    else:
+        raise SystemExit(f"{nc}: neither solver.dt nor material.aggregate_radius is swept")
+    other = [k for k in by_key if k not in (ref_key, "solver.integrator", "solver.viscous")]
+    name = str(ds.attrs.get("name") or root.name)
+    groups: dict = {}
+    for k, cid in enumerate(ds["case"].values):
+        if str(ds["status"].values[k]) != "ok":
+            continue
+        case = _open(root / "cases" / f"{cid}.nc")
+        cfg = yaml.safe_load(case.attrs["config"])
+        ref_value = cfg["material"]["aggregate_radius"] if ref_key != "solver.dt" else cfg["solver"]["dt"]
+        if isinstance(ref_value, dict):  # a distribution: refine by its largest radius
+            ref_value = ref_value.get("max", ref_value.get("value"))
+        meth = method_of(cfg)
+        gkey = (meth,) + tuple(str(ds[by_key[o]].values[k]) for o in other)
+        label = meth + "".join(f", {o.rsplit('.', 1)[-1]}={ds[by_key[o]].values[k]}" for o in other)
+        c = Case(id=str(cid), config=cfg, method=meth, group=gkey, refinement=float(ref_value),
+                 dt=float(ds["dt"].values[k]), steps=int(ds["steps"].values[k]),
+                 wall_time=float(ds["wall_time"].values[k]), energy_residual=float(ds["error"].values[k]))
+        if metric is not None:
+            if metric not in ds:
+                raise SystemExit(f"{nc}: no variable {metric!r} (have: {', '.join(ds.data_vars)})")
+            c.metric = float(ds[metric].values[k])
+        elif "x" in case:
+            c.times = case["time"].values
+            c.x = case["x"].values.astype(float)
+            if "v" in case:
+                c.v_max = float(np.nanmax(np.linalg.norm(case["v"].values, axis=-1)))
+            c.analytic = analytic_rest_position(cfg, case)
+        else:
+            raise SystemExit(f"{nc}: cases store no positions (output.fields lacks x); give --metric")
+        groups.setdefault(gkey, Group(name, meth, label, ref_key)).cases.append(c)
+    for g in groups.values():
+        g.cases.sort(key=lambda c: -c.refinement)
+    return name, list(groups.values())
+
+
+# ----------------------------------------------------------------------------- errors and orders
+
+
+def _distance(a: Case, b: Case) -> float:
+    if a.metric == a.metric or b.metric == b.metric:  # scalar metric
+        return abs(a.metric - b.metric)
+    if a.x.shape != b.x.shape or not np.allclose(a.times, b.times, rtol=1e-9, atol=1e-12):
+        raise SystemExit(f"cases {a.id} and {b.id} differ in particles or snapshot times: "
+                         "choose output.interval a whole number of every step")
+    return float(np.nanmax(np.linalg.norm(a.x - b.x, axis=-1)))
+
+
+def round_off_floor(group: Group) -> float:
+    """Position differences below this (m) are float32 round-off (0 for scalar metrics): for
+    trajectories ``FLOOR_FACTOR eps32 v_max T``; for a resting particle against its analytic
+    height ``FLOOR_FACTOR eps32 L`` (the law is evaluated in float32 at the gap L)."""
+    c = group.cases[-1]
+    if c.x is None:
+        return 0.0
+    if c.analytic is not None and group.reference.startswith("analytic"):
+        wall = c.config["scene"]["walls"][0]
+        n = np.asarray(wall["normal"], float)
+        gap = float((c.analytic - np.asarray(wall["point"], float)) @ (n / np.linalg.norm(n)))
+        return FLOOR_FACTOR * EPS32 * abs(gap)
+    if not math.isfinite(c.v_max):
+        return 0.0
+    duration = float(c.times[-1] - c.times[0])
+    return FLOOR_FACTOR * EPS32 * c.v_max * duration
+
+
+def evaluate(group: Group, metric: str | None = None) -> None:
+    """Errors, successive differences, local and fitted orders of one group (in place)."""
+    cases = group.cases
+    finest = cases[-1]
+    if metric == "error":
+        group.reference = "analytic (the scene's own error)"
+        for c in cases:
+            c.error, c.reference = abs(c.energy_residual), "scene"
+        values = [c.energy_residual for c in cases]
+        diffs = [abs(values[i] - values[i + 1]) for i in range(len(cases) - 1)]
+    else:
+        analytic = metric is None and all(c.analytic is not None for c in cases)
+        group.reference = "analytic equilibrium height" if analytic else f"finest case ({finest.refinement:.4g})"
+        for c in cases:
+            if analytic:
+                c.error = float(np.linalg.norm(c.x[-1, 0] - c.analytic))
+                c.reference = "analytic"
+            elif c is not finest:
+                c.error = _distance(c, finest)
+                c.reference = "finest"
+        if analytic:  # differences of the same quantity: the final centre
+            diffs = [float(np.linalg.norm(cases[i].x[-1, 0] - cases[i + 1].x[-1, 0])) for i in range(len(cases) - 1)]
+        else:
+            diffs = [_distance(cases[i], cases[i + 1]) for i in range(len(cases) - 1)]
+    for i, d in enumerate(diffs):
+        cases[i].diff_next = d
+    floor = round_off_floor(group) if metric is None else 0.0
+    for i in range(len(diffs) - 1):
+        ratio = cases[i].refinement / cases[i + 1].refinement
+        if diffs[i] > floor and diffs[i + 1] > floor:
+            cases[i].order = math.log(diffs[i] / diffs[i + 1]) / math.log(ratio)
+    use = [i for i, d in enumerate(diffs) if d > floor]
+    group.fitted_pairs = len(use)
+    if len(use) >= 2:
+        s = np.log([cases[i].refinement for i in use])
+        e = np.log([diffs[i] for i in use])
+        group.fitted_order = float(np.polyfit(s, e, 1)[0])
+
+
+# ----------------------------------------------------------------------------- output
+
+
+def table(groups: list[Group]) -> str:
+    lines = []
+    head = (f"{'sweep':<20} {'method':<26} {'refine':>11} {'steps':>8} {'wall s':>8} {'error':>10} "
+            f"{'diff next':>10} {'order':>6} {'E resid':>9}")
+    lines.append(head)
+    lines.append("-" * len(head))
+    for g in groups:
+        for c in g.cases:
+            err = "ref" if (c.reference == "" and c is g.cases[-1]) else f"{c.error:.3e}"
+            lines.append(f"{g.sweep:<20.20} {g.label:<26.26} {c.refinement:>11.4e} {c.steps:>8d} "
+                         f"{c.wall_time:>8.3f} {err:>10} {c.diff_next:>10.3e} {c.order:>6.2f} "
+                         f"{c.energy_residual:>9.2e}")
+    lines.append("")
+    lines.append(f"{'sweep':<20} {'method':<26} {'reference':<34} {'fitted order':>12} {'pairs':>5} {'nominal':>7}")
+    for g in groups:
+        nominal = NOMINAL_ORDER.get(g.method.split("/")[0], math.nan) if g.refinement_key == "solver.dt" else math.nan
+        lines.append(f"{g.sweep:<20.20} {g.label:<26.26} {g.reference:<34.34} {g.fitted_order:>12.2f} "
+                     f"{g.fitted_pairs:>5d} {nominal:>7.0f}")
+    return "\n".join(lines)
+
+
+def plot(sweeps: list[tuple[str, list[Group]]], out: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(len(sweeps), 2, figsize=(11, 4.2 * len(sweeps)), squeeze=False)
+    for row, (name, groups) in zip(axes, sweeps):
+        ax_w, ax_s = row
+        for g in groups:
+            pts = [c for c in g.cases if math.isfinite(c.error) and c.error > 0]
+            if not pts:
+                continue
+            lab = g.label + (f" (order {g.fitted_order:.2f})" if math.isfinite(g.fitted_order) else "")
+            ax_w.loglog([c.wall_time for c in pts], [c.error for c in pts], "o-", label=lab)
+            ax_s.loglog([c.refinement for c in pts], [c.error for c in pts], "o-", label=g.label)
+        if groups and groups[0].refinement_key == "solver.dt" and not groups[0].reference.startswith("analytic"):
+            s_all = [c.refinement for g in groups for c in g.cases]
+            e_all = [c.error for g in groups for c in g.cases if math.isfinite(c.error) and c.error > 0]
+            if e_all:
+                s0, s1 = min(s_all), max(s_all)
+                e1 = max(e_all)
+                for p, style in ((1, "k--"), (2, "k:")):
+                    ax_s.loglog([s0, s1], [e1 * (s0 / s1) ** p, e1], style, lw=0.8, label=f"slope {p}")
+        floor = max((round_off_floor(g) for g in groups), default=0.0)
+        if floor > 0:
+            for ax in (ax_w, ax_s):
+                ax.axhline(floor, color="0.6", lw=0.8, ls="-.")
+            ax_s.text(ax_s.get_xlim()[0], floor, " float32 round-off floor", va="bottom", fontsize=7, color="0.4")
+        ref = groups[0].reference if groups else ""
+        ax_w.set(xlabel="wall time (s)", ylabel="error (m)" if not groups or groups[0].cases[0].metric != groups[0].cases[0].metric else "error",
+                 title=f"{name}: error vs wall time\n(reference: {ref})")
+        ax_s.set(xlabel=groups[0].refinement_key if groups else "", ylabel="error", title=f"{name}: error vs refinement")
+        for ax in (ax_w, ax_s):
+            ax.grid(True, which="both", lw=0.3)
+            ax.legend(fontsize=7)
+    fig.tight_layout()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=120)
+    plt.close(fig)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("sweeps", nargs="+", help="sweep output folders (or their sweep.nc)")
+    ap.add_argument("--metric", default=None,
+                    help="compare this sweep.nc variable instead of positions ('error': the case's own error)")
+    ap.add_argument("--out", default=None, help="PNG path (default: <first sweep>/work_precision.png)")
+    args = ap.parse_args(argv)
+    sweeps = []
+    for path in args.sweeps:
+        name, groups = load_sweep(path, args.metric)
+        for g in groups:
+            evaluate(g, args.metric)
+        sweeps.append((name, groups))
+    print(table([g for _, gs in sweeps for g in gs]))
+    first = Path(args.sweeps[0])
+    out = Path(args.out) if args.out else (first if first.is_dir() else first.parent) / "work_precision.png"
+    plot(sweeps, out)
+    print(f"\nwrote {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
