@@ -125,7 +125,7 @@ BAD = [
     (["--device", "gpu"], ["--device", "gpu", "cuda:N"]),
     (["--workers", "0"], ["--workers", "0", ">= 1"]),
     (["--workers", "two"], ["--workers", "two"]),
-    (["--executor", "dask"], ["--executor dask is not available yet"]),
+    (["--executor", "dask", "--scheduler", ""], ["--scheduler", "scheduler address"]),  # more in test_dask.py
     (["--executor", "slurm"], ["--executor", "slurm", "local"]),
     (["--scheduler", "tcp://h:8786"], ["--scheduler", "dask"]),
     (["--bogus"], ["--bogus"]),

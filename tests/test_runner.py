@@ -302,7 +302,7 @@ def test_stale_temporaries_of_dead_processes_are_removed(tmp_path):
 
 def test_unavailable_executors_are_refused(tmp_path):
     cfg, cases = sweep_of(tmp_path)
-    for name in ("dask",):
+    for name in runner.UNAVAILABLE_EXECUTORS:  # none now that dask runs (tests/test_dask.py)
         with pytest.raises(InputError, match=f"--executor {name} is not available yet"):
             runner.run_sweep(cfg, cases, tmp_path / "out", device="cpu", executor=name)
     for kw in ({"executor": "slurm"}, {"workers": 0}, {"scheduler": "tcp://x:8786"}):

@@ -1,4 +1,4 @@
-"""Command line: ``warpdfc run | validate | bench`` (see CONTRACT.md).
+"""Command line: ``warpdfc run | validate | bench | export`` (see CONTRACT.md).
 
 Exit status: 0 every case finished, 1 a case failed at run time, 2 invalid input (one ``error:``
 line on stderr naming the key, the value and what is allowed; nothing run, nothing written).
@@ -29,7 +29,7 @@ class Parser(argparse.ArgumentParser):
 
 def _parser() -> Parser:
     p = Parser(prog="warpdfc", description="GPU discrete-element simulator of fresh concrete on NVIDIA Warp")
-    sub = p.add_subparsers(dest="command", required=True, metavar="{run,validate,bench}", parser_class=Parser)
+    sub = p.add_subparsers(dest="command", required=True, metavar="{run,validate,bench,export}", parser_class=Parser)
 
     run = sub.add_parser("run", help="run every case of a config's sweep")
     run.add_argument("config", metavar="CONFIG.yaml")
@@ -38,9 +38,14 @@ def _parser() -> Parser:
     _add_set(run)
     run.add_argument("--resume", action="store_true", help="keep the finished cases of an earlier run into DIR")
     run.add_argument("--dry-run", action="store_true", help="print the case table, run and write nothing")
-    run.add_argument("--executor", default="local", help="local (batch, dask: not yet)")
-    run.add_argument("--workers", type=int, default=1, metavar="N", help="local: cases run at once, one process each")
-    run.add_argument("--scheduler", metavar="ADDRESS", help="dask scheduler address")
+    run.add_argument("--executor", default="local",
+                     help="local (one case at a time, or --workers processes), batch (cases sharing a launch "
+                          "as one multi-world simulation) or dask (a Dask cluster: docs/dask.md)")
+    run.add_argument("--workers", type=int, default=None, metavar="N",
+                     help="local: cases run at once, one process each (default 1); dask: LocalCluster workers "
+                          "(default one per GPU, or per CPU core), or with --scheduler the workers to wait for")
+    run.add_argument("--scheduler", metavar="ADDRESS",
+                     help="dask: address (tcp://HOST:8786) or scheduler file of a running cluster")
     run.add_argument("--quiet", action="store_true", help="no progress on stderr")
 
     validate = sub.add_parser("validate", help="check a config and print the expanded case table")
@@ -51,6 +56,11 @@ def _parser() -> Parser:
     bench.add_argument("--device", default="auto", help=DEVICES_ALLOWED)
     bench.add_argument("--particles", type=int, default=20000, metavar="N")
     bench.add_argument("--steps", type=int, default=500, metavar="K")
+
+    export = sub.add_parser("export", help="a case file as ParaView files: one .vtu per snapshot and a .pvd")
+    export.add_argument("case", metavar="DIR/cases/ID.nc")
+    export.add_argument("--vtk", required=True, metavar="OUTDIR",
+                        help="write ID_NNNNNN.vtu (particles), ID_walls_NNNNNN.vtu and ID.pvd here")
     return p
 
 
@@ -81,19 +91,27 @@ def _run(args) -> int:
     from warpdfc.sweep import case_table
 
     _check_device(args.device)
-    runner.check_executor(args.executor, args.workers, args.scheduler)
+    workers = 1 if args.workers is None else args.workers
+    runner.check_executor(args.executor, workers, args.scheduler)
     cfg, cases = _load(args)
     out = args.out if args.out is not None else f"results/{cfg['name']}"
     if args.dry_run:
         plan = runner.prepare(cfg, cases, out, device=str(cfg.get("device")), resume=args.resume,
-                              executor=args.executor, workers=args.workers, scheduler=args.scheduler)
+                              executor=args.executor, workers=workers, scheduler=args.scheduler)
         print(case_table(cases))
         if plan.done:
             print(f"{len(plan.done)} of {len(cases)} cases are done in {out} and would be kept", file=sys.stderr)
         return 0
-    device = runner.resolve_device(cfg["device"])
+    if args.executor == "dask":
+        # the device is decided without initialising CUDA here (the workers use the GPUs)
+        from warpdfc import executors_dask
+
+        cluster = executors_dask.plan_cluster(cfg["device"], args.workers, args.scheduler)
+        device, workers = cluster.device, cluster.workers
+    else:
+        device = runner.resolve_device(cfg["device"])
     return runner.run_sweep(cfg, cases, out, device=device, resume=args.resume, executor=args.executor,
-                            workers=args.workers, scheduler=args.scheduler, quiet=args.quiet)
+                            workers=workers, scheduler=args.scheduler, quiet=args.quiet)
 
 
 def _validate(args) -> int:
@@ -116,7 +134,15 @@ def _bench(args) -> int:
     return 0
 
 
-COMMANDS = {"run": _run, "validate": _validate, "bench": _bench}
+def _export(args) -> int:
+    from warpdfc import export
+
+    pvd = export.export_vtk(args.case, args.vtk)
+    print(pvd)
+    return 0
+
+
+COMMANDS = {"run": _run, "validate": _validate, "bench": _bench, "export": _export}
 
 
 def main(argv=None) -> int:

@@ -12,11 +12,14 @@ each `Job` (normally through `run_job`) and yields ``(job, summary)`` as each fi
 it in `EXECUTORS`. ``local`` runs cases one after another in this process, or with ``workers > 1``
 in a pool of spawned processes, one whole case per process at a time (Warp on CPU runs a case on
 one thread). ``batch`` runs all cases that can share a launch as one multi-world simulation.
+``dask`` runs each case as a task on a Dask distributed cluster, a `LocalCluster` or an existing
+scheduler, and writes the results here as they come back (`warpdfc.executors_dask`).
 """
 from __future__ import annotations
 
 import datetime
 import importlib.metadata
+import importlib.util
 import multiprocessing
 import platform
 import subprocess
@@ -34,7 +37,7 @@ from warpdfc import output
 from warpdfc.errors import CaseFailure, InputError
 from warpdfc.progress import Progress
 
-UNAVAILABLE_EXECUTORS = ("dask",)
+UNAVAILABLE_EXECUTORS = ()
 
 
 def run_case(config: dict, *, device: str, progress=None):
@@ -99,25 +102,35 @@ def run_job(job: Job, engine=None, progress=None) -> dict:
 
 
 def record_outcome(job: Job, outcome, start: float) -> dict:
-    """Write the case file of `job` for `outcome` (a CaseResult, or the exception that stopped
-    the case) and return its sweep row; never raises."""
+    """Write the case file of `job` for `outcome` (a CaseResult, the exception that stopped the
+    case, or a case dataset made elsewhere: `failed_dataset` on a Dask worker) and return its
+    sweep row; never raises."""
     try:
         if isinstance(outcome, BaseException):
             raise outcome
-        ds = output.case_dataset(outcome, job.case_id, job.config, job.meta)
+        if isinstance(outcome, xr.Dataset):
+            ds = outcome
+        else:
+            ds = output.case_dataset(outcome, job.case_id, job.config, job.meta)
         output.write_netcdf(ds, job.path)
         return output.case_summary(ds)
     except Exception as exc:
-        failure = isinstance(exc, CaseFailure)
-        ds = output.failed_case_dataset(
-            job.case_id, job.config, job.meta, status=failure_status(exc),
-            wall_time=time.perf_counter() - start, steps=exc.step if failure else output.INT_FILL,
-            traceback=None if failure else traceback.format_exc())
+        ds = failed_dataset(job, exc, start)
         try:
             output.write_netcdf(ds, job.path)
         except Exception:  # the row in sweep.nc still records the failure
             pass
         return output.case_summary(ds)
+
+
+def failed_dataset(job: Job, exc: BaseException, start: float) -> xr.Dataset:
+    """The case file of `job` stopped by `exc` (call it while handling `exc`: an unexpected
+    exception's traceback is kept); picklable, so a worker process can hand it back."""
+    failure = isinstance(exc, CaseFailure)
+    return output.failed_case_dataset(
+        job.case_id, job.config, job.meta, status=failure_status(exc),
+        wall_time=time.perf_counter() - start, steps=exc.step if failure else output.INT_FILL,
+        traceback=None if failure else traceback.format_exc())
 
 
 # ---------------------------------------------------------------------------------------------
@@ -173,7 +186,16 @@ def batch(jobs, *, engine, workers, scheduler, progress):
             yield job, record_outcome(job, outcome, start)
 
 
-EXECUTORS = {"local": local, "batch": batch}
+def dask(jobs, *, engine, workers, scheduler, progress):
+    """Run `jobs` as tasks of a Dask cluster: a `LocalCluster` of `workers` processes, or the
+    one at `scheduler`; the files are written here (`warpdfc.executors_dask.run_on_dask`)."""
+    from warpdfc import executors_dask
+
+    yield from executors_dask.run_on_dask(jobs, engine=engine, workers=workers, scheduler=scheduler,
+                                          progress=progress)
+
+
+EXECUTORS = {"local": local, "batch": batch, "dask": dask}
 
 
 def check_executor(name: str, workers: int, scheduler: str | None):
@@ -187,6 +209,13 @@ def check_executor(name: str, workers: int, scheduler: str | None):
         raise InputError("--workers", workers, "an integer >= 1")
     if scheduler is not None and name != "dask":
         raise InputError("--scheduler", scheduler, "only with --executor dask")
+    if name == "dask":
+        if importlib.util.find_spec("distributed") is None:
+            raise InputError("--executor", name, "needs Dask distributed, an optional extra: "
+                                                 "pip install 'warpdfc[dask]'")
+        if scheduler is not None and (not isinstance(scheduler, str) or not scheduler.strip()):
+            raise InputError("--scheduler", scheduler, "a dask scheduler address (tcp://HOST:8786) "
+                                                       "or the path of a scheduler file")
 
 
 # ---------------------------------------------------------------------------------------------
