@@ -1,40 +1,50 @@
 """Scene ``print``: extrusion of fresh concrete through a moving nozzle, layer upon layer.
 
-Geometry (all SI; see ``docs/scenes-print.md`` for the full description and the reasons):
+All SI; ``docs/scenes-print.md`` has the full description, the reasons and what was measured.
 
-- Substrate: a padded plane whose *surface* (core + padding) is z = 0.
-- Nozzle: a padded inside cylinder of finite length, axis vertical, moving with the nozzle; its
-  core radius is ``D/2 + p`` so that the material surface in the bore (core minus padding) has
-  the diameter ``D = nozzle_diameter``. Its open bottom (the tip) is ``layer_height`` above the
-  substrate surface for layer 1, ``k * layer_height`` for layer k.
-- Piston: a padded plane inside the bore (normal -z) that pushes the column of material down
-  (positive displacement, like a ram extruder). After each batch cycle it jumps back up by one
-  pattern spacing and a new batch of particles is inserted right under it.
+- Substrate: a padded plane whose material surface (core + padding) is z = 0. Its contacts
+  have `SUBSTRATE_GRIP` times the mortar's yield stress: a rough bed that the strand grips
+  (with the mortar's own, the tension of the extruded material drags the fresh strand along).
+- Nozzle: a thin-walled tube (a finite inside cylinder, padded on both faces and round its rim)
+  moving with the nozzle; core radius ``D/2 + p`` and rim core one padding above the tip, so
+  that the material surfaces in the bore and under the rim are at diameter ``D`` and at the tip
+  height. The tip is ``layer_height`` above the substrate surface for layer 1 (k times for
+  layer k).
+- Piston: a padded plane in the bore (normal -z) pushing the column down at the speed that
+  carries the flux (positive displacement, like a ram extruder). At the end of each batch cycle
+  it jumps back up one batch spacing and a new batch is inserted under it.
 - Path: layer k runs along +x (k even, from x = 0) or -x (k odd, from x = path_length) at
-  ``nozzle_speed``; between layers the nozzle rises by ``layer_height`` at ``nozzle_speed``
-  while it keeps extruding; after the last pass extrusion stops and the nozzle lifts off by one
-  nozzle diameter and stays.
+  ``nozzle_speed``; between layers the nozzle rises by ``layer_height`` at ``nozzle_speed``,
+  still extruding; after the last pass extrusion stops and the nozzle lifts off by one diameter.
 
-Volume bookkeeping. Each particle stands for the volume of concrete ``V_p = m / rho_c``
-(``rho_c = material.density``, the fresh-concrete density). The particle density is rescaled to
-``rho_s = rho_c * <R_e^3> / (phi <R^3>)``: a particle represents its *effective* sphere (radius
-``R_e = r + h/2``, the distance at which two particles or a particle and a padded wall are at
-zero stress) at the packing fraction ``phi = pi / sqrt(18)`` of a face-centred-cubic lattice at the
-zero-stress distance; for equal particles ``V_p`` is exactly the fcc cell volume
-``(2 R_e)^3 / sqrt(2)``. Batches are inserted at times that make the inserted volume follow the
-flux ``Q = extrusion_speed * pi D^2 / 4``: the cycle after batch k lasts ``V_k / Q``, during which
-the piston descends one batch spacing ``s_z``. Near the bore wall a batch pattern cannot be as
-dense as the bulk (the wall effect), so the column moves somewhat faster than the mean speed
-``extrusion_speed``; the volume flux, which is what the process sets, is exact.
+Particles. Batches are concentric rings of particles at the zero-stress distance filling the
+bore cross-section (`batch_patterns`), alternate batches rotated so that they nest; aggregate
+radii from ``material.aggregate_radius`` (seeded), seeded jitter `JITTER`. At t = 0 the bore is
+full (one nozzle diameter of column); later batches are parked far below the substrate until
+inserted, with the piston's velocity (nozzle velocity plus the downward column speed).
 
-Uses: pair kernel, wall kernel (plane, cylinder, plane), spin, hard-contact history, insertion.
-Error estimate: the mass-conservation residual ``|V_deposited - Q T| / (Q T)`` at the end of
-extrusion ``T`` (deposited: the volume of material out of the bore).
+Volume bookkeeping. A particle stands for the volume of concrete ``V_p = m / rho_c``
+(``rho_c = material.density``): its share of the bore, one batch spacing of bore
+``pi D^2 s_z / 4`` over the mean number of particles in a batch (times ``R^3 / <R^3>`` for
+unequal radii, as the masses are). The particle density is rescaled to
+``rho_s = rho_c V_p / (4/3 pi R^3)``, so that the mass of the material is the concrete density
+times its volume. Batch k is inserted when the flux ``Q = extrusion_speed pi D^2 / 4`` has
+carried the volume of the batches before it (the cycle after batch k lasts ``V_k / Q``), so the
+inserted volume follows ``Q t`` within one batch, and the column moves at the mean speed
+``extrusion_speed``.
+
+Spin is not integrated (`SPIN`): the DFC law has no rolling resistance, and a particle squeezed
+out of the strand rolls away on the substrate without losing energy; translations only is the
+limit of a strong rolling resistance (a mortar-coated aggregate does not roll on a bed).
+
+Uses: pair kernel, wall kernel (plane, tube, plane), hard-contact history, insertion; no spin.
+Metrics: see `PrintScene.finish`. Error estimate: the mass-conservation residual
+``|V_deposited - Q T| / (Q T)`` at the end of extrusion T (deposited: out of the nozzle).
 """
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -45,9 +55,13 @@ from ..sizes import radius_range, sample_radii
 from ..walls import WallKind, WallSpec
 
 HAS_WALLS = True
+#: Particle spin is integrated (False: translations only; see the module notes)
+SPIN = False
+#: Yield stress of the substrate contacts over the mortar's (a rough bed the strand grips)
+SUBSTRATE_GRIP = 10.0
 
-#: Packing fraction of the effective spheres that a particle's volume of concrete refers to (fcc).
-PACKING = math.pi / math.sqrt(18.0)
+#: Planes that cut the strand at a station (spread over the station's slab) for width and height.
+CUTS = 5
 #: Seeded jitter of inserted particles, fraction of the pattern spacing.
 JITTER = 0.05
 #: Length of the material column in the bore below the piston's lowest position, in nozzle
@@ -102,32 +116,28 @@ def ring_pattern(rho_max: float, a: float) -> list[np.ndarray]:
     return rings
 
 
-def _rotate_rings(rings: list[np.ndarray]) -> np.ndarray:
-    out = []
-    for ring in rings:
-        n = len(ring)
-        if n > 1:
-            c, s = math.cos(math.pi / n), math.sin(math.pi / n)
-            ring = ring @ np.array([[c, s], [-s, c]])
-        out.append(ring)
-    return np.concatenate(out)
-
-
 def batch_patterns(rho_max: float, a: float) -> tuple[list[np.ndarray], float]:
     """The two alternating batch patterns (n, 2) and the batch spacing s_z (m).
 
-    The second pattern rotates each ring of the first by half its angular spacing and leaves
-    out the centre point (which cannot be staggered), so that consecutive batches nest: s_z is
-    the smallest vertical distance at which every particle of one batch is at least `a` from
-    every particle of the next."""
+    The second pattern is the first turned rigidly about the axis (so its particles keep their
+    distances), without the centre point (which cannot be staggered), by the angle that puts
+    its particles farthest from those of the first: s_z is then the smallest vertical distance
+    at which every particle of one batch is at least `a` from every particle of the next."""
     rings = ring_pattern(rho_max, a)
     A = np.concatenate(rings)
-    B = _rotate_rings([r for r in rings if not (len(r) == 1 and not r.any())])
-    if len(B) == 0:  # a single centre point: a plain stack
+    off_axis = [r for r in rings if not (len(r) == 1 and not r.any())]
+    if not off_axis:  # a single centre point: a plain stack
         return [A, A], a
-    d2 = np.min(np.sum((A[:, None] - B[None]) ** 2, axis=2))
-    s_z = math.sqrt(max(a * a - d2, (0.5 * a) ** 2))
-    return [A, B], s_z
+    B0 = np.concatenate(off_axis)
+    best_d2, best = -1.0, B0
+    for th in np.linspace(0.0, math.pi, 721):
+        c, s = math.cos(th), math.sin(th)
+        B = B0 @ np.array([[c, s], [-s, c]])
+        d2 = float(np.min(np.sum((A[:, None] - B[None]) ** 2, axis=2)))
+        if d2 > best_d2:
+            best_d2, best = d2, B
+    s_z = math.sqrt(max(a * a - best_d2, (0.5 * a) ** 2))
+    return [A, best], s_z
 
 
 def _sphere_below(u: np.ndarray, R: np.ndarray) -> np.ndarray:
@@ -222,14 +232,10 @@ def geometry(cfg: dict) -> Geometry:
     Q = U * math.pi * D * D / 4.0
     A_th = Q / V
     W_st = A_th / t + t * (1.0 - math.pi / 4.0)
+    # stations: the centres of `stations` equal slabs tiling the steady middle [D, Lp - D]
     n_st = int(sc["stations"])
-    if n_st == 1:
-        st = np.array([0.5 * Lp])
-        spacing = Lp - 2.0 * D
-    else:
-        st = np.linspace(D, Lp - D, n_st)
-        spacing = (Lp - 2.0 * D) / (n_st - 1)
-    slab = float(np.clip(spacing, 2.0 * a, D))
+    slab = (Lp - 2.0 * D) / n_st
+    st = D + (np.arange(n_st) + 0.5) * slab
     T_pass = Lp / V
     T_rise = t / V
     return Geometry(D=D, V=V, U=U, t=t, layers=layers, Lp=Lp, p_s=p_s, p_n=p_n, r_min=r_min, r_max=r_max,
@@ -294,7 +300,8 @@ class Batches:
     offset: np.ndarray  # (N, 3) offset from the piston-relative batch plane: (dx, dy, dz)
     r: np.ndarray
     volume: np.ndarray  # V_p per particle, m^3
-    n_prefill: int  # prefill batches (active at t = 0)
+    n_prefill: int  # batches in the bore at t = 0 (active from the start)
+    plane0: float  # height of the lowest prefill batch plane above the substrate, m
     times: np.ndarray  # insertion time of extrusion batch k (k = 0..), s
     speeds: np.ndarray  # piston speed (relative to the nozzle) of cycle c (c = 0 is the prefill cycle), m/s
     cycle_start: np.ndarray  # start time of cycle c, s
@@ -303,41 +310,44 @@ class Batches:
 
 
 def make_batches(g: Geometry, cfg: dict, rng: np.random.Generator) -> Batches:
+    """All particles of the case, batch by batch, and the insertion schedule.
+
+    A particle carries the volume of concrete of its share of the bore: one batch spacing of
+    bore, ``pi D^2 s_z / 4``, over the mean number of particles a batch holds (scaled by
+    ``R^3 / <R^3>`` with unequal radii, as the masses are), so that the column leaves the nozzle
+    as densely packed as it was inserted and moves at the mean speed ``extrusion_speed``."""
     mat = cfg["material"]
     patterns, s_z = batch_patterns(g.rho_max, g.a)
+    # prefill: the bore full, batches stacked from half a spacing above the tip
+    plane0 = g.t + 0.5 * s_z
     n_pre = max(2, int(math.ceil(COLUMN_DIAMETERS * g.D / s_z)))
-    # how many particles: prefill plus the flux over the print, with room for the last cycle
-    V_guess = (4.0 / 3.0) * math.pi * (0.5 * g.a) ** 3 / PACKING
-    mean_n = np.mean([len(p) for p in patterns])
-    n_ext = int(math.ceil(g.Q * g.T_ext / (V_guess * mean_n) * 1.5)) + 4
+    mean_n = float(np.mean([len(p) for p in patterns]))
+    V_mean = math.pi * g.D * g.D / 4.0 * s_z / mean_n  # volume of concrete per particle
+    n_ext = int(math.ceil(g.Q * g.T_ext / (V_mean * mean_n) * 1.3)) + 4
     pool_n = int((n_pre + n_ext) * max(len(p) for p in patterns))
     r_pool = sample_radii(mat["aggregate_radius"], pool_n, rng)
-    h = g.h
-    R, Re = r_pool + h, r_pool + 0.5 * h
-    ratio = np.mean(Re**3) / (PACKING * np.mean(R**3))  # rho_s / rho_c
-    vol_pool = ratio * (4.0 / 3.0) * math.pi * R**3
+    R3 = (r_pool + g.h) ** 3
+    vol_pool = V_mean * R3 / np.mean(R3)
+    rho_s = float(mat["density"]) * V_mean / ((4.0 / 3.0) * math.pi * float(np.mean(R3)))
     batch, offs, radii, vols = [], [], [], []
     used = 0
-    batch_volume = []
     k = 0
     t = 0.0
     times, speeds, starts = [], [], [0.0]
     while True:
         pat = patterns[k % 2]
         n = len(pat)
-        if used + n > pool_n:
-            raise RuntimeError("internal: radius pool exhausted")  # pragma: no cover
-        rr = r_pool[used:used + n]
+        if used + n > pool_n:  # pragma: no cover - the pool has 30 % to spare
+            raise RuntimeError("internal: radius pool exhausted")
         vv = vol_pool[used:used + n]
+        radii.append(r_pool[used:used + n])
         used += n
         jit = JITTER * g.a * rng.uniform(-1.0, 1.0, (n, 2))
         dz = -JITTER * g.a * rng.uniform(0.0, 1.0, n)
         batch.append(np.full(n, k))
         offs.append(np.column_stack([pat + jit, dz]))
-        radii.append(rr)
         vols.append(vv)
         Vk = float(vv.sum())
-        batch_volume.append(Vk)
         if k >= n_pre:  # an extrusion batch, inserted at t
             times.append(t)
             starts.append(t)
@@ -349,8 +359,9 @@ def make_batches(g: Geometry, cfg: dict, rng: np.random.Generator) -> Batches:
         k += 1
     return Batches(
         batch=np.concatenate(batch), offset=np.concatenate(offs), r=np.concatenate(radii),
-        volume=np.concatenate(vols), n_prefill=n_pre, times=np.array(times), speeds=np.array(speeds),
-        cycle_start=np.array(starts), s_z=s_z, rho_s=float(mat["density"]) * ratio,
+        volume=np.concatenate(vols), n_prefill=n_pre, plane0=plane0, times=np.array(times),
+        speeds=np.array(speeds),
+        cycle_start=np.array(starts), s_z=s_z, rho_s=rho_s,
     )
 
 
@@ -365,58 +376,86 @@ class Section:
     count: int
 
 
-def _cluster(y: np.ndarray, Re: np.ndarray) -> np.ndarray:
-    """Mask of the largest run of particles along y with no gap wider than their diameters
-    (a stray particle that has rolled away does not widen the strand)."""
-    order = np.argsort(y)
-    ys, rs = y[order], Re[order]
-    gaps = (ys[1:] - rs[1:]) - (ys[:-1] + rs[:-1])
-    cut = np.flatnonzero(gaps > 2.0 * np.maximum(rs[1:], rs[:-1]))
-    edges = np.concatenate([[0], cut + 1, [len(ys)]])
-    sizes = np.diff(edges)
-    k = int(np.argmax(sizes))
-    keep = np.zeros(len(y), bool)
+def _cluster(lo: np.ndarray, hi: np.ndarray, gap: float) -> np.ndarray:
+    """Mask of the largest group of intervals [lo, hi] along a line in which no gap between
+    neighbours exceeds `gap` (a stray particle that has rolled away does not widen the strand)."""
+    order = np.argsort(lo)
+    l, h = lo[order], np.maximum.accumulate(hi[order])
+    cut = np.flatnonzero(l[1:] - h[:-1] > gap)
+    edges = np.concatenate([[0], cut + 1, [len(l)]])
+    k = int(np.argmax(np.diff(edges)))
+    keep = np.zeros(len(lo), bool)
     keep[order[edges[k]:edges[k + 1]]] = True
     return keep
+
+
+def cut(x: np.ndarray, Re: np.ndarray, plane: float, gap: float):
+    """Section of the union of effective spheres (centres `x`, radii `Re`) by the plane
+    ``x = plane``: (width, top) of its largest group along y, or None where it cuts nothing."""
+    d = x[:, 0] - plane
+    hit = np.abs(d) < Re
+    if not hit.any():
+        return None
+    rho = np.sqrt(Re[hit] ** 2 - d[hit] ** 2)  # radii of the circles cut
+    y, z = x[hit, 1], x[hit, 2]
+    keep = _cluster(y - rho, y + rho, gap)
+    return float(np.max(y[keep] + rho[keep]) - np.min(y[keep] - rho[keep])), float(np.max(z[keep] + rho[keep]))
 
 
 def sections(x: np.ndarray, Re: np.ndarray, vol: np.ndarray, layer: np.ndarray, g: Geometry,
              layers=None) -> dict:
     """Per (layer, station) cross-sections of the strand.
 
-    Area: the volume each particle represents times the fraction of its effective sphere inside
-    the slab ``|x - x_s| < slab/2``, over the slab thickness (so that the areas integrate to the
-    deposited volume). Width: extent in y of the effective spheres (radius ``r + h/2``) of the
-    layer's particles whose centres are in the slab, over the largest cluster (no gap wider than
-    a particle diameter). Top: the highest effective-sphere top; height: top minus the top of the
-    layer below (the substrate surface z = 0 for the first layer).
+    Area: the volume of concrete each particle represents times the fraction of its effective
+    sphere (radius ``r + h/2``) inside the slab ``|x - x_s| < slab/2``, over the slab thickness,
+    so that the areas integrate to the deposited volume. Width and top: the strand is the union of
+    its particles' effective spheres; it is cut by `CUTS` planes x = const spread over the slab,
+    and each section's extent in y (over its largest group, no gap wider than a particle) and
+    highest point are averaged. Height: top minus the top of the layer below (the substrate
+    surface z = 0 for the first layer).
 
     Returns {(k, s): Section}.
     """
     out = {}
     layers = range(g.layers) if layers is None else layers
     half = 0.5 * g.slab
+    gap = 2.0 * g.Re_max
     for s, xs in enumerate(g.stations):
         base = 0.0
+        planes = xs - half + (np.arange(CUTS) + 0.5) / CUTS * g.slab
         for k in layers:
             sel = layer == k
-            if not sel.any():
-                out[(k, s)] = Section(0.0, 0.0, base, 0.0, 0)
-                continue
             xi, Ri, Vi = x[sel], Re[sel], vol[sel]
-            frac = slab_fraction(xi[:, 0], Ri, xs - half, xs + half)
-            area = float(np.sum(Vi * frac) / g.slab)
-            inside = np.abs(xi[:, 0] - xs) < half
-            if not inside.any():
+            area = float(np.sum(Vi * slab_fraction(xi[:, 0], Ri, xs - half, xs + half)) / g.slab)
+            cuts = [c for c in (cut(xi, Ri, p, gap) for p in planes) if c is not None] if sel.any() else []
+            if not cuts:
                 out[(k, s)] = Section(area, 0.0, base, 0.0, 0)
                 continue
-            yi, zi, ri = xi[inside, 1], xi[inside, 2], Ri[inside]
-            keep = _cluster(yi, ri)
-            width = float(np.max(yi[keep] + ri[keep]) - np.min(yi[keep] - ri[keep]))
-            top = float(np.max(zi[keep] + ri[keep]))
-            out[(k, s)] = Section(area, width, top, top - base, int(inside.sum()))
+            width = float(np.mean([c[0] for c in cuts]))
+            top = float(np.mean([c[1] for c in cuts]))
+            count = int(np.sum(np.abs(xi[:, 0] - xs) < half))
+            out[(k, s)] = Section(area, width, top, top - base, count)
             base = top
     return out
+
+
+#: Neighbour-list capacity the strand needs: the engine sizes the list from the neighbourhoods
+#: at t = 0, but only the column in the nozzle is active then; the strand packs denser.
+NEIGHBOUR_CAPACITY = 48
+
+
+def _ensure_neighbour_capacity(sim) -> None:
+    """Give the engine's Verlet list room for `NEIGHBOUR_CAPACITY` neighbours (before the first
+    step: the graphs are captured afterwards). A stand-in for an engine option."""
+    import warp as wp
+
+    state = sim.state
+    if state.neighbours.shape[1] >= NEIGHBOUR_CAPACITY:
+        return
+    state.neighbours = wp.zeros((state.neighbours.shape[0], NEIGHBOUR_CAPACITY), dtype=wp.int32,
+                                device=state.neighbours.device)
+    sim.solver.invalidate_graph()
+    sim.solver.request_rebuild()
 
 
 class PrintScene:
@@ -435,10 +474,14 @@ class PrintScene:
         self.layer = np.full(self.n, -1, int)  # layer that deposited each particle (-1: not yet)
         self.next_batch = b.n_prefill  # index of the next batch to insert
         self.cycle = 0  # current piston cycle (0: the prefill cycle)
-        self.piston_top = (0.5 + (b.n_prefill - 1)) * b.s_z + (g.r_max + 0.5 * g.h + g.p_n)
-        self.bore_length = self.piston_top + g.r_max + g.h
+        self.c_piston = g.r_max + 0.5 * g.h + g.p_n  # zero-stress distance of a batch plane below the piston
+        self.piston_top = b.plane0 + (b.n_prefill - 1) * b.s_z + self.c_piston - g.t  # above the tip
+        # room above the nominal top for a column compressed by up to two batch spacings
+        self.bore_length = self.piston_top + 2.0 * b.s_z + g.r_max + g.h
+        self.cycle_top = np.full(len(b.speeds), self.piston_top)  # piston height at each cycle start
         self.piston_frozen = None  # piston height above the tip once extrusion stopped
         self.V_dep_end = None  # deposited volume at the end of extrusion
+        self.V_dep0 = None  # volume out of the nozzle at t = 0 (the start plug)
         self.tops_done = {}  # layer -> per-station tops of that layer when its pass ended
         self.first_of = np.searchsorted(b.batch, np.arange(b.batch.max() + 2))
 
@@ -448,12 +491,12 @@ class PrintScene:
         if self.piston_frozen is not None:
             return self.piston_frozen
         c = self.cycle
-        return self.piston_top - self.b.speeds[c] * (t - self.b.cycle_start[c])
+        return self.cycle_top[c] - self.b.speeds[c] * (t - self.b.cycle_start[c])
 
     def batch_positions(self, k: int, tip: np.ndarray, piston: float) -> tuple[np.ndarray, slice]:
         lo, hi = self.first_of[k], self.first_of[k + 1]
         off = self.b.offset[lo:hi]
-        plane = tip[2] + piston - (self.g.r_max + 0.5 * self.g.h + self.g.p_n)
+        plane = tip[2] + piston - self.c_piston
         x = np.column_stack([tip[0] + off[:, 0], tip[1] + off[:, 1], plane + off[:, 2]])
         return x, slice(lo, hi)
 
@@ -461,16 +504,20 @@ class PrintScene:
         g = self.g
         tip, vel, _ = self.plan.at(0.0)
         sub = WallSpec(kind=WallKind.PLANE, origin=np.array([0.0, 0.0, -g.p_s]), axis=np.array([0.0, 0.0, 1.0]),
-                       padding=g.p_s, name="substrate")
-        bore = WallSpec(kind=WallKind.CYLINDER, origin=tip.copy(), axis=np.array([0.0, 0.0, 1.0]), velocity=vel.copy(),
-                        radius0=0.5 * g.D + g.p_n, length=self.bore_length, inside=True, padding=g.p_n, name="nozzle")
+                       padding=g.p_s, name="substrate",
+                       material={"tau0": SUBSTRATE_GRIP * float(self.cfg["material"]["tau0"])} if SUBSTRATE_GRIP != 1 else {})
+        # the tube's core starts one padding above the tip, so that the material surface under
+        # its rim (core minus padding) is at the tip height, as for the substrate and the bore
+        bore = WallSpec(kind=WallKind.CYLINDER, origin=tip + np.array([0.0, 0.0, g.p_n]), axis=np.array([0.0, 0.0, 1.0]),
+                        velocity=vel.copy(), radius0=0.5 * g.D + g.p_n, length=self.bore_length - g.p_n, inside=True,
+                        padding=g.p_n, name="nozzle")
         piston = WallSpec(kind=WallKind.PLANE, origin=tip + np.array([0.0, 0.0, self.piston_top]),
                           axis=np.array([0.0, 0.0, -1.0]),
                           velocity=vel + np.array([0.0, 0.0, -self.b.speeds[0]]), padding=g.p_n, name="piston")
         return [sub, bore, piston]
 
     def _place(self, sim, k: int, pos: np.ndarray, vel: np.ndarray) -> None:
-        spec = sim.model.wall_specs[0][k]
+        spec = sim.model.wall_specs[getattr(sim, "index", 0)][k]
         spec.velocity = np.asarray(vel, float).copy()
         spec.origin = np.asarray(pos, float) - spec.velocity * sim.time
 
@@ -484,9 +531,14 @@ class PrintScene:
         return np.where(within, 1.0 - _sphere_below(tip[2] - x[:, 2], self.Re[idx]), 0.0)
 
     def deposited_volume(self, sim) -> float:
+        """Volume of concrete out of the nozzle since t = 0 (the start plug under the nozzle at
+        t = 0 left out), m^3."""
         idx = np.flatnonzero(sim.active_mask())
         x = sim.positions()[idx]
-        return float(np.sum(self.vol[idx] * (1.0 - self.in_bore(x, idx, sim.time))))
+        out = float(np.sum(self.vol[idx] * (1.0 - self.in_bore(x, idx, sim.time))))
+        if self.V_dep0 is None:
+            self.V_dep0 = out
+        return out - self.V_dep0
 
     def extruded_volume(self, t: float) -> float:
         return self.g.Q * min(t, self.g.T_ext)
@@ -507,6 +559,9 @@ class PrintScene:
         from ..model import upload_walls
 
         now = sim.time
+        if self.V_dep0 is None:
+            self.deposited_volume(sim)  # records the start plug
+            _ensure_neighbour_capacity(sim)
         self.tag(sim)
         tip, vel, seg = self.plan.at(now)
         b = self.b
@@ -514,7 +569,8 @@ class PrintScene:
         half_step = 0.5 * sim.dt
         if seg.extruding and k_ext < len(b.times) and now >= b.times[k_ext] - half_step:
             self.cycle = k_ext + 1
-            x, sl = self.batch_positions(self.next_batch, tip, self.piston_top)
+            self.cycle_top[self.cycle] = self._insertion_height(sim, tip)
+            x, sl = self.batch_positions(self.next_batch, tip, self.cycle_top[self.cycle])
             v = np.tile(vel + np.array([0.0, 0.0, -b.speeds[self.cycle]]), (sl.stop - sl.start, 1))
             sim.activate(np.arange(sl.start, sl.stop), x, v)
             self.next_batch += 1
@@ -522,7 +578,7 @@ class PrintScene:
             self.piston_frozen = self.piston_height(self.g.T_ext)
             self.V_dep_end = self.deposited_volume(sim)
         piston = self.piston_height(now)
-        self._place(sim, NOZZLE, tip, vel)
+        self._place(sim, NOZZLE, tip + np.array([0.0, 0.0, self.g.p_n]), vel)
         pv = vel if self.piston_frozen is not None else vel + np.array([0.0, 0.0, -b.speeds[self.cycle]])
         self._place(sim, PISTON, tip + np.array([0.0, 0.0, piston]), pv)
         upload_walls(sim.model)
@@ -533,6 +589,36 @@ class PrintScene:
             if prev.kind == "pass" and prev.layer not in self.tops_done and now - prev.t1 < 2 * sim.dt + 1e-12:
                 sec = self.sections(sim, layers=[prev.layer])
                 self.tops_done[prev.layer] = np.array([sec[(prev.layer, s)].top for s in range(len(self.g.stations))])
+
+    def _insertion_height(self, sim, tip) -> float:
+        """Piston height above the tip for the next batch: the top of the stroke, or higher where
+        a particle of the new batch would come closer to one already there than halfway into the
+        soft mortar range (``r_i + r_j + h/2``; the extrusion pressure squeezes the top of the
+        column into the piston's padding). The new batch (and the piston) are then raised just
+        enough: a batch never lands in hard contact."""
+        lo, hi = self.first_of[self.next_batch], self.first_of[self.next_batch + 1]
+        new, _ = self.batch_positions(self.next_batch, tip, self.piston_top)
+        act = sim.active_mask()
+        x = sim.positions()
+        near = np.flatnonzero(act & (x[:, 2] > new[:, 2].min() - 2.0 * self.g.a))
+        lift = 0.0
+        if len(near):
+            d = new[:, None, :2] - x[None, near, :2]
+            L_min = self.b.r[lo:hi, None] + self.b.r[None, near] + 0.5 * self.g.h
+            d2 = np.sum(d * d, axis=2)
+            close = d2 < L_min ** 2
+            if close.any():
+                need = x[None, near, 2] + np.sqrt(np.maximum(L_min ** 2 - d2, 0.0)) - new[:, None, 2]
+                lift = max(0.0, float(np.max(np.where(close, need, -np.inf))))
+        height = self.piston_top + lift
+        if height > self.bore_length - self.g.r_max - self.g.h:
+            from ..errors import CaseFailure
+
+            raise CaseFailure(
+                f"the material column in the nozzle is compressed by more than two batch spacings "
+                f"({2 * self.b.s_z:.3g} m): the extrusion pressure is too high for the mortar stiffness "
+                "(raise material.E_Nm, or lower tau0 or eta_inf)", sim.steps)
+        return height
 
     def sections(self, sim, layers=None) -> dict:
         act = sim.active_mask() & (self.layer >= 0)
@@ -548,7 +634,7 @@ class PrintScene:
                 continue
             x_now = seg.p0[0] + seg.vel[0] * (min(t, seg.t1) - seg.t0)
             for s, xs in enumerate(g.stations):
-                passed = (x_now - xs) * np.sign(seg.vel[0]) >= g.D or t >= seg.t1
+                passed = (x_now - xs) * np.sign(seg.vel[0]) >= 0.5 * g.slab + g.D or t >= seg.t1
                 if passed:
                     out.append((seg.layer, s))
         return out
@@ -646,7 +732,7 @@ def build(cfg: dict, rng: np.random.Generator) -> SceneSetup:
     v = np.zeros((n, 3))
     active = np.zeros(n, bool)
     tip, vel, _ = scene.plan.at(0.0)
-    # prefill: batches stacked from the tip up to just below the piston
+    # prefill: the bore full up to the piston, moving with the nozzle and the piston
     for k in range(b.n_prefill):
         piston = scene.piston_top - (b.n_prefill - 1 - k) * b.s_z
         xk, sl = scene.batch_positions(k, tip, piston)
@@ -660,7 +746,7 @@ def build(cfg: dict, rng: np.random.Generator) -> SceneSetup:
     events = sorted({0.0, *b.times.tolist(), *scene.plan.boundaries})
     setup = SceneSetup(
         x=x, aggregate_radius=b.r.copy(), mortar_thickness=np.full(n, g.h), density=b.rho_s, v=v, active=active,
-        walls=walls, needs=Needs(spin=True, orientation="q" in cfg["output"]["fields"], hard_contacts=True,
+        walls=walls, needs=Needs(spin=SPIN, orientation=SPIN and "q" in cfg["output"]["fields"], hard_contacts=True,
                                  insertion=True),
         bounds=bounds, events=events, on_event=scene.on_event, measure=scene.measure, finish=scene.finish,
     )
