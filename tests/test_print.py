@@ -202,7 +202,7 @@ def test_deposited_volume_follows_the_flux():
     g = geometry(cfg)
     assert res.error < 0.03
     t = res.times
-    dep, ext = res.series["deposited_volume"].value, res.series["extruded_volume"].value
+    dep, ext = res.series["deposited_volume_t"].value, res.series["extruded_volume_t"].value
     half = np.argmin(np.abs(t - 0.5 * g.T_ext))
     rate = (dep[-1] - dep[half]) / (t[-1] - t[half])
     assert rate == pytest.approx(g.Q, rel=0.03)

@@ -664,14 +664,15 @@ class PrintScene:
         s = self.summary(sim, self.ready(t))
         nozzle_outside = self._outside_count(sim)
         return {
-            "deposited_volume": (self.deposited_volume(sim), "m3", "volume of concrete out of the nozzle"),
-            "extruded_volume": (self.extruded_volume(t), "m3", "flux times extrusion time, Q min(t, T)"),
-            "strand_width": (s["width"], "m", "strand width, mean over the stations passed"),
-            "strand_height": (s["height"], "m", "strand layer height, mean over the stations passed"),
-            "area_ratio": (s["area"], "1", "strand cross-section over (pi D^2/4) U/V, mean over the stations passed"),
+            "deposited_volume_t": (self.deposited_volume(sim), "m3", "volume of concrete out of the nozzle since t = 0"),
+            "extruded_volume_t": (self.extruded_volume(t), "m3", "flux times extrusion time, Q min(t, T)"),
+            "strand_width_t": (s["width"], "m", "strand width, mean over the stations passed so far"),
+            "strand_height_t": (s["height"], "m", "strand layer height, mean over the stations passed so far"),
+            "area_ratio_t": (s["area"], "1", "strand cross-section over (pi D^2/4) U/V, mean over the stations "
+                                           "passed so far"),
             "bottom_layer_top": (s["top0"], "m", "top of the first layer, mean over the stations passed"),
             "nozzle_outside": (float(nozzle_outside), "1",
-                               "particles outside the bore radius within the nozzle's height (should be 0)"),
+                               "particles outside the nozzle's tube within its height (material climbing the nozzle)"),
         }
 
     def _outside_count(self, sim) -> int:
@@ -688,7 +689,7 @@ class PrintScene:
         self.tag(sim)
         s = self.summary(sim, pairs)
         sec = self.sections(sim)
-        loss = float("nan")
+        loss = 0.0  # the run ended with the first pass: nothing has loaded it yet
         if 0 in self.tops_done:
             now0 = np.array([sec[(0, st)].top for st in range(len(g.stations))])
             loss = float(np.mean(self.tops_done[0] - now0))
