@@ -106,6 +106,25 @@ def test_build_prefills_the_bore_and_parks_the_rest():
     assert setup.events[0] == 0.0 and len(setup.events) > 10
 
 
+def test_unequal_radii_carry_volume_as_their_masses():
+    """With a Fuller grading the particles carry volume in proportion to their masses (R^3), the
+    batches are spaced for the largest, and the bookkeeping still gives the flux."""
+    grading = {"distribution": "fuller", "min": 0.001, "max": 0.0015}
+    cfg = print_config(material={"aggregate_radius": grading})
+    setup = printing.build(cfg, np.random.default_rng(3))
+    scene = setup.scene
+    b, g = scene.b, scene.g
+    assert b.r.min() >= 0.001 and b.r.max() <= 0.0015 and np.ptp(b.r) > 0
+    R3 = (b.r + g.h) ** 3
+    np.testing.assert_allclose(b.volume / R3, b.volume[0] / R3[0], rtol=1e-12)
+    xa = setup.x[setup.active]
+    ra = b.r[setup.active]
+    d = np.linalg.norm(xa[:, None] - xa[None], axis=2) + np.eye(len(xa))
+    assert (d > ra[:, None] + ra[None]).all()  # no hard contact at the start
+    total = b.volume[b.batch >= b.n_prefill - 1].sum() - b.volume[b.batch == b.batch.max()].sum()
+    assert total == pytest.approx(g.Q * b.times[-1], rel=1e-9)
+
+
 def test_plan_passes_rises_and_lift():
     cfg = print_config(layers=3)
     g = geometry(cfg)
