@@ -30,9 +30,11 @@ the lattice fill has height H and base diameter D of the cone up to the lattice'
   (p the base padding: the base surface), m;
 - spread diameter: the diameter of the disc of the same area as the footprint, the convex hull
   of the particle centres projected on the base, dilated by ``c`` (m);
-- slump: as in the standard test, the cone (mould) height minus the final height, m (the height
-  just before the lift is ``initial_height``: the lattice fill is a little below H and settles in
-  the mould by a few millimetres, more for a low yield stress);
+- slump: the height just before the lift (``initial_height``) minus the final height, m. The
+  standard test subtracts from the mould height H, but a DEM fill does not stay level with the
+  mould's top: the lattice starts a little below H and settles in the mould (``settlement`` =
+  H - initial height: 6-12 mm for the mini cone at r = 2 mm, more for a low yield stress), and
+  that is the fill's artefact, not the material's slump;
 - yield_stress_inferred: Roussel & Coussot (2005), ``tau0 = 225 rho g Omega^2 / (128 pi^2 R^5)``
   with R half the spread diameter, Pa (the thin-layer "spread" asymptote);
 - error: ``(yield_stress_inferred - tau0) / tau0`` when the spread regime applies (``tau0 > 0``
@@ -304,7 +306,10 @@ def build(cfg: dict, rng: np.random.Generator) -> SceneSetup:
         tau0 = float(mat["tau0"])
         regime = tau0 > 0 and aspect <= SPREAD_ASPECT
         metrics = {
-            "slump": Quantity(g["height"] - hf, "m", "slump: cone height minus final height of the material on the axis"),
+            "slump": Quantity(h0 - hf, "m", "slump: height of the material on the axis just before the lift minus "
+                                            "its final height"),
+            "settlement": Quantity(g["height"] - h0, "m", "cone height minus the height just before the lift (the "
+                                                          "fill's settling in the mould)"),
             "spread_diameter": Quantity(d, "m", "final spread diameter (area-equivalent, footprint hull)"),
             "yield_stress_inferred": Quantity(tau_inf, "Pa", "yield stress from the spread, Roussel-Coussot "
                                                             "tau0 = 225 rho g Omega^2 / (128 pi^2 R^5)"),

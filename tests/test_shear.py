@@ -1,0 +1,226 @@
+"""Scene ``shear`` and the flow-curve fit: geometry and schedule helpers, fits on synthetic data
+(fast), and flow curves of a tiny ribbed cell on the CPU: the stress rises with the rate, the
+fitted yield stress with the contact law's tau0, the fitted viscosity with its eta_inf."""
+from __future__ import annotations
+
+import importlib.util
+import multiprocessing
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from warpdfc.config import validate_config
+from warpdfc.errors import InputError
+from warpdfc.scenes import shear
+
+ROOT = Path(__file__).resolve().parents[1]
+
+#: a gap of four spacings (five layers), 60 mm long, 28 mm wide: about 260 particles
+SCENE = {"kind": "shear", "gap": 0.015, "length": 0.06, "width": 0.028, "steady_strain": 1.0,
+         "central_fraction": 0.33}
+MATERIAL = {"aggregate_radius": 0.002, "mortar_thickness": 0.001, "sigma_t": 200.0}
+STRAIN = 2.5  # total shear strain of a run; the stress is averaged from strain 1 to 2.5
+#: name: (tau0 Pa, eta_inf Pa s, shear rates 1/s). The rates scale with eta_inf so that every
+#: curve spans the same range of the particle Stokes number rho d^2 rate / eta_inf (0.2 - 0.8):
+#: inertia weighs the same in each, and the runs cost the same (the viscous step bound).
+MATERIALS = {"base": (50.0, 4.0, (5.0, 10.0, 20.0)),
+             "tau0 x4": (200.0, 4.0, (5.0, 10.0, 20.0)),
+             "eta_inf x3": (50.0, 12.0, (15.0, 30.0, 60.0))}
+
+
+def flow_curve_module():
+    spec = importlib.util.spec_from_file_location("flow_curve", ROOT / "experiments" / "flow_curve.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def _cfg(rate=8.0, tau0=50.0, eta_inf=4.0, **scene):
+    return validate_config({
+        "device": "cpu",
+        "scene": {**SCENE, "shear_rate": rate, **scene},
+        "material": {**MATERIAL, "tau0": tau0, "eta_inf": eta_inf},
+        "solver": {"duration": STRAIN / rate, "safety": 1.0, "gravity": [0.0, 0.0, 0.0]},
+        "output": {"interval": 0.1 / rate, "fields": []},
+    })
+
+
+# ---------------------------------------------------------------------------- fast checks
+
+
+@pytest.mark.parametrize("key,value,match", [
+    ("periodic", True, "scene.periodic.*no periodic boundaries"),
+    ("normal_stress", 100.0, "scene.normal_stress.*must be 0"),
+    ("central_fraction", 0.8, "scene.central_fraction.*ribbed zone"),
+    ("gap", 0.006, "scene.gap.*two zero-stress spacings"),
+])
+def test_check_refuses_what_the_cell_cannot_do(key, value, match):
+    with pytest.raises(InputError, match=match):
+        _cfg(**{key: value})
+
+
+def test_check_refuses_a_run_without_steady_shear():
+    with pytest.raises(InputError, match="solver.duration.*steady_strain / shear_rate"):
+        validate_config({"scene": {**SCENE, "shear_rate": 8.0}, "material": MATERIAL,
+                         "solver": {"duration": 0.1}, "output": {"interval": 0.0125}})
+
+
+def test_window_weight_integrates_to_the_window():
+    x = np.linspace(-0.05, 0.05, 200001)
+    w = shear.window_weight(x, 0.01, 0.005)
+    assert np.trapezoid(w, x) == pytest.approx(0.02, rel=1e-6)
+    assert w[np.abs(x) <= 0.0075].min() == 1.0 and w[np.abs(x) >= 0.0125].max() == 0.0
+
+
+def test_ribs_hold_the_plate_layers_at_the_zero_stress_distance():
+    from warpdfc.scenes import build
+
+    cfg = _cfg()
+    setup = build(cfg)
+    g = shear.geometry(cfg)
+    rg = shear.rib_geometry(g, 0.002, 0.001)
+    ribs = [w for w in setup.walls if "rib" in w.name]
+    z_top = setup.walls[shear.TOP].origin[2]
+    working = [w for w in ribs if min(abs(w.origin[2] - rg["z_work"]), abs(w.origin[2] - (z_top - rg["z_work"]))) < 1e-12]
+    assert len(working) >= 2 * int(2 * g["ribbed"] / rg["a"])
+    # no particle closer to a rib core than r + padding; the rows beside a working rib touch it
+    # near its zero-stress distance r + h/2 + padding (jitter: 5 % of the spacing per axis)
+    assert min(w.distance(setup.x).min() for w in ribs) >= 0.002 + rg["pad"] - 1e-12
+    zero = 0.002 + 0.0005 + rg["pad"]
+    beside = np.array([w.distance(setup.x).min() for w in working])
+    assert np.all(np.abs(beside - zero) < 2 * 0.05 * 0.005), beside
+    # the plates' layers sit at the zero-stress distance of the plates
+    for k in (shear.BOTTOM, shear.TOP):
+        assert setup.walls[k].distance(setup.x).min() == pytest.approx(0.0025 + 0.001, abs=0.05 * 0.005 * 1.8)
+    # mass: density times the volume between the padded plate surfaces
+    mass = setup.density * np.sum(4 / 3 * np.pi * (setup.aggregate_radius + setup.mortar_thickness) ** 3)
+    assert mass == pytest.approx(2300.0 * SCENE["length"] * SCENE["width"] * (SCENE["gap"] + 0.005))
+
+
+def test_rib_schedule_is_continuous_and_periodic():
+    sched = shear.RibSchedule(-1.0, 0.06, 0.02, 0.01, 0.007, 0.006, start_xi=0.0)
+    ts = np.linspace(0, 2 * sched.T, 4001)
+    switches = np.array(sched.switch_times(2 * sched.T))
+    fastest = max(0.06, (2 * 0.02 + 2 * 0.01) / sched.t_ret)
+    step = ts[1] - ts[0]
+    for k in range(sched.count):
+        xi = np.array([sched.state(k, t)[0] for t in ts])
+        dz = np.array([sched.state(k, t)[1] for t in ts])
+        # positions change continuously (no jump larger than the fastest speed allows)
+        assert np.abs(np.diff(xi)).max() <= fastest * step * 1.0001
+        assert np.abs(np.diff(dz)).max() <= 0.006 * 0.06 / 0.01 * step * 1.0001
+        # the velocities are the derivatives of the positions (away from the switches)
+        for t in ts[1:-1:37]:
+            if np.abs(switches - t).min() < 1e-6:
+                continue
+            eps = 1e-7
+            (x0, z0, _, _), (x1, z1, _, _) = sched.state(k, t - eps), sched.state(k, t + eps)
+            _, _, vx, vz = sched.state(k, t)
+            assert (x1 - x0) / (2 * eps) == pytest.approx(vx, rel=1e-6)
+            assert (z1 - z0) / (2 * eps) == pytest.approx(vz, rel=1e-6, abs=1e-9)
+    # working ribs stay one rib spacing apart
+    working = sorted(sched.state(k, 0.123)[0] for k in range(sched.count) if sched.state(k, 0.123)[1] == 0.0)
+    assert np.allclose(np.diff(working), 0.007)
+    # every segment switch is an event
+    assert len(sched.switch_times(2 * sched.T)) == 2 * 4 * sched.count
+
+
+def test_bingham_and_herschel_bulkley_fits_recover_synthetic_laws():
+    fc = flow_curve_module()
+    rate = np.array([1.0, 2.0, 5.0, 10.0, 20.0, 40.0])
+    b = fc.fit_bingham(rate, 30.0 + 4.0 * rate)
+    assert b["tau0"] == pytest.approx(30.0) and b["eta"] == pytest.approx(4.0) and b["rms"] < 1e-9
+    hb = fc.fit_herschel_bulkley(rate, 30.0 + 6.0 * rate**0.7)
+    assert hb["n"] == pytest.approx(0.7, abs=0.011)
+    assert hb["tau0"] == pytest.approx(30.0, rel=0.02) and hb["K"] == pytest.approx(6.0, rel=0.03)
+
+
+def test_calibration_inverts_a_linear_assembly_law():
+    fc = flow_curve_module()
+    groups = []
+    for tau0 in (50.0, 200.0):
+        for eta in (4.0, 12.0):
+            tau_eff, eta_eff = 20.0 + 0.4 * tau0 + 1.5 * eta, 0.8 * eta + 0.002 * tau0
+            groups.append({"params": {"material.tau0": tau0, "material.eta_inf": eta},
+                           "bingham": {"tau0": tau_eff, "eta": eta_eff}})
+    cal = fc.calibrate(groups, target_tau0=20.0 + 0.4 * 120 + 1.5 * 7, target_eta=0.8 * 7 + 0.002 * 120)
+    assert cal["tau0"] == pytest.approx(120.0) and cal["eta_inf"] == pytest.approx(7.0)
+    assert cal["inside_swept_range"]
+    with pytest.raises(ValueError, match="on a line"):
+        fc.calibrate(groups[:1] + groups[3:] + [dict(groups[0])], 1.0, 1.0)
+
+
+# -------------------------------------------------------------------------- flow curves
+
+
+def _run(args):
+    rate, tau0, eta = args
+    from warpdfc.output import case_dataset
+    from warpdfc.simulation import run_case
+
+    cfg = _cfg(rate, tau0, eta)
+    res = run_case(cfg, device="cpu")
+    ds = case_dataset(res, "test", cfg, {})  # what the runner writes: names must not clash
+    netcdf = {name: (v.dims, v.attrs.get("units"), v.attrs.get("long_name")) for name, v in ds.variables.items()}
+    return {k: float(q.value) for k, q in res.metrics.items()} | {"error": res.error, "netcdf": netcdf}
+
+
+@pytest.fixture(scope="module")
+def curves():
+    jobs = [(rate, tau0, eta) for tau0, eta, rates in MATERIALS.values() for rate in rates]
+    ctx = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(max_workers=2, mp_context=ctx) as ex:
+        rows = dict(zip(jobs, ex.map(_run, jobs)))
+    fc = flow_curve_module()
+    out = {}
+    for name, (tau0, eta, rates) in MATERIALS.items():
+        got = [rows[(rate, tau0, eta)] for rate in rates]
+        stress = np.array([row["shear_stress"] for row in got])
+        out[name] = {"rates": rates, "stress": stress, "rows": got, "bingham": fc.fit_bingham(rates, stress)}
+    return out
+
+
+def _report(curves) -> str:
+    return "; ".join(f"{name}: rates {list(c['rates'])} 1/s, stress {np.round(c['stress'], 1).tolist()} Pa, "
+                     f"bulk rate {[round(r['bulk_shear_rate'], 2) for r in c['rows']]} 1/s, plate mismatch "
+                     f"{[round(r['error'], 3) for r in c['rows']]}, Bingham tau0 {c['bingham']['tau0']:.1f} Pa, "
+                     f"eta {c['bingham']['eta']:.2f} Pa s" for name, c in curves.items())
+
+
+@pytest.mark.slow
+def test_stress_rises_with_rate(curves):
+    print(_report(curves))  # the measured flow curves (pytest -rP shows them)
+    for name, c in curves.items():
+        assert np.all(np.diff(c["stress"]) > 0), _report(curves)
+
+
+@pytest.mark.slow
+def test_fitted_yield_stress_rises_with_tau0(curves):
+    assert curves["tau0 x4"]["bingham"]["tau0"] > curves["base"]["bingham"]["tau0"], _report(curves)
+
+
+@pytest.mark.slow
+def test_fitted_viscosity_rises_with_eta_inf(curves):
+    assert curves["eta_inf x3"]["bingham"]["eta"] > curves["base"]["bingham"]["eta"], _report(curves)
+
+
+@pytest.mark.slow
+def test_plates_shear_the_gap_and_balance(curves):
+    """The ribbed plates carry their layers along: the velocity profile across the gap has about
+    the nominal slope; both plates pull with about the same traction (momentum balance)."""
+    for name, c in curves.items():
+        for rate, row in zip(c["rates"], c["rows"]):
+            assert 0.7 * rate < row["bulk_shear_rate"] < 1.4 * rate, (name, rate, row)
+            assert row["steady_samples"] >= 14  # strain 1 to 2.5 in steps of 0.1
+
+
+@pytest.mark.slow
+def test_case_file_has_the_contract_metrics(curves):
+    nc = curves["base"]["rows"][0]["netcdf"]
+    for name, units in (("shear_stress", "Pa"), ("apparent_viscosity", "Pa s"), ("error", "1")):
+        assert nc[name][0] == () and nc[name][1] == units and nc[name][2]
+    for name in ("plate_stress", "top_traction", "bottom_traction", "shear_strain"):
+        assert nc[name][0] == ("time",)
+    assert all(units is not None and long_name for name, (dims, units, long_name) in nc.items())

@@ -1,0 +1,178 @@
+"""Scene ``slump``: geometry and metric helpers (fast), and the cone lift with coarse particles on
+the CPU: slump and spread fall as the yield stress rises, zero yield stress spreads furthest."""
+from __future__ import annotations
+
+import math
+import multiprocessing
+from concurrent.futures import ProcessPoolExecutor
+
+import numpy as np
+import pytest
+
+from warpdfc.config import validate_config
+from warpdfc.errors import InputError
+from warpdfc.scenes import slump
+
+#: Mini cone, coarse particles (r = 2 mm, h = 1 mm: 242 particles), a quick lift.
+SCENE = {"kind": "slump", "cone": "mini", "lift_speed": 0.2, "settle_time": 0.05, "spread_time": 0.3}
+MATERIAL = {"aggregate_radius": 0.002, "mortar_thickness": 0.001, "eta_inf": 5.0, "sigma_t": 200.0}
+#: >= settle + (57 mm + two diameters) / lift speed + spread = 0.695 s, a whole number of
+#: snapshot intervals (the last snapshot is the final state)
+DURATION = 0.7
+TAUS = (0.0, 25.0, 100.0, 400.0)
+
+
+def _cfg(tau0=100.0, **scene):
+    return validate_config({
+        "device": "cpu",
+        "scene": {**SCENE, **scene},
+        "material": {**MATERIAL, "tau0": tau0},
+        "solver": {"duration": DURATION, "safety": 1.0},
+        "output": {"interval": 0.05, "fields": []},
+    })
+
+
+# ---------------------------------------------------------------------------- fast checks
+
+
+def test_cone_volume_and_roussel_coussot_formula():
+    # the mini cone: pi H / 3 (Rb^2 + Rb Rt + Rt^2)
+    assert slump.cone_volume(0.038, 0.019, 0.057) == pytest.approx(math.pi * 0.057 / 3 * (0.019**2 + 0.019 * 0.0095 + 0.0095**2))
+    # tau0 = 225 rho g Omega^2 / (128 pi^2 R^5): R^-5 scaling and a hand value
+    tau = slump.roussel_coussot_tau0(2300.0, 9.81, 3.77e-5, 0.05)
+    assert tau == pytest.approx(225 * 2300 * 9.81 * 3.77e-5**2 / (128 * math.pi**2 * 0.05**5))
+    assert slump.roussel_coussot_tau0(2300.0, 9.81, 3.77e-5, 0.1) == pytest.approx(tau / 32)
+
+
+def test_footprint_diameter_of_a_filled_disc():
+    rng = np.random.default_rng(0)
+    inner = rng.uniform(-0.7, 0.7, (2000, 2))
+    phi = np.linspace(0, 2 * np.pi, 720, endpoint=False)
+    rim = np.stack([np.cos(phi), np.sin(phi)], 1)
+    pts = np.vstack([inner, rim]) * 0.05  # a disc of radius 5 cm, its rim included
+    # the hull of a dense disc is the disc; dilated by c the diameter grows by 2c
+    assert slump.footprint_diameter(pts, 0.0) == pytest.approx(0.1, rel=2e-3)
+    assert slump.footprint_diameter(pts, 0.004) == pytest.approx(0.108, rel=2e-3)
+    # a single point: the disc of radius c
+    assert slump.footprint_diameter(np.zeros((1, 2)), 0.003) == pytest.approx(0.006)
+
+
+def test_main_body_drops_particles_that_broke_away():
+    x = np.array([[0, 0, 0], [0.005, 0, 0], [0.010, 0, 0], [0.1, 0, 0]], float)
+    R = np.full(4, 0.003)
+    assert slump.main_body(x, R).tolist() == [True, True, True, False]
+    i, j = slump.contact_pairs(x, R)
+    assert sorted(zip(i.tolist(), j.tolist())) == [(0, 1), (1, 2)]
+
+
+def test_fill_is_inside_the_cone_and_weighs_the_cone_volume():
+    from warpdfc.scenes import build
+
+    for cone in ("mini", "abrams"):
+        cfg = _cfg(cone=cone) if cone == "mini" else validate_config({
+            "scene": {"kind": "slump", "cone": "abrams", "lift_speed": 0.2, "settle_time": 0.0, "spread_time": 0.1},
+            "material": {"aggregate_radius": 0.006, "mortar_thickness": 0.003},
+            "solver": {"duration": 2.0}, "output": {"interval": 0.1}})
+        setup = build(cfg)
+        g = slump.geometry(cfg)
+        r, h = setup.aggregate_radius, setup.mortar_thickness
+        cone_wall, base = setup.walls[slump.CONE], setup.walls[slump.BASE]
+        # every centre at least r + FILL_MARGIN h + p from the cone core, less the jitter (5 % of
+        # the spacing per axis): soft compression at most, never a hard contact
+        jitter = math.sqrt(3) * 0.05 * (2 * r.max() + h[0])
+        assert (cone_wall.distance(setup.x) >= r + slump.FILL_MARGIN * h + g["cone_padding"] - jitter).all()
+        assert (cone_wall.distance(setup.x) > r).all()
+        assert (base.distance(setup.x) > r + 0.5 * h + g["base_padding"] - jitter).all()
+        # no hard contact between particles at the start
+        d = np.linalg.norm(setup.x[:, None] - setup.x[None], axis=2) + np.eye(len(r))
+        assert d.min() > 2 * r.max()
+        mass = setup.density * np.sum(4 / 3 * np.pi * (r + h) ** 3)
+        assert mass == pytest.approx(cfg["material"]["density"] * g["volume"])
+
+
+def test_check_refuses_a_run_too_short_for_the_three_phases():
+    with pytest.raises(InputError, match="solver.duration.*settle_time.*lift_speed.*spread_time"):
+        validate_config({"scene": SCENE, "material": MATERIAL, "solver": {"duration": 0.5}})
+
+
+def test_check_refuses_particles_too_large_for_the_cone():
+    with pytest.raises(InputError, match="material.aggregate_radius"):
+        validate_config({"scene": SCENE, "material": {"aggregate_radius": 0.012, "mortar_thickness": 0.002},
+                         "solver": {"duration": 10.0}})
+
+
+# ------------------------------------------------------------------------- the cone lift
+
+
+def _lift(tau0):
+    from warpdfc.output import case_dataset
+    from warpdfc.simulation import run_case
+
+    cfg = _cfg(tau0)
+    res = run_case(cfg, device="cpu")
+    out = {k: float(q.value) for k, q in res.metrics.items()}
+    out["error"] = res.error
+    out["series"] = {k: np.asarray(q.value) for k, q in res.series.items()}
+    ds = case_dataset(res, "test", cfg, {})  # what the runner writes: names must not clash
+    out["netcdf"] = {name: (v.dims, v.attrs.get("units"), v.attrs.get("long_name")) for name, v in ds.variables.items()}
+    return out
+
+
+@pytest.fixture(scope="module")
+def lifted():
+    ctx = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(max_workers=2, mp_context=ctx) as ex:
+        return dict(zip(TAUS, ex.map(_lift, TAUS)))
+
+
+@pytest.mark.slow
+def test_slump_and_spread_fall_as_tau0_rises(lifted):
+    slumps = [lifted[t]["slump"] for t in TAUS]
+    spreads = [lifted[t]["spread_diameter"] for t in TAUS]
+    report = ", ".join(f"tau0={t:g}: slump {s * 1e3:.1f} mm, spread {d * 1e3:.1f} mm"
+                       for t, s, d in zip(TAUS, slumps, spreads))
+    print(report)  # the measured numbers (pytest -rP shows them)
+    assert all(a > b for a, b in zip(slumps, slumps[1:])), report
+    assert all(a > b for a, b in zip(spreads, spreads[1:])), report
+    # the stiffest material still stands: its slump is a fraction of the cone height
+    assert slumps[-1] < 0.5 * 0.057, report
+
+
+@pytest.mark.slow
+def test_zero_yield_stress_spreads_furthest(lifted):
+    d0 = lifted[0.0]["spread_diameter"]
+    assert all(d0 > lifted[t]["spread_diameter"] for t in TAUS[1:])
+    # and spreads well beyond the cone's base (38 mm)
+    assert d0 > 2 * 0.038
+
+
+@pytest.mark.slow
+def test_lift_metrics_are_consistent(lifted):
+    for tau0, m in lifted.items():
+        s = m["series"]
+        # the cone rose to its lift height and stopped there
+        assert s["cone_rim_height"][-1] == pytest.approx(0.057 + 4 * 0.003, rel=1e-3)
+        # final shape metrics are those of the last snapshot
+        assert m["final_height"] == pytest.approx(s["pile_height"][-1])
+        assert m["spread_diameter"] == pytest.approx(s["footprint_diameter"][-1])
+        assert m["slump"] == pytest.approx(m["initial_height"] - m["final_height"])
+        assert m["settlement"] == pytest.approx(0.057 - m["initial_height"])
+        # the inferred yield stress is the Roussel-Coussot value of the measured spread
+        tau = slump.roussel_coussot_tau0(2300.0, 9.81, m["cone_volume"], m["spread_diameter"] / 2)
+        assert m["yield_stress_inferred"] == pytest.approx(tau)
+        if m["spread_regime"]:
+            assert m["error"] == pytest.approx((m["yield_stress_inferred"] - tau0) / tau0)
+        else:
+            assert math.isnan(m["error"])
+        # the energy balance of the explicit scheme holds
+        assert abs(s["energy_residual"][-1]) < 0.02
+
+
+@pytest.mark.slow
+def test_case_file_has_the_contract_metrics(lifted):
+    nc = lifted[100.0]["netcdf"]
+    for name, units in (("slump", "m"), ("spread_diameter", "m"), ("yield_stress_inferred", "Pa"), ("error", "1")):
+        assert nc[name][0] == () and nc[name][1] == units and nc[name][2]
+    for name in ("pile_height", "footprint_diameter", "cone_rim_height"):
+        assert nc[name][0] == ("time",) and nc[name][1] == "m"
+    assert all(units is not None and long_name for name, (dims, units, long_name) in nc.items())
