@@ -32,7 +32,7 @@ def print_config(duration=None, material=None, seed=1, **scene) -> dict:
     """A resolved print case; the duration is the print time unless given."""
     sc = {**SCENE, **scene}
     raw = {"seed": seed, "scene": sc, "material": {**MATERIAL, **(material or {})},
-           "solver": {"duration": 100.0}, "output": {"interval": 0.04, "fields": ["x"]}}
+           "solver": {"duration": 10.0}, "output": {"interval": 0.04, "fields": ["x"]}}
     t_print = geometry(validate_config(raw)).T_ext
     raw["solver"]["duration"] = duration if duration is not None else t_print
     return validate_config(raw)

@@ -175,8 +175,11 @@ class Plan:
                 return k
         return len(self.segments) - 1
 
-    def at(self, t: float):
-        s = self.segments[self.index(t)]
+    def at(self, t: float, reach: float = 0.0):
+        """Tip position, velocity and segment at time t; a segment that starts within `reach`
+        after t counts as begun (events land on whole steps, a hair before or after the
+        planned time)."""
+        s = self.segments[self.index(t + reach)]
         return s.p0 + s.vel * (t - s.t0), s.vel, s
 
     @property
@@ -563,7 +566,7 @@ class PrintScene:
             self.deposited_volume(sim)  # records the start plug
             _ensure_neighbour_capacity(sim)
         self.tag(sim)
-        tip, vel, seg = self.plan.at(now)
+        tip, vel, seg = self.plan.at(now, reach=0.5 * sim.dt)
         b = self.b
         k_ext = self.next_batch - b.n_prefill
         half_step = 0.5 * sim.dt
@@ -583,7 +586,7 @@ class PrintScene:
         self._place(sim, PISTON, tip + np.array([0.0, 0.0, piston]), pv)
         upload_walls(sim.model)
         # a pass just ended: remember its tops (for the height loss of lower layers)
-        idx = self.plan.index(now)
+        idx = self.plan.index(now + 0.5 * sim.dt)
         if idx > 0:
             prev = self.plan.segments[idx - 1]
             if prev.kind == "pass" and prev.layer not in self.tops_done and now - prev.t1 < 2 * sim.dt + 1e-12:
