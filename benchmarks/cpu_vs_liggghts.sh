@@ -9,7 +9,7 @@ here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 repeats="${1:-3}"
 lscpu | grep -m1 'Model name'
 for k in $(seq "$repeats"); do
-  l=$(OMP_NUM_THREADS=1 "$here/liggghts/run.sh" 3000 500 "$here/liggghts/in.bed32k_sc" | grep -o 'particle_steps_per_s *= *[0-9.e+]*' | grep -o '[0-9.e+]*$')
-  w=$(taskset -c 0 warpdfc bench --device cpu --particles 32000 --steps 300 2>/dev/null | tail -n 1 | cut -d= -f2)
+  l=$(OMP_NUM_THREADS=1 taskset -c 1 "$here/liggghts/run.sh" 3000 500 "$here/liggghts/in.bed32k_sc" | grep -o 'particle_steps_per_s *= *[0-9.e+]*' | grep -o '[0-9.e+]*$')
+  w=$(taskset -c 1 warpdfc bench --device cpu --particles 32000 --steps 300 2>/dev/null | tail -n 1 | cut -d= -f2)
   echo "run $k: liggghts_sc=$l warpdfc=$w"
 done
