@@ -16,6 +16,8 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
+from warpdfc.output import summary_table
+
 
 def coord_for(ds: xr.Dataset, key: str):
     """The name of the coordinate holding swept config key `key` (None if not swept)."""
@@ -23,24 +25,6 @@ def coord_for(ds: xr.Dataset, key: str):
         if c.attrs.get("config_key") == key:
             return name
     return None
-
-
-def table(ds: xr.Dataset) -> str:
-    """A plain-text table: one row per case with the swept values, metrics and status."""
-    keys = [c for c in ds.coords if ds[c].attrs.get("config_key")]
-    metrics = [m for m in ("strand_width", "strand_height", "area_ratio", "error", "wall_time") if m in ds]
-    head = ["case"] + [ds[k].attrs["config_key"] for k in keys] + \
-           [f"{m} [{ds[m].attrs.get('units', '')}]" for m in metrics] + ["status"]
-    rows = []
-    for i in range(ds.sizes["case"]):
-        row = [str(ds["case"].values[i])]
-        row += [f"{float(ds[k].values[i]):.4g}" for k in keys]
-        row += [f"{float(ds[m].values[i]):.4g}" for m in metrics]
-        row.append(str(ds["status"].values[i]))
-        rows.append(row)
-    widths = [max(len(r[c]) for r in [head] + rows) for c in range(len(head))]
-    fmt = lambda r: "  ".join(v.ljust(w) for v, w in zip(r, widths))  # noqa: E731
-    return "\n".join([fmt(head), fmt(["-" * w for w in widths])] + [fmt(r) for r in rows])
 
 
 def failed(ds: xr.Dataset) -> np.ndarray:
@@ -98,7 +82,7 @@ def main(argv=None):
         print(f"error: {path}: no such file; run the sweep first", file=sys.stderr)
         return 2
     with xr.open_dataset(path) as ds:
-        print(table(ds))
+        print(summary_table(ds), end="")
         out = Path(a.out) if a.out else Path(a.results) / "printability.png"
         draw(ds.load(), out)
     print(f"wrote {out}")

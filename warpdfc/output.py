@@ -373,3 +373,33 @@ def sweep_dataset(case_ids, params, summaries, param_meta, attrs) -> xr.Dataset:
         coords[names[key]] = ("case", _column(values),
                               {"config_key": key, "units": units or "1", "long_name": long_name or key})
     return xr.Dataset(data, coords=coords, attrs={"title": TITLE_SWEEP, **_global_attrs(attrs)})
+
+
+#: Metrics shown in the summary table when a sweep has them (in this order), then the others.
+SUMMARY_FIRST = ("strand_width", "strand_height", "area_ratio", "slump", "spread_diameter", "shear_stress",
+                 "apparent_viscosity")
+#: Row variables that the table leaves out (bookkeeping, not results).
+SUMMARY_SKIP = ("status", "steps", "n_particles", "dt", "wall_time", "traceback")
+
+
+def summary_table(ds) -> str:
+    """Plain-text table of a sweep: one row per case with the swept values, the scene's metrics,
+    ``error``, ``wall_time`` and ``status`` (units in the header). For a print sweep this is the
+    printability table."""
+    keys = [c for c in ds.coords if ds[c].attrs.get("config_key")]
+    numeric = [v for v in ds.data_vars if ds[v].dims == ("case",) and ds[v].dtype.kind in "fiu"
+               and v not in SUMMARY_SKIP and v != "error"]
+    metrics = [m for m in SUMMARY_FIRST if m in numeric] + [m for m in numeric if m not in SUMMARY_FIRST]
+    metrics = metrics[:8] + [m for m in ("error", "wall_time") if m in ds]
+    head = ["case"] + [ds[k].attrs["config_key"] for k in keys] + \
+        [f"{m} [{ds[m].attrs.get('units', '')}]" for m in metrics] + ["status"]
+    rows = []
+    for i in range(ds.sizes["case"]):
+        row = [str(ds["case"].values[i])]
+        row += [f"{float(ds[k].values[i]):.4g}" for k in keys]
+        row += [f"{float(ds[m].values[i]):.4g}" for m in metrics]
+        row.append(str(ds["status"].values[i]))
+        rows.append(row)
+    widths = [max(len(r[c]) for r in [head] + rows) for c in range(len(head))]
+    line = lambda r: "  ".join(v.ljust(w) for v, w in zip(r, widths)).rstrip()  # noqa: E731
+    return "\n".join([line(head), line(["-" * w for w in widths])] + [line(r) for r in rows]) + "\n"

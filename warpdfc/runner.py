@@ -392,8 +392,12 @@ def execute(plan: Plan, *, engine=None, quiet=False, stream=None) -> int:
         progress.close()
     manifest["end_time"] = _now()
     save()
+    with xr.open_dataset(plan.out / "sweep.nc") as ds:
+        table = output.summary_table(ds)
+    output.write_text(plan.out / "summary.txt", table)
     failed = [i for i, s in summaries.items() if s["status"] != "ok"]
     if not quiet:
+        print(table, end="", flush=True)
         progress.message(f"{len(summaries) - len(failed)} of {len(summaries)} cases ok"
                          + (f" ({len(plan.done)} kept from the earlier run)" if plan.done else "")
                          + f"; results in {plan.out}")
