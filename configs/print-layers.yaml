@@ -1,7 +1,7 @@
 # Three layers back and forth: the height loss of the first layer as the others are laid on it.
-# 16 mm nozzle, 10 mm layers (Roussel: tau0 >= rho g t / sqrt(3) = 130 Pa per layer; three
-# layers load the first with 3 x that, so the 300 Pa mortar is at its limit there).
-# About 700 particles: a few minutes on one CPU core, seconds on a GPU.
+# 16 mm nozzle, 10 mm layers (Roussel: tau0 >= rho g t / sqrt(3) = 130 Pa for one layer; for the
+# 30 mm stack it asks 390 Pa, more than the 300 Pa contact yield stress of this mortar).
+# 770 particles, 1.8e6 steps: about 5-10 minutes on one CPU core.
 #   warpdfc run configs/print-layers.yaml
 #   python experiments/print_cross_section.py results/print-layers/cases/<id>.nc
 name: print-layers
