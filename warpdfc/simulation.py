@@ -165,9 +165,17 @@ class World:
 
     def set_wall_velocity(self, index: int, velocity) -> None:
         """From now on move wall `index` with `velocity` (m/s), continuing from where it is."""
-        self.model.wall_specs[self.index][index].retarget(self.time, velocity)
+        self.set_wall_motion(index, self.wall_position(index), velocity)
+
+    def set_wall_motion(self, index: int, position, velocity) -> None:
+        """Put wall `index`'s origin at `position` (m) now and move it with `velocity` (m/s)."""
+        spec = self.model.wall_specs[self.index][index]
+        was_moving = bool(np.any(spec.velocity))
+        spec.velocity = np.asarray(velocity, float).copy()
+        spec.origin = np.asarray(position, float) - spec.velocity * self.time
         upload_walls(self.model)
-        self.solver.request_rebuild()  # the near-wall masks assumed the old motion
+        if was_moving != bool(np.any(spec.velocity)):
+            self.solver.request_rebuild()  # the near-wall masks treat fixed and moving walls apart
 
     def wall_position(self, index: int) -> np.ndarray:
         """Where wall `index`'s origin is now, m."""
@@ -288,7 +296,7 @@ class Simulation:
             if c["output"]["interval"] != first["output"]["interval"] or c["scene"]["kind"] != first["scene"]["kind"]:
                 raise ValueError("worlds of one simulation must share output.interval and scene.kind")
         sol = first["solver"]
-        self.dt = min(choose_dt(c, walls=bool(s.walls)) for c, s in zip(configs, setups))
+        self.dt = min(choose_dt(c, walls=bool(s.walls), spin=s.needs.spin) for c, s in zip(configs, setups))
         self.duration = float(sol["duration"])
         self.interval = float(first["output"]["interval"])
         self.total_steps = int(round(self.duration / self.dt))

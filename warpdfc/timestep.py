@@ -8,7 +8,7 @@ from .solver import stable_dt_bounds
 from .sizes import radius_range
 
 
-def bounds_for(cfg: dict, *, walls: bool = True) -> dict:
+def bounds_for(cfg: dict, *, walls: bool = True, spin: bool = True) -> dict:
     """Stable-step bounds (s) for a validated case config (smallest particle, see
     `warpdfc.solver.stable_dt_bounds`)."""
     mat = cfg["material"]
@@ -20,24 +20,24 @@ def bounds_for(cfg: dict, *, walls: bool = True) -> dict:
         density=float(mat["density"]),
         material=mat,
         coordination=int(cfg["solver"].get("coordination", 12)),
-        spin=True,
+        spin=spin,
         wall_padding=h if walls else None,
         implicit_viscous=cfg["solver"].get("viscous", "explicit") == "implicit",
     )
 
 
-def choose_dt(cfg: dict, *, walls: bool = True) -> float:
+def choose_dt(cfg: dict, *, walls: bool = True, spin: bool = True) -> float:
     """The step to use: ``safety * bound`` for ``dt: auto`` (shortened so that
     ``output.interval`` is a whole number of steps), else the given step."""
     dt = cfg["solver"]["dt"]
     interval = float(cfg["output"]["interval"])
     if dt == "auto":
-        raw = float(cfg["solver"].get("safety", 0.5)) * bounds_for(cfg, walls=walls)["bound"]
+        raw = float(cfg["solver"].get("safety", 0.5)) * bounds_for(cfg, walls=walls, spin=spin)["bound"]
         return interval / math.ceil(interval / raw - 1e-9)
     return float(dt)
 
 
-def check_dt(cfg: dict, *, walls: bool = True) -> None:
+def check_dt(cfg: dict, *, walls: bool = True, spin: bool = True) -> None:
     """Refuse a fixed ``solver.dt`` above the stable bound (unless ``solver.check_dt: false``),
     and combinations the integrators do not offer."""
     if cfg["solver"].get("viscous") == "implicit" and cfg["solver"].get("integrator") == "velocity_verlet":
@@ -47,7 +47,7 @@ def check_dt(cfg: dict, *, walls: bool = True) -> None:
     dt = cfg["solver"]["dt"]
     if dt == "auto" or not cfg["solver"].get("check_dt", True):
         return
-    b = bounds_for(cfg, walls=walls)
+    b = bounds_for(cfg, walls=walls, spin=spin)
     if float(dt) > b["bound"]:
         rule = "viscous" if b["bound"] == b["viscous"] < b["elastic"] else "elastic"
         raise InputError(

@@ -32,7 +32,7 @@ def check_scene(cfg: dict) -> None:
     from ..limits import check_limits
     from ..timestep import check_dt
 
-    check_dt(cfg, walls=bool(getattr(module, "HAS_WALLS", True)))
+    check_dt(cfg, walls=bool(getattr(module, "HAS_WALLS", True)), spin=bool(getattr(module, "SPIN", True)))
     check_limits(cfg)
 
 

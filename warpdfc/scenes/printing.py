@@ -442,23 +442,9 @@ def sections(x: np.ndarray, Re: np.ndarray, vol: np.ndarray, layer: np.ndarray, 
     return out
 
 
-#: Neighbour-list capacity the strand needs: the engine sizes the list from the neighbourhoods
-#: at t = 0, but only the column in the nozzle is active then; the strand packs denser.
+#: Neighbour-list capacity the strand needs (`SceneSetup.max_neighbours`): the engine would size
+#: the list from the neighbourhoods at t = 0, but only the column in the nozzle is active then.
 NEIGHBOUR_CAPACITY = 48
-
-
-def _ensure_neighbour_capacity(sim) -> None:
-    """Give the engine's Verlet list room for `NEIGHBOUR_CAPACITY` neighbours (before the first
-    step: the graphs are captured afterwards). A stand-in for an engine option."""
-    import warp as wp
-
-    state = sim.state
-    if state.neighbours.shape[1] >= NEIGHBOUR_CAPACITY:
-        return
-    state.neighbours = wp.zeros((state.neighbours.shape[0], NEIGHBOUR_CAPACITY), dtype=wp.int32,
-                                device=state.neighbours.device)
-    sim.solver.invalidate_graph()
-    sim.solver.request_rebuild()
 
 
 class PrintScene:
@@ -519,11 +505,6 @@ class PrintScene:
                           velocity=vel + np.array([0.0, 0.0, -self.b.speeds[0]]), padding=g.p_n, name="piston")
         return [sub, bore, piston]
 
-    def _place(self, sim, k: int, pos: np.ndarray, vel: np.ndarray) -> None:
-        spec = sim.model.wall_specs[getattr(sim, "index", 0)][k]
-        spec.velocity = np.asarray(vel, float).copy()
-        spec.origin = np.asarray(pos, float) - spec.velocity * sim.time
-
     # -- bookkeeping ----------------------------------------------------------------------
     def in_bore(self, x: np.ndarray, idx: np.ndarray, t: float) -> np.ndarray:
         """Fraction (0..1) of the effective spheres of particles `idx` (centres `x`) still
@@ -559,12 +540,9 @@ class PrintScene:
 
     # -- hooks ----------------------------------------------------------------------------
     def on_event(self, sim, t: float) -> None:
-        from ..model import upload_walls
-
         now = sim.time
         if self.V_dep0 is None:
             self.deposited_volume(sim)  # records the start plug
-            _ensure_neighbour_capacity(sim)
         self.tag(sim)
         tip, vel, seg = self.plan.at(now, reach=0.5 * sim.dt)
         b = self.b
@@ -581,10 +559,9 @@ class PrintScene:
             self.piston_frozen = self.piston_height(self.g.T_ext)
             self.V_dep_end = self.deposited_volume(sim)
         piston = self.piston_height(now)
-        self._place(sim, NOZZLE, tip + np.array([0.0, 0.0, self.g.p_n]), vel)
+        sim.set_wall_motion(NOZZLE, tip + np.array([0.0, 0.0, self.g.p_n]), vel)
         pv = vel if self.piston_frozen is not None else vel + np.array([0.0, 0.0, -b.speeds[self.cycle]])
-        self._place(sim, PISTON, tip + np.array([0.0, 0.0, piston]), pv)
-        upload_walls(sim.model)
+        sim.set_wall_motion(PISTON, tip + np.array([0.0, 0.0, piston]), pv)
         # a pass just ended: remember its tops (for the height loss of lower layers)
         idx = self.plan.index(now + 0.5 * sim.dt)
         if idx > 0:
@@ -753,6 +730,7 @@ def build(cfg: dict, rng: np.random.Generator) -> SceneSetup:
         walls=walls, needs=Needs(spin=SPIN, orientation=SPIN and "q" in cfg["output"]["fields"], hard_contacts=True,
                                  insertion=True),
         bounds=bounds, events=events, on_event=scene.on_event, measure=scene.measure, finish=scene.finish,
+        max_neighbours=NEIGHBOUR_CAPACITY,
     )
     setup.scene = scene  # for tests and scripts
     return setup
