@@ -382,6 +382,14 @@ SUMMARY_FIRST = ("strand_width", "strand_height", "area_ratio", "slump", "spread
 SUMMARY_SKIP = ("status", "steps", "n_particles", "dt", "wall_time", "traceback")
 
 
+def _cell(value) -> str:
+    """A swept value for the table: numbers as %.4g, anything else (an integrator's name) as is."""
+    try:
+        return f"{float(value):.4g}"
+    except (TypeError, ValueError):
+        return str(value)
+
+
 def summary_table(ds) -> str:
     """Plain-text table of a sweep: one row per case with the swept values, the scene's metrics,
     ``error``, ``wall_time`` and ``status`` (units in the header). For a print sweep this is the
@@ -396,7 +404,7 @@ def summary_table(ds) -> str:
     rows = []
     for i in range(ds.sizes["case"]):
         row = [str(ds["case"].values[i])]
-        row += [f"{float(ds[k].values[i]):.4g}" for k in keys]
+        row += [_cell(ds[k].values[i]) for k in keys]
         row += [f"{float(ds[m].values[i]):.4g}" for m in metrics]
         row.append(str(ds["status"].values[i]))
         rows.append(row)
