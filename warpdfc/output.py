@@ -390,6 +390,14 @@ def _cell(value) -> str:
         return str(value)
 
 
+def _cell(value) -> str:
+    """A table cell: numbers to 4 significant digits, anything else as text."""
+    try:
+        return f"{float(value):.4g}"
+    except (TypeError, ValueError):
+        return str(value)
+
+
 def summary_table(ds) -> str:
     """Plain-text table of a sweep: one row per case with the swept values, the scene's metrics,
     ``error``, ``wall_time`` and ``status`` (units in the header). For a print sweep this is the
