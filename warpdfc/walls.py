@@ -192,6 +192,19 @@ def _any_perpendicular(a: wp.vec3f) -> wp.vec3f:
 
 
 @wp.func
+def _axial_radial(d: wp.vec3f, a: wp.vec3f):
+    """Axial coordinate, distance from the axis and unit radial direction of offset `d` from a
+    point on an axis `a` (any perpendicular on the axis itself)."""
+    s = wp.dot(d, a)
+    radial = d - s * a
+    rho = wp.length(radial)
+    u = _any_perpendicular(a)
+    if rho > 0.0:
+        u = radial / rho
+    return s, rho, u
+
+
+@wp.func
 def wall_contact(wall: Wall, face: wp.int32, x: wp.vec3d, t: wp.float64):
     """Distance ``L`` (m) from point `x` to the wall's core surface (contact `face` of the
     wall, 0 except for the faces of an inside box) and the unit normal from the point to the
@@ -207,14 +220,7 @@ def wall_contact(wall: Wall, face: wp.int32, x: wp.vec3d, t: wp.float64):
         L = wp.dot(d, a)
         e_N = -a
     elif wall.kind == 1:  # cylinder
-        s = wp.dot(d, a)
-        radial = d - s * a
-        rho = wp.length(radial)
-        u = wp.vec3f(0.0)
-        if rho > 0.0:
-            u = radial / rho
-        else:
-            u = _any_perpendicular(a)
+        s, rho, u = _axial_radial(d, a)
         if wall.inside == 1 and wall.length > 0.0:
             # finite inside cylinder = thin-walled tube (a nozzle), padded on both faces and
             # round its rims: distance to the shell segment s in [0, length] at radius0, so that
@@ -234,14 +240,7 @@ def wall_contact(wall: Wall, face: wp.int32, x: wp.vec3d, t: wp.float64):
                 if s < 0.0 or s > wall.length:
                     valid = False
     elif wall.kind == 2:  # cone frustum, closest point on the generator in the (s, rho) plane
-        s = wp.dot(d, a)
-        radial = d - s * a
-        rho = wp.length(radial)
-        u = wp.vec3f(0.0)
-        if rho > 0.0:
-            u = radial / rho
-        else:
-            u = _any_perpendicular(a)
+        s, rho, u = _axial_radial(d, a)
         gen = wp.vec2f(wall.length, wall.radius1 - wall.radius0)
         p = wp.vec2f(s, rho - wall.radius0)
         tt = wp.clamp(wp.dot(p, gen) / wp.dot(gen, gen), 0.0, 1.0)
