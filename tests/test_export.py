@@ -223,3 +223,91 @@ def test_bad_input_exit_2(tmp_path, capsys):
         assert not (tmp_path / "vtk").exists()
     assert cli.main(["export", str(good)]) == 2  # --vtk is required
     one_error_line(capsys.readouterr().err, "--vtk")
+
+
+# --- walls recorded by the engine (wall_* variables) ------------------------------------------
+
+def steering_engine(config, *, device, progress=None):
+    """The fake engine plus recorded walls: a plane that moves down at 0.5 m/s and a box that
+    stands still until the second snapshot, then jumps up (as a scene steers its walls)."""
+    result = fake_run_case(config, device=device, progress=progress)
+    t = np.asarray(result.times)
+    v_plane = np.array([0.0, 0.0, -0.5])
+    origin = np.zeros((len(t), 2, 3))
+    origin[:, 0] = v_plane * t[:, None]
+    origin[:, 1] = [0.015, 0.015, 0.015]
+    origin[2:, 1, 2] += 0.01
+    velocity = np.zeros_like(origin)
+    velocity[:, 0] = v_plane
+    result.walls = {"origin": origin, "velocity": velocity, "kind": ["plane", "box"],
+                    "axis": np.array([[0, 0, 1.0], [0, 0, 1.0]]), "radius0": np.zeros(2), "radius1": np.zeros(2),
+                    "length": np.zeros(2), "half": np.array([[0, 0, 0], [0.015, 0.015, 0.015]]),
+                    "inside": np.array([True, True]), "open_top": np.array([False, True]),
+                    "padding": np.array([0.001, 0.0])}
+    return result
+
+
+def test_recorded_walls_in_the_case_file(tmp_path):
+    case = run_case_file(tmp_path, engine=steering_engine)
+    with xr.open_dataset(case) as ds:
+        assert ds["wall_origin"].dims == ds["wall_velocity"].dims == ("time", "wall", "xyz")
+        assert ds["wall_axis"].dims == ("wall", "xyz") and ds["wall_radius0"].dims == ("wall",)
+        assert list(ds["wall_kind"].values) == ["plane", "box"] and list(ds["wall"].values) == [0, 1]
+        assert list(ds["wall_open_top"].values) == [0, 1]
+        for name in [v for v in ds.variables if str(v).startswith("wall")]:
+            assert ds[name].attrs["units"] and ds[name].attrs["long_name"], name
+        np.testing.assert_allclose(ds["wall_origin"].values[:, 0, 2], -0.5 * ds["time"].values)
+    (tmp_path / "plain").mkdir()
+    plain = run_case_file(tmp_path / "plain")
+    with xr.open_dataset(plain) as ds:  # the fake engine records no walls: no wall dimension
+        assert "wall" not in ds.dims and "wall_origin" not in ds
+
+
+def test_recorded_walls_are_exported_where_they_were(tmp_path):
+    case = run_case_file(tmp_path, engine=steering_engine)
+    listed = export.read_pvd(export.export_vtk(case, tmp_path / "vtk"))
+    with xr.open_dataset(case) as ds:
+        origin, velocity, times = ds["wall_origin"].values, ds["wall_velocity"].values, ds["time"].values
+    walls = [(t, p) for t, part, p in listed if part == 1]
+    assert [t for t, _ in walls] == pytest.approx(list(times)) and len({p for _, p in walls}) == len(times)
+    for k, (t, path) in enumerate(walls):
+        mesh = meshio.read(path)
+        wall = np.concatenate(mesh.cell_data["wall"])
+        assert list(np.bincount(wall)) == [1, 5]  # the plane's quad, the open box's 5 faces
+        quads = mesh.cells_dict["quad"]
+        plane = mesh.points[quads[wall == 0]].reshape(-1, 3)
+        np.testing.assert_allclose(plane[:, 2], (origin[0, 0] + velocity[0, 0] * t)[2], atol=1e-12)
+        box = mesh.points[np.unique(quads[wall == 1])]
+        np.testing.assert_allclose(box.min(0), origin[k, 1] - 0.015, atol=1e-12)
+        np.testing.assert_allclose(box.max(0), origin[k, 1] + 0.015, atol=1e-12)
+        np.testing.assert_allclose(np.concatenate(mesh.cell_data["padding"])[wall == 0], 0.001)
+
+
+def test_combine_cases_with_recorded_walls(tmp_path):
+    case = run_case_file(tmp_path, engine=steering_engine, sweep={"grid": {"material.tau0": [50.0, 500.0]}})
+    files = sorted(case.parent.glob("*.nc"))
+    assert len(files) == 2
+    ds = xr.combine_nested([xr.open_dataset(f) for f in files], concat_dim="case")
+    assert ds["wall_origin"].dims == ("case", "time", "wall", "xyz")
+    if importlib.util.find_spec("dask") is not None:
+        with xr.open_mfdataset([str(f) for f in files], combine="nested", concat_dim="case") as mf:
+            assert mf["wall_origin"].shape[:2] == (2, len(mf["time"]))
+
+
+@pytest.mark.skipif(importlib.util.find_spec("warpdfc.simulation") is None, reason="no engine")
+def test_a_real_case_with_a_moving_wall(tmp_path):
+    """The engine records the plane under the particles, moving away at 0.5 m/s, where it is."""
+    def moving_plane(cfg):
+        cfg["scene"]["walls"][0]["velocity"] = [0, 0, -0.5]
+    case = run_case_file(tmp_path, moving_plane, engine=None)
+    with xr.open_dataset(case) as ds:
+        t = ds["time"].values
+        assert list(ds["wall_kind"].values) == ["plane"]
+        np.testing.assert_allclose(ds["wall_origin"].values[:, 0], np.outer(t, [0, 0, -0.5]), atol=1e-12)
+        np.testing.assert_allclose(ds["wall_velocity"].values[:, 0], np.tile([0, 0, -0.5], (len(t), 1)))
+        np.testing.assert_allclose(ds["wall_padding"].values, 0.001)
+    listed = export.read_pvd(export.export_vtk(case, tmp_path / "vtk"))
+    walls = [(t, p) for t, part, p in listed if part == 1]
+    assert len({p for _, p in walls}) == len(t)
+    for tk, path in walls:
+        np.testing.assert_allclose(meshio.read(path).points[:, 2], -0.5 * tk, atol=1e-12)

@@ -16,12 +16,14 @@ Written into OUTDIR (created if needed), every file atomically:
     quad around all particles the case ever had (their extent, plus a margin), a box as its 6
     faces (5 with an open top), a cylinder and a cone frustum as triangulated surfaces (a
     cylinder of infinite length is cut at the particles' extent along its axis). Cell arrays:
-    ``wall`` (index in the scene's wall list) and ``padding`` (m). Walls come from the resolved
-    config in the file's ``config`` attribute: for the ``particles`` scene from ``scene.walls``
-    (moving with their constant ``velocity``); for the built-in scenes from the scene's own
-    setup, when the scene does not steer its walls during the run (``bed``). A scene that moves
-    its walls at run time (``print``, ``slump``, ``shear``) has no wall files, since the case
-    file does not record where its walls were; the export says so on stderr.
+    ``wall`` (index in the scene's wall list) and ``padding`` (m). Walls come from the case
+    file's ``wall_*`` variables (``wall_origin`` at each snapshot, ``wall_kind``, ``wall_axis``,
+    ...; see `warpdfc.output`), so walls that a scene steers at run time (``print``, ``slump``,
+    ``shear``) are drawn where they were. An older file without them: from the resolved config
+    in its ``config`` attribute: for the ``particles`` scene from ``scene.walls`` (moving with
+    their constant ``velocity``); for the built-in scenes from the scene's own setup, when the
+    scene does not steer its walls during the run (``bed``), else no wall files, which the
+    export says on stderr.
 ``<id>.pvd``
     The time series: every snapshot at its simulated time, particles as part 0 and walls as
     part 1. Open this one in ParaView.
@@ -115,6 +117,33 @@ def snapshot_fields(ds) -> dict:
 
 # ---------------------------------------------------------------------------------------------
 # walls as surfaces
+
+
+def recorded_walls(ds) -> list[list[dict]] | None:
+    """The walls at each snapshot, from the case file's ``wall_*`` variables (where the engine
+    recorded them): one list of wall dicts (`wall_mesh`, origin at that snapshot, velocity zero)
+    per snapshot; None for a file without them (an older one)."""
+    if "wall_origin" not in ds.variables:
+        return None
+    origin = np.asarray(ds["wall_origin"].values, dtype=np.float64)  # (T, W, 3)
+    n = origin.shape[1]
+
+    def col(name, default, shape=()):
+        if f"wall_{name}" in ds.variables:
+            return np.asarray(ds[f"wall_{name}"].values)
+        return np.full((n, *shape), default)
+
+    kind, axis, half = col("kind", "plane"), col("axis", 0.0, (3,)), col("half", 0.0, (3,))
+    r0, r1, length = col("radius0", 0.0), col("radius1", 0.0), col("length", 0.0)
+    open_top, padding = col("open_top", 0), col("padding", math.nan)
+    static = []
+    for i in range(n):
+        a = np.asarray(axis[i], float)
+        static.append({"type": str(kind[i]), "axis": a / np.linalg.norm(a) if np.any(a) else np.array([0, 0, 1.0]),
+                       "velocity": np.zeros(3), "padding": None if np.isnan(padding[i]) else float(padding[i]),
+                       "radius0": float(r0[i]), "radius1": float(r1[i]), "length": float(length[i]),
+                       "half": np.asarray(half[i], float), "open_top": bool(open_top[i])})
+    return [[dict(w, origin=origin[k, i]) for i, w in enumerate(static)] for k in range(origin.shape[0])]
 
 
 def walls_of(cfg: dict) -> tuple[list, str | None]:
@@ -261,9 +290,14 @@ def export_vtk(case_path, out_dir, *, stream=None) -> Path:
     fields = snapshot_fields(ds)
     index = np.arange(ds.sizes["particle"])
 
-    walls, note = walls_of(cfg)
-    if note:
-        print(f"{case_path}: {note}", file=stream)
+    frames = recorded_walls(ds)  # walls per snapshot, origins as recorded
+    if frames is None:  # an older file: walls from the config
+        walls, note = walls_of(cfg)
+        if note:
+            print(f"{case_path}: {note}", file=stream)
+        frames = [[dict(w, origin=w["origin"] + w["velocity"] * float(t), velocity=np.zeros(3)) for w in walls]
+                  for t in times]
+    walls = frames[0] if frames else []
     inserted = np.isfinite(x).all(axis=2)  # (T, N)
     if inserted.any():
         finite = x[inserted]
@@ -278,7 +312,7 @@ def export_vtk(case_path, out_dir, *, stream=None) -> Path:
         out_dir.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise InputError("--vtk", str(out_dir), f"a directory that can be written ({exc.strerror})") from None
-    moving = any(np.any(w["velocity"] != 0) for w in walls)
+    moving = any(not np.array_equal(w["origin"], w0["origin"]) for frame in frames for w, w0 in zip(frame, walls))
     entries, wall_file = [], None
     for k, t in enumerate(times):
         keep = inserted[k]
@@ -293,8 +327,8 @@ def export_vtk(case_path, out_dir, *, stream=None) -> Path:
         if walls and (moving or k == 0):
             pts, blocks, wall_ids, pads = [], [], [], []
             offset = 0
-            for i, wall in enumerate(walls):
-                p, cells = wall_mesh(wall, float(t), lo, hi)
+            for i, wall in enumerate(frames[k]):
+                p, cells = wall_mesh(wall, 0.0, lo, hi)  # origin already at time t
                 for cell_type, conn in cells:
                     blocks.append((cell_type, conn + offset))
                     wall_ids.append(np.full(len(conn), i, dtype=np.int64))

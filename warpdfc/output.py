@@ -12,7 +12,12 @@ name; `remove_stale_temporaries` clears what a killed run left behind.
 
 ``cases/<id>.nc``
     Dimensions ``time``, ``particle``, ``xyz`` (coordinates: ``time`` in s, ``particle`` index,
-    ``xyz`` = ["x", "y", "z"]) and a scalar coordinate ``case`` holding the case id. Each
+    ``xyz`` = ["x", "y", "z"]) and a scalar coordinate ``case`` holding the case id; a scene
+    with walls also has dimension ``wall`` (coordinate: index in the scene's wall list) with
+    ``wall_origin`` and ``wall_velocity`` (time, wall, xyz; m, m s-1: where each wall was at each
+    snapshot) and the static ``wall_kind`` (strings), ``wall_axis``, ``wall_half`` (wall, xyz),
+    ``wall_radius0``, ``wall_radius1``, ``wall_length``, ``wall_padding`` (m), ``wall_inside``,
+    ``wall_open_top`` (0/1) (`WALL_DESCRIPTION`). Each
     `CaseResult` field is a variable (time, particle, xyz) (one of other than 3 components, a
     quaternion say, has dimension ``<name>_component`` last); per-particle constants are
     (particle,); time series are (time,); final metrics and ``error`` are scalar variables.
@@ -194,6 +199,20 @@ def _global_attrs(meta: dict) -> dict:
     return {k: v for k, v in meta.items() if v is not None}
 
 
+#: The static wall variables ``wall_<name>`` of a case file: (name, dims, units, long_name).
+WALL_DESCRIPTION = (
+    ("kind", ("wall",), "1", "wall type: plane, cylinder, cone or box"),
+    ("axis", ("wall", "xyz"), "1", "wall axis: plane normal, cylinder or cone axis (unit vector)"),
+    ("radius0", ("wall",), "m", "cylinder radius or cone base radius"),
+    ("radius1", ("wall",), "m", "cone top radius"),
+    ("length", ("wall",), "m", "cylinder length (0: infinite) or cone height"),
+    ("half", ("wall", "xyz"), "m", "box half extents"),
+    ("inside", ("wall",), "1", "particles inside the cylinder, cone or box (1) or outside (0)"),
+    ("open_top", ("wall",), "1", "box without its top face (1)"),
+    ("padding", ("wall",), "m", "contact padding around the wall's core surface"),
+)
+
+
 def case_dataset(result: CaseResult, case_id: str, config: dict, meta: dict) -> xr.Dataset:
     """The ``cases/<id>.nc`` dataset of a finished case.
 
@@ -223,12 +242,27 @@ def case_dataset(result: CaseResult, case_id: str, config: dict, meta: dict) -> 
         add(name, ("time",), q.value, q.units, q.long_name)
     for name, q in result.metrics.items():
         add(name, (), float(q.value), q.units, q.long_name)
+    walls = result.walls or {}
+    if len(walls.get("kind") or ()):
+        add("wall_origin", ("time", "wall", "xyz"), np.asarray(walls["origin"], np.float64), "m",
+            "wall origin (plane point, cylinder or cone base centre, box centre) at the snapshot time")
+        add("wall_velocity", ("time", "wall", "xyz"), np.asarray(walls["velocity"], np.float64), "m s-1",
+            "wall velocity at the snapshot time")
+        for name, dims, units, long_name in WALL_DESCRIPTION:
+            value = walls[name]
+            value = np.array(value, dtype=object) if name == "kind" else np.asarray(value)
+            if value.dtype == bool:
+                value = value.astype(np.int8)  # 0/1: plain netCDF, no bool encoding
+            add(f"wall_{name}", dims, value, units, long_name)
     add("error", (), float(result.error), result.error_units or "1",
         result.error_description or "error estimate of the case")
     attrs = _case_attrs(case_id, config, meta, status="ok", steps=result.steps, dt=result.dt,
                         wall_time=result.wall_time, n_particles=n, device=result.device)
     coords = {
         "time": ("time", times, {"units": "s", "long_name": "simulated time"}),
+        **({"wall": ("wall", np.arange(len(walls["kind"]), dtype=np.int64),
+                     {"units": "1", "long_name": "wall index in the scene's wall list"})}
+           if "wall_kind" in data else {}),
         "particle": ("particle", np.arange(n, dtype=np.int64), {"units": "1", "long_name": "particle index"}),
         "xyz": ("xyz", np.array(["x", "y", "z"], dtype=object), {"units": "1", "long_name": "Cartesian component"}),
         "case": ((), case_id, {"units": "1", "long_name": "case id"}),

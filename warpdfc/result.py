@@ -26,6 +26,16 @@ class CaseResult:
         field_units: name -> (units, long_name) for `fields`.
         particle_data: per-particle constants, each a Quantity of shape (N,) (aggregate radius, ...).
         series: scalar metrics over time on the `times` axis, each a Quantity of shape (T,).
+        walls: the scene's walls, empty when it has none; else, for W walls and the T snapshots:
+            ``origin`` (T, W, 3) float64, m: each wall's origin at each snapshot time (a plane's
+            point, a cylinder's or cone's base centre, a box's centre); ``velocity`` (T, W, 3)
+            float64, m/s: its velocity then; and the static description, one entry per wall:
+            ``kind`` (list of str: plane, cylinder, cone, box), ``axis`` (W, 3) unit vector (plane
+            normal, cylinder/cone axis), ``radius0`` (W,) m (cylinder radius, cone base radius),
+            ``radius1`` (W,) m (cone top radius), ``length`` (W,) m (cylinder length, 0 =
+            infinite; cone height), ``half`` (W, 3) m (box half extents), ``inside`` (W,) bool
+            (particles inside the cylinder/cone/box), ``open_top`` (W,) bool (box without lid),
+            ``padding`` (W,) m (contact padding around the core surface).
         metrics: final scalar metrics, each a Quantity holding a float (these become sweep.nc
             variables, e.g. ``strand_width``).
         error: the case's error estimate (dimensionless unless `error_units` says otherwise).
@@ -39,6 +49,7 @@ class CaseResult:
     field_units: dict = field(default_factory=dict)
     particle_data: dict = field(default_factory=dict)
     series: dict = field(default_factory=dict)
+    walls: dict = field(default_factory=dict)
     metrics: dict = field(default_factory=dict)
     error: float = float("nan")
     error_units: str = "1"

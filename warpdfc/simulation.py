@@ -65,6 +65,7 @@ class World:
         self._e0 = None
         self._scale = 0.0
         self.store = {name: [] for name in self.fields}
+        self.wall_origin, self.wall_velocity = [], []  # per snapshot: (W, 3) m and m/s
         self.series: dict = {}
 
     # engine views shared by all worlds
@@ -214,6 +215,9 @@ class World:
     # -- output ---------------------------------------------------------------------------
     def snapshot(self) -> None:
         act = self.active_mask()
+        specs = self.model.wall_specs[self.index]  # host side: W is small
+        self.wall_origin.append(np.array([s.position_at(self.time) for s in specs], np.float64).reshape(-1, 3))
+        self.wall_velocity.append(np.array([s.velocity for s in specs], np.float64).reshape(-1, 3))
         for name in self.fields:
             a = self.sim.host(FIELDS[name][0])[self.particles].astype(np.float64).reshape(self.n_particles, -1)
             a[~act] = np.nan
@@ -231,6 +235,24 @@ class World:
             rows.update(self.setup.measure(self))
         for k, (val, units, long_name) in rows.items():
             self.series.setdefault(k, ([], units, long_name))[0].append(float(val))
+
+    def walls_record(self) -> dict:
+        """`CaseResult.walls`: where the walls were at each snapshot, and what they are."""
+        specs = self.model.wall_specs[self.index]
+        if not specs:
+            return {}
+        return {
+            "origin": np.stack(self.wall_origin), "velocity": np.stack(self.wall_velocity),
+            "kind": [s.kind.name.lower() for s in specs],
+            "axis": np.array([s.axis for s in specs], np.float64).reshape(-1, 3),
+            "radius0": np.array([s.radius0 for s in specs], np.float64),
+            "radius1": np.array([s.radius1 for s in specs], np.float64),
+            "length": np.array([s.length for s in specs], np.float64),
+            "half": np.array([s.half for s in specs], np.float64).reshape(-1, 3),
+            "inside": np.array([bool(s.inside) for s in specs]),
+            "open_top": np.array([bool(s.open_top) for s in specs]),
+            "padding": np.array([s.padding for s in specs], np.float64),
+        }
 
     def result(self, wall_time: float) -> CaseResult:
         metrics, err = {}, None
@@ -251,6 +273,7 @@ class World:
                 "mass": Quantity(self.masses().astype(np.float64), "kg", "particle mass"),
             },
             series={k: Quantity(np.asarray(vals), u, ln) for k, (vals, u, ln) in self.series.items()},
+            walls=self.walls_record(),
             metrics=metrics,
             error=float(err[0]),
             error_units=err[1],
