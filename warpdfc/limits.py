@@ -1,9 +1,334 @@
 """Pre-run checks of inputs the engine cannot run sensibly (extreme parameters), each refused
 with an `InputError` that names the bound violated and what to change. Called by config
-validation (`warpdfc.scenes.check_scene`) before anything runs."""
+validation (`warpdfc.scenes.check_scene`) before anything runs, after the scene's own checks
+and the fixed-step check (`warpdfc.timestep.check_dt`).
+
+Each check guards against a failure seen on the extreme matrix (``tests/extreme/``,
+``docs/stability.md``), with the numbers in its message:
+
+- `check_step_count`: ``solver.duration / dt`` above `MAX_STEPS` (a stiff aggregate contact or
+  an explicit viscous bound making the step absurdly small);
+- `check_float32_floor`: a step so small that gravity's velocity increment ``|g| dt`` is within
+  `FLOOR_SPACINGS` float32 spacings of the fastest imposed speed (velocities are float32: the
+  increment would be rounded by more than 5 %, the same way every step);
+- `check_soft_contact_bound`: the engine's step bound takes ``E_Na`` as the stiffest modulus; a
+  mortar stiffer than its aggregates (``E_Nm > E_Na``) has a smaller elastic bound, checked here;
+- `check_start_overlaps`: aggregates interpenetrating by more than `MAX_START_INTERPENETRATION`
+  of the smaller radius at the start (a particle file, or a ``bed`` lattice whose jitter can
+  bring aggregates that close): released, they fly apart at tens of m/s;
+- `check_file_radii`: a particle file with aggregates smaller than ``material.aggregate_radius``
+  says: the step is bounded for the material's radii, not the file's;
+- `check_imposed_speeds`: walls, nozzle, plates or initial velocities faster than the run-time
+  guard's runaway speed allows, or than the neighbour list can follow at this step;
+- `check_shear_thickening`: ``n > 1`` with an imposed speed at whose strain rate the viscosity
+  exceeds ``eta0 = kappa0 eta_inf``.
+"""
 from __future__ import annotations
+
+import itertools
+
+import numpy as np
+
+from .errors import InputError
+
+#: Most time steps one case may take (duration / dt).
+MAX_STEPS = 1.0e8
+#: Default speed (m/s) for `float32_floor_dt`.
+FLOOR_SPEED = 0.1
+#: Gravity's velocity increment per step must be at least this many float32 spacings of the
+#: fastest imposed speed (rounding it by at most 1/(2 FLOOR_SPACINGS) = 5 %).
+FLOOR_SPACINGS = 10
+#: Deepest aggregate interpenetration a start may have, fraction of the smaller radius (the same
+#: bound the extreme matrix applies to the runs).
+MAX_START_INTERPENETRATION = 0.1
+#: A particle hit by a wall moving at V can leave at up to twice V (elastic rebound).
+REBOUND = 2.0
+
 
 
 def check_limits(cfg: dict) -> None:
     """Raise `InputError` for a case outside what the engine supports."""
-    return None
+    from .timestep import choose_dt
+
+    dt = choose_dt(cfg, walls=_has_walls(cfg))
+    data = _particle_file(cfg)
+    check_step_count(cfg, dt)
+    check_float32_floor(cfg, dt, data)
+    check_soft_contact_bound(cfg, dt)
+    check_file_radii(cfg, data)
+    check_start_overlaps(cfg, data)
+    check_imposed_speeds(cfg, dt, data)
+    check_shear_thickening(cfg, dt, data)
+
+
+# ----------------------------------------------------------------------------- helpers
+
+
+def _has_walls(cfg: dict) -> bool:
+    sc = cfg["scene"]
+    return bool(sc.get("walls")) if sc["kind"] == "particles" else True
+
+
+def _particle_file(cfg: dict):
+    if cfg["scene"]["kind"] != "particles":
+        return None
+    from .scenes.particles import load_npz
+
+    return load_npz(cfg["scene"]["file"])
+
+
+def _radii(cfg: dict, data) -> tuple[float, float]:
+    from .sizes import radius_range
+
+    if data is not None:
+        return float(data["r"].min()), float(data["r"].max())
+    return radius_range(cfg["material"]["aggregate_radius"])
+
+
+def _dt_words(cfg: dict, dt: float) -> str:
+    return f"dt = {dt:.3g} s" + (" (auto)" if cfg["solver"]["dt"] == "auto" else "")
+
+
+def _ruling_bound(cfg: dict) -> str:
+    from .timestep import bounds_for
+
+    b = bounds_for(cfg, walls=_has_walls(cfg))
+    if cfg["solver"]["viscous"] == "explicit" and b["viscous"] < b["elastic"]:
+        return (f"the explicit viscous bound {b['viscous']:.3g} s rules (eta0 = kappa0 eta_inf = "
+                f"{cfg['material']['kappa0'] * cfg['material']['eta_inf']:.3g} Pa s): solver.viscous: implicit "
+                f"takes the elastic bound {b['elastic']:.3g} s")
+    return (f"the elastic bound {b['elastic']:.3g} s rules (E_Na = {cfg['material']['E_Na']:.3g} Pa on aggregates "
+            f"of r = {_radii(cfg, None)[0]:.3g} m): a smaller E_Na or larger aggregates allow a longer step")
+
+
+# ----------------------------------------------------------------------------- checks
+
+
+def check_step_count(cfg: dict, dt: float) -> None:
+    duration = float(cfg["solver"]["duration"])
+    steps = duration / dt
+    if steps > MAX_STEPS:
+        raise InputError(
+            "solver.duration", duration,
+            f"at {_dt_words(cfg, dt)} that is {steps:.3g} steps, more than the {MAX_STEPS:.0e} a case may take; "
+            f"shorten solver.duration to <= {MAX_STEPS * dt:.3g} s, or lengthen the step: {_ruling_bound(cfg)}")
+
+
+def float32_floor_dt(gravity: float, speed: float = FLOOR_SPEED) -> float:
+    """Smallest step (s) at which |g| dt is FLOOR_SPACINGS float32 spacings of `speed` (m/s)."""
+    spacing = float(np.spacing(np.float32(speed)))
+    return FLOOR_SPACINGS * spacing / gravity if gravity > 0 else 0.0
+
+
+def check_float32_floor(cfg: dict, dt: float, data=None) -> None:
+    """Velocities are float32: a particle moving at V gets gravity's increment |g| dt rounded to
+    the float32 spacing of V. The speed that matters is the fastest one the config imposes
+    (walls, nozzle, initial velocities); without one, nothing is known to move fast (a creeping
+    viscous mix moves far slower than the rounding matters), and only the step count bounds dt."""
+    g = float(np.linalg.norm(cfg["solver"]["gravity"]))
+    speeds = imposed_speeds(cfg, data)
+    if g == 0.0 or not speeds:
+        return
+    key, v, _ = max(speeds, key=lambda s: s[1])
+    floor = float32_floor_dt(g, v)
+    if dt < floor:
+        spacing = float(np.spacing(np.float32(v)))
+        raise InputError(
+            "solver.dt", cfg["solver"]["dt"] if cfg["solver"]["dt"] != "auto" else f"auto = {dt:.3g} s",
+            f"must be >= {floor:.3g} s for particles driven at {v:.3g} m/s ({key}): velocities are float32, and "
+            f"at {dt:.3g} s gravity adds {g * dt:.3g} m/s a step, {g * dt / spacing:.3g} float32 spacings of "
+            f"{v:.3g} m/s (rounded by up to {min(50 * spacing / (g * dt), 100):.0f} %, the same way every step); "
+            + (_ruling_bound(cfg) if cfg["solver"]["dt"] == "auto" else "use a larger solver.dt or dt: auto"))
+
+
+def check_soft_contact_bound(cfg: dict, dt: float) -> None:
+    """The engine's elastic bound uses E_Na at the hard-contact threshold; where the mortar is
+    the stiffer (E_Nm > E_Na), the soft contact just above the threshold has the larger
+    stiffness: bound it with E_Nm there."""
+    mat = cfg["material"]
+    walls = cfg["scene"].get("walls") or []
+    stiffest_nm = max([float(mat["E_Nm"])] + [float(w["material"]["E_Nm"]) for w in walls
+                                               if (w.get("material") or {}).get("E_Nm") is not None])
+    if stiffest_nm <= float(mat["E_Na"]) or not cfg["solver"].get("check_dt", True):
+        return
+    from .solver import stable_dt_bounds
+    from .sizes import radius_range
+
+    h = float(mat["mortar_thickness"])
+    b = stable_dt_bounds(aggregate_radius=radius_range(mat["aggregate_radius"])[0], mortar_thickness=h,
+                         density=float(mat["density"]), material={**mat, "E_Na": stiffest_nm, "alpha_a": 0.0},
+                         coordination=int(cfg["solver"]["coordination"]), spin=True,
+                         wall_padding=h if _has_walls(cfg) else None,
+                         implicit_viscous=cfg["solver"]["viscous"] == "implicit")
+    if dt > b["elastic"]:
+        raise InputError(
+            "solver.dt", cfg["solver"]["dt"] if cfg["solver"]["dt"] != "auto" else f"auto = {dt:.3g} s",
+            f"must be <= {b['elastic']:.3g} s, the elastic bound of the soft contact: the mortar is stiffer than "
+            f"the aggregates (E_Nm = {stiffest_nm:.3g} Pa > E_Na = {float(mat['E_Na']):.3g} Pa) and the step bound "
+            f"assumes E_Na is the stiffest modulus; set solver.dt <= {b['elastic']:.3g} s (or solver.safety <= "
+            f"{float(cfg['solver']['safety']) * b['elastic'] / dt:.3g}), or make E_Na >= E_Nm")
+
+
+def close_pairs(x: np.ndarray, cutoff: float) -> tuple[np.ndarray, np.ndarray]:
+    """Index pairs (i < j) of points closer than `cutoff`, with a cell list (no O(N^2))."""
+    x = np.asarray(x, float)
+    n = len(x)
+    if n < 2:
+        return np.zeros(0, int), np.zeros(0, int)
+    cell = np.floor((x - x.min(0)) / cutoff).astype(np.int64) + 1
+    dims = cell.max(0) + 2
+    key = (cell[:, 0] * dims[1] + cell[:, 1]) * dims[2] + cell[:, 2]
+    order = np.argsort(key, kind="stable")
+    sorted_keys = key[order]
+    out_i, out_j = [], []
+    for off in itertools.product((-1, 0, 1), repeat=3):
+        nk = key + (off[0] * dims[1] + off[1]) * dims[2] + off[2]
+        lo = np.searchsorted(sorted_keys, nk, "left")
+        hi = np.searchsorted(sorted_keys, nk, "right")
+        counts = hi - lo
+        if counts.sum() == 0:
+            continue
+        i = np.repeat(np.arange(n), counts)
+        start = np.repeat(lo - np.concatenate([[0], np.cumsum(counts)[:-1]]), counts)
+        j = order[np.arange(counts.sum()) + start]
+        keep = (i < j) & (np.linalg.norm(x[i] - x[j], axis=1) < cutoff)
+        out_i.append(i[keep])
+        out_j.append(j[keep])
+    return np.concatenate(out_i), np.concatenate(out_j)
+
+
+def check_start_overlaps(cfg: dict, data) -> None:
+    sc = cfg["scene"]
+    if data is not None:
+        x, r = data["x"], data["r"]
+        i, j = close_pairs(x, 2.0 * float(r.max()))
+        if len(i) == 0:
+            return
+        depth = (r[i] + r[j] - np.linalg.norm(x[i] - x[j], axis=1)) / np.minimum(r[i], r[j])
+        k = int(np.argmax(depth))
+        if depth[k] > MAX_START_INTERPENETRATION:
+            raise InputError(
+                "scene.file", sc["file"],
+                f"aggregates may start interpenetrating by at most {MAX_START_INTERPENETRATION:g} of the smaller "
+                f"radius; particles {int(i[k])} and {int(j[k])} overlap by {depth[k]:.3g} of it "
+                f"({int(np.sum(depth > MAX_START_INTERPENETRATION))} pair(s) beyond): released, the aggregate "
+                f"contact throws them apart at tens of m/s; move them to at least "
+                f"{(1 - MAX_START_INTERPENETRATION) * 2:.1f} r apart (r_i + r_j minus the allowance)")
+    elif sc["kind"] == "bed":
+        from .sizes import radius_range
+
+        r = radius_range(cfg["material"]["aggregate_radius"])[1]
+        h = float(cfg["material"]["mortar_thickness"])
+        spacing = float(sc.get("lattice_spacing") or (2 * r + h))
+        jitter = float(sc.get("jitter", 0.05))
+        closest = spacing * (1.0 - 2.0 * jitter)  # two neighbours jittered towards each other
+        depth = (2 * r - closest) / r
+        if depth > MAX_START_INTERPENETRATION:
+            allowed = (1.0 - (2 * r - MAX_START_INTERPENETRATION * r) / spacing) / 2.0
+            raise InputError(
+                "scene.jitter", jitter,
+                f"must be <= {max(allowed, 0.0):.3g}: the lattice (spacing {spacing:.3g} m) jittered by "
+                f"{jitter:g} of the spacing can start neighbouring aggregates (r = {r:.3g} m) interpenetrating by "
+                f"{depth:.3g} r, more than {MAX_START_INTERPENETRATION:g} r (a thin mortar, h/r = {h / r:.3g}, "
+                f"leaves little room); lower scene.jitter or raise the spacing")
+
+
+def check_file_radii(cfg: dict, data) -> None:
+    if data is None:
+        return
+    from .sizes import radius_range
+
+    lo, hi = radius_range(cfg["material"]["aggregate_radius"])
+    r_min, r_max = float(data["r"].min()), float(data["r"].max())
+    if r_min < lo * (1 - 1e-9):
+        raise InputError(
+            "material.aggregate_radius", cfg["material"]["aggregate_radius"],
+            f"must cover the radii of scene.file ({r_min:.3g} - {r_max:.3g} m): the stable step is bounded for "
+            f"the smallest radius of material.aggregate_radius ({lo:.3g} m), so the file's smaller aggregates "
+            f"would run at a step made for larger ones; set it to {{distribution: uniform, min: {r_min:.6g}, "
+            f"max: {r_max:.6g}}}")
+
+
+def imposed_speeds(cfg: dict, data) -> list[tuple[str, float, float]]:
+    """(config key, speed m/s, contact zero-stress distance m) of every speed the config
+    imposes: wall velocities, nozzle, plates, cone lift, initial particle velocities."""
+    sc, mat = cfg["scene"], cfg["material"]
+    h = float(mat["mortar_thickness"])
+    r = _radii(cfg, data)[0]
+    out = []
+    for k, w in enumerate(sc.get("walls") or []):
+        v = float(np.linalg.norm(w.get("velocity") or [0.0, 0.0, 0.0]))
+        p = h if w.get("padding") is None else float(w["padding"])
+        if v > 0:
+            out.append((f"scene.walls[{k}].velocity", v, r + 0.5 * h + p))
+    wall_L0 = r + 1.5 * h
+    if sc["kind"] == "print":
+        out.append(("scene.nozzle_speed", float(sc["nozzle_speed"]), wall_L0))
+        out.append(("scene.extrusion_speed", float(sc["extrusion_speed"]), wall_L0))
+    elif sc["kind"] == "slump":
+        out.append(("scene.lift_speed", float(sc["lift_speed"]), wall_L0))
+    elif sc["kind"] == "shear":
+        out.append(("scene.shear_rate", float(sc["shear_rate"]) * float(sc["gap"]) / 2.0, wall_L0))
+    if data is not None:
+        v = np.linalg.norm(data["v"], axis=1) if "v" in data else np.zeros(len(data["r"]))
+        if "w" in data:
+            v = v + np.linalg.norm(data["w"], axis=1) * (data["r"] + h)
+        if len(v) and v.max() > 0:
+            out.append(("scene.file", float(v.max()), 2 * r + h))
+    return out
+
+
+def check_imposed_speeds(cfg: dict, dt: float, data) -> None:
+    speeds = imposed_speeds(cfg, data)
+    if not speeds:
+        return
+    from .simulation import RUNAWAY_SPEED
+    from .solver import CHUNK, SKIN_FRACTION
+
+    h = float(cfg["material"]["mortar_thickness"])
+    R_max = _radii(cfg, data)[1] + h
+    skin = SKIN_FRACTION * 2.0 * R_max
+    follow = skin / (4.0 * CHUNK * dt)  # a quarter skin per chunk of steps
+    for key, v, _ in speeds:
+        if REBOUND * v > RUNAWAY_SPEED:
+            raise InputError(
+                key, f"{v:.3g} m/s",
+                f"must be <= {RUNAWAY_SPEED / REBOUND:g} m/s: particles it hits can leave at up to {REBOUND:g} x "
+                f"its speed, and the run-time guard stops a case with particles faster than {RUNAWAY_SPEED:g} m/s")
+        if REBOUND * v > follow:
+            raise InputError(
+                key, f"{v:.3g} m/s",
+                f"must be <= {follow / REBOUND:.3g} m/s at {_dt_words(cfg, dt)}: particles it drives (up to "
+                f"{REBOUND:g} x its speed) would cross a quarter of the neighbour skin ({skin:.3g} m) within "
+                f"{CHUNK} steps and the list would go stale; lower the speed or use a smaller solver.dt "
+                f"(<= {dt * follow / (REBOUND * v):.3g} s)")
+
+
+def viscosity(mat: dict, rate: float) -> float:
+    """The regularised Herschel-Bulkley viscosity of the model page at strain rate `rate`."""
+    eta0 = float(mat["kappa0"]) * float(mat["eta_inf"])
+    tau0 = float(mat["tau0"])
+    if rate <= tau0 / eta0:
+        return eta0
+    return tau0 / rate + float(mat["eta_inf"]) * rate ** (float(mat["n"]) - 1.0)
+
+
+def check_shear_thickening(cfg: dict, dt: float, data) -> None:
+    mat = cfg["material"]
+    if float(mat["n"]) <= 1.0:
+        return
+    eta0 = float(mat["kappa0"]) * float(mat["eta_inf"])
+    n = float(mat["n"])
+    for key, v, L0 in imposed_speeds(cfg, data):
+        rate = v / L0
+        eta = viscosity(mat, rate)
+        if eta > eta0:
+            # the speed at which eta(V / L0) = eta0 (tau0 / rate is small there)
+            v_max = L0 * (float(mat["kappa0"])) ** (1.0 / (n - 1.0))
+            raise InputError(
+                "material.n", n,
+                f"a shear-thickening mortar (n > 1) driven at {v:.3g} m/s ({key}) reaches strain rates of "
+                f"{rate:.3g} 1/s at a contact, where its viscosity {eta:.3g} Pa s exceeds eta0 = kappa0 eta_inf = "
+                f"{eta0:.3g} Pa s, the largest the engine handles: the viscous stresses then crush the aggregate "
+                f"skeleton (a pile pushed at 1 m/s with n = 2 interpenetrates by 0.4 r at any step); keep the "
+                f"speed below about {v_max:.3g} m/s, or use n <= 1")

@@ -1,0 +1,11 @@
+# Stiffest aggregate modulus of the range, E_Na = 1e11 Pa.
+# expect: runs
+name: extreme-e_na_1e11
+device: cpu
+seed: 1
+material: {E_Na: 100000000000.0}
+scene: {kind: bed, particles: 64}
+solver: {duration: 0.005}
+output:
+  interval: 0.005
+  fields: [x, v]

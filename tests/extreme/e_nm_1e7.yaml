@@ -1,0 +1,11 @@
+# Stiffest mortar of the range, E_Nm = 1e7 Pa (E_Na = 1e8 Pa).
+# expect: runs
+name: extreme-e_nm_1e7
+device: cpu
+seed: 1
+material: {E_Nm: 10000000.0}
+scene: {kind: bed, particles: 64}
+solver: {duration: 0.02}
+output:
+  interval: 0.005
+  fields: [x, v]

@@ -1,0 +1,11 @@
+# Printing at 0.5 m/s with a wide strand (extrusion 0.25 m/s; D = 20 mm, 6 mm layer, 60 mm path).
+# expect: runs
+name: extreme-print_0.5ms_wide
+device: cpu
+seed: 1
+scene: {kind: print, nozzle_speed: 0.5, extrusion_speed: 0.25, layer_height: 0.006, path_length: 0.06,
+  stations: 2}
+solver: {duration: 0.16}
+output:
+  interval: 0.02
+  fields: [x, v]
