@@ -1,5 +1,5 @@
 # The particle of configs/convergence-settle.yaml run to rest (0.5 s), against the analytic
-# equilibrium height: the plane's elastic push A(L) (-s_N(L)) balances the weight m g. About 20 s
+# equilibrium height: the plane's elastic push A(L) (-s_N(L)) balances the weight m g. About 10 s
 # on one CPU core.
 #   warpdfc run configs/convergence-rest.yaml
 #   python experiments/work_precision.py results/convergence-rest

@@ -1,6 +1,6 @@
 # Convergence in the time step: one particle settling into a padded plane, three time treatments
 # (symplectic Euler, the paper's scheme; the same with implicit viscous stresses; velocity Verlet)
-# at steps 1 ms / 2^k, k = 2..10. About 30 s on one CPU core.
+# at steps 1 ms / 2^k, k = 2..10. About 10 s on one CPU core (once the kernels are compiled).
 #   warpdfc run configs/convergence-settle.yaml
 #   python experiments/work_precision.py results/convergence-settle
 #

@@ -28,7 +28,9 @@ FAST = [
     "eta_0.1.yaml", "eta_1e4_explicit.yaml", "eta_1e4_implicit.yaml", "h_r_0.05.yaml", "h_r_0.05_jitter_0.01.yaml",
     "n_2_wall_5ms.yaml", "overlap_aggregate_deep.yaml", "overlap_aggregate_slight.yaml", "overlap_mortar.yaml",
     "piston_2ms.yaml", "r_10mm.yaml", "ratio10_radius_mismatch.yaml", "soft_everything.yaml",
-    "tau0_1e4_n_2_eta_1e4.yaml", "wall_5ms.yaml", "wall_1ms_eta_1e3.yaml",
+    "tau0_1e4_n_2_eta_1e4.yaml", "wall_3ms.yaml", "wall_5ms.yaml", "wall_1ms_eta_1e3.yaml",
+    "wall_1ms_eta_1e3_implicit.yaml", "overlap_slight_e_na_1e11.yaml", "wall_3ms_e_na_1e6.yaml",
+    "wall_0.5ms_e_na_1e6.yaml",
 ]
 SLOW = [name for name in ALL if name not in FAST]
 
@@ -103,7 +105,7 @@ def test_refusals_are_one_error_line_through_the_cli(capsys):
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and err[0].startswith(f"error: {key}"), (name, err)
         # it says what to change
-        assert any(w in err[0] for w in ("set ", "lower", "shorten", "use ", "keep ", "raise", "move ", "must be")), err
+        assert any(w in err[0] for w in ("set ", "lower", "shorten", "use ", "keep ", "raise", "move ", "must be", "start ")), err
 
 
 # ----------------------------------------------------------------------------- the refusals are justified
@@ -112,6 +114,7 @@ def test_refusals_are_one_error_line_through_the_cli(capsys):
 @pytest.mark.parametrize("name,failure", [
     ("overlap_aggregate_deep.yaml", "runaway|left the domain|NaN"),       # thrown apart at > 50 m/s
     ("e_nm_1e7_e_na_1e6_eta_0.1.yaml", "NaN|runaway|neighbour skin"),    # soft-contact bound exceeded
+    ("overlap_slight_e_na_1e11.yaml", "runaway|left the domain|NaN"),     # 5 % of r, but E_Na = 1e11 Pa
 ])
 def test_refused_configs_forced_to_run_trip_the_guard(name, failure):
     import re
@@ -120,7 +123,8 @@ def test_refused_configs_forced_to_run_trip_the_guard(name, failure):
     assert o.outcome == "failed" and re.search(failure, o.message), _explain(o)
 
 
-@pytest.mark.parametrize("name", ["n_2_wall_5ms.yaml", "h_r_0.05.yaml"])
+@pytest.mark.parametrize("name", ["n_2_wall_5ms.yaml", "h_r_0.05.yaml", "wall_1ms_eta_1e3_implicit.yaml",
+                                  "wall_3ms_e_na_1e6.yaml"])
 def test_refused_configs_forced_to_run_interpenetrate(name):
     o = matrix.run_config(HERE / name, limits=False)
     assert o.outcome == "runs" and o.penetration > matrix.MAX_INTERPENETRATION, _explain(o)

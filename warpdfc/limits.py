@@ -15,17 +15,22 @@ Each check guards against a failure seen on the extreme matrix (``tests/extreme/
   mortar stiffer than its aggregates (``E_Nm > E_Na``) has a smaller elastic bound, checked here;
 - `check_start_overlaps`: aggregates interpenetrating by more than `MAX_START_INTERPENETRATION`
   of the smaller radius at the start (a particle file, or a ``bed`` lattice whose jitter can
-  bring aggregates that close): released, they fly apart at tens of m/s;
+  bring aggregates that close), or whose stored elastic energy would throw a particle faster
+  than the guard and the neighbour list allow (it grows with E_Na);
 - `check_file_radii`: a particle file with aggregates smaller than ``material.aggregate_radius``
   says: the step is bounded for the material's radii, not the file's;
 - `check_imposed_speeds`: walls, nozzle, plates or initial velocities faster than the run-time
   guard's runaway speed allows, or than the neighbour list can follow at this step;
-- `check_shear_thickening`: ``n > 1`` with an imposed speed at whose strain rate the viscosity
-  exceeds ``eta0 = kappa0 eta_inf``.
+- `check_impact`: an imposed speed that drives an aggregate deeper than 0.1 r into its contact
+  (``V sqrt(m / k)`` with the hard-contact stiffness k);
+- `check_viscous_drive`: an imposed speed whose viscous stress at a contact exceeds what the
+  mortar carries elastically before the aggregates meet (the drive then crushes the aggregate
+  skeleton: a high viscosity, or shear thickening, n > 1, at high rates).
 """
 from __future__ import annotations
 
 import itertools
+import math
 
 import numpy as np
 
@@ -45,7 +50,6 @@ MAX_START_INTERPENETRATION = 0.1
 REBOUND = 2.0
 
 
-
 def check_limits(cfg: dict) -> None:
     """Raise `InputError` for a case outside what the engine supports."""
     from .timestep import choose_dt
@@ -58,7 +62,8 @@ def check_limits(cfg: dict) -> None:
     check_file_radii(cfg, data)
     check_start_overlaps(cfg, data)
     check_imposed_speeds(cfg, dt, data)
-    check_shear_thickening(cfg, dt, data)
+    check_impact(cfg, data)
+    check_viscous_drive(cfg, data)
 
 
 # ----------------------------------------------------------------------------- helpers
@@ -201,10 +206,11 @@ def check_start_overlaps(cfg: dict, data) -> None:
     sc = cfg["scene"]
     if data is not None:
         x, r = data["x"], data["r"]
-        i, j = close_pairs(x, 2.0 * float(r.max()))
+        i, j = close_pairs(x, 2.0 * float(r.max()) + float(cfg["material"]["mortar_thickness"]))  # within L0
         if len(i) == 0:
             return
-        depth = (r[i] + r[j] - np.linalg.norm(x[i] - x[j], axis=1)) / np.minimum(r[i], r[j])
+        L = np.linalg.norm(x[i] - x[j], axis=1)
+        depth = (r[i] + r[j] - L) / np.minimum(r[i], r[j])
         k = int(np.argmax(depth))
         if depth[k] > MAX_START_INTERPENETRATION:
             raise InputError(
@@ -214,6 +220,29 @@ def check_start_overlaps(cfg: dict, data) -> None:
                 f"({int(np.sum(depth > MAX_START_INTERPENETRATION))} pair(s) beyond): released, the aggregate "
                 f"contact throws them apart at tens of m/s; move them to at least "
                 f"{(1 - MAX_START_INTERPENETRATION) * 2:.1f} r apart (r_i + r_j minus the allowance)")
+        # the elastic energy stored in the overlaps, released, must not throw a particle faster
+        # than the guard and the neighbour list allow (it grows with E_Na)
+        h = float(cfg["material"]["mortar_thickness"])
+        U = pair_elastic_energy(L, r[i], r[j], h, cfg["material"])
+        per = np.bincount(i, U, len(r)) + np.bincount(j, U, len(r))
+        m = float(cfg["material"]["density"]) * 4.0 / 3.0 * math.pi * (r + h) ** 3
+        v = np.sqrt(2.0 * per / m)
+        p = int(np.argmax(v))
+        from .simulation import RUNAWAY_SPEED
+        from .solver import CHUNK, SKIN_FRACTION
+        from .timestep import choose_dt
+
+        dt = choose_dt(cfg, walls=_has_walls(cfg))
+        follow = SKIN_FRACTION * 2.0 * (float(r.max()) + h) / (4.0 * CHUNK * dt)
+        limit = min(RUNAWAY_SPEED, follow)
+        if v[p] > limit:
+            raise InputError(
+                "scene.file", sc["file"],
+                f"the overlaps at the start store {per[p]:.3g} J on particle {p}, enough to throw it at "
+                f"{v[p]:.3g} m/s (sqrt(2 U / m)), more than the {limit:.3g} m/s the run-time guard and the "
+                f"neighbour list allow ({'runaway speed' if limit == RUNAWAY_SPEED else 'a quarter skin per 10 steps'});"
+                f" start the particles further apart (the energy grows with E_Na = {float(cfg['material']['E_Na']):.3g} "
+                f"Pa and the square of the overlap)")
     elif sc["kind"] == "bed":
         from .sizes import radius_range
 
@@ -231,6 +260,62 @@ def check_start_overlaps(cfg: dict, data) -> None:
                 f"{jitter:g} of the spacing can start neighbouring aggregates (r = {r:.3g} m) interpenetrating by "
                 f"{depth:.3g} r, more than {MAX_START_INTERPENETRATION:g} r (a thin mortar, h/r = {h / r:.3g}, "
                 f"leaves little room); lower scene.jitter or raise the spacing")
+
+
+def _normal_stress(eps, eps_a, mat):
+    s = float(mat["E_Nm"]) * eps
+    if mat.get("sigma_t") is not None:
+        s = np.where(eps >= 0, np.minimum(s, float(mat["sigma_t"])), s)
+    return np.where(eps < eps_a, float(mat["E_Nm"]) * eps_a + float(mat["E_Na"]) * (eps - eps_a), s)
+
+
+def pair_elastic_energy(L, ri, rj, h, mat) -> np.ndarray:
+    """Elastic energy (J) stored in compressed pairs at distance L (equal mortar h): the model
+    page's normal force ``-A(L) s_N(L)`` integrated from L to the zero-stress distance L0 (0 for
+    pairs at or beyond L0); Gauss-Legendre on the hard and the soft piece."""
+    L, ri, rj = (np.asarray(a, float) for a in (L, ri, rj))
+    Ri, Rj = ri + h, rj + h
+    L0 = Ri + Rj - h
+    nodes, weights = np.polynomial.legendre.leggauss(16)
+
+    def force(Lq):
+        a = (Ri * Ri - Rj * Rj + Lq * Lq) / (2.0 * Lq)
+        A = math.pi * np.maximum(Ri * Ri - a * a, 0.0)
+        return -A * _normal_stress(np.log(Lq / L0), np.log((ri + rj) / L0), mat)
+
+    total = np.zeros_like(L)
+    for lo, hi in ((np.minimum(L, ri + rj), ri + rj), (np.maximum(L, ri + rj), L0)):
+        hi = np.maximum(hi, lo)
+        half, mid = 0.5 * (hi - lo), 0.5 * (hi + lo)
+        for xk, wk in zip(nodes, weights):
+            total = total + wk * half * force(mid + half * xk)
+    return np.where(L < L0, total, 0.0)
+
+
+def check_impact(cfg: dict, data) -> None:
+    """A particle struck at speed V by a wall (or thrown at the packing) stops within the
+    aggregate contact after ``d = V sqrt(m / k)``, ``k = E_Na A(2r) / 2r`` the hard-contact
+    stiffness of a pair (the mortar absorbs little); d must stay below MAX_START_INTERPENETRATION
+    of r (measured on the pile: 0.044 r at 3 m/s for an estimate of 0.038 r; 0.34 r at 3 m/s
+    with E_Na = 1e6 Pa for 0.38 r)."""
+    speeds = imposed_speeds(cfg, data)
+    if not speeds:
+        return
+    mat = cfg["material"]
+    h = float(mat["mortar_thickness"])
+    r = _radii(cfg, data)[0]
+    R = r + h
+    m = float(mat["density"]) * 4.0 / 3.0 * math.pi * R**3
+    k = float(mat["E_Na"]) * math.pi * (R * R - r * r) / (2.0 * r)
+    v_max = MAX_START_INTERPENETRATION * r / math.sqrt(m / k)
+    for key, v, _ in speeds:
+        if v > v_max:
+            raise InputError(
+                key, f"{v:.3g} m/s",
+                f"must be <= {v_max:.3g} m/s: a particle struck at {v:.3g} m/s is stopped by the aggregate "
+                f"contact {v * math.sqrt(m / k) / r:.3g} r deep (V sqrt(m / k), k = E_Na A(2r) / 2r = "
+                f"{k:.3g} N/m), more than the {MAX_START_INTERPENETRATION:g} r an aggregate may interpenetrate; "
+                f"lower the speed or raise E_Na")
 
 
 def check_file_radii(cfg: dict, data) -> None:
@@ -313,22 +398,29 @@ def viscosity(mat: dict, rate: float) -> float:
     return tau0 / rate + float(mat["eta_inf"]) * rate ** (float(mat["n"]) - 1.0)
 
 
-def check_shear_thickening(cfg: dict, dt: float, data) -> None:
+def check_viscous_drive(cfg: dict, data) -> None:
+    """An imposed speed V shears the mortar of a contact at about ``V / L0``; its viscous stress
+    there, ``eta(V / L0) V / L0``, must be carried by the mortar, whose elastic stress stops at
+    ``E_Nm |eps_a|`` where the aggregates meet (``eps_a = ln(2r / (2r + h))``). Beyond that the
+    aggregate skeleton takes the drive through the penalty contact ``E_Na``, and the harder the
+    drive the deeper the aggregates interpenetrate (measured on the pile pushed at 1 m/s: 0.15 r
+    with eta_inf = 1e3 Pa s, 0.38 r with n = 2, at any step and with implicit viscous stresses)."""
     mat = cfg["material"]
-    if float(mat["n"]) <= 1.0:
-        return
-    eta0 = float(mat["kappa0"]) * float(mat["eta_inf"])
-    n = float(mat["n"])
+    h = float(mat["mortar_thickness"])
+    r = _radii(cfg, data)[1]  # the largest aggregates have the thinnest relative mortar layer
+    capacity = float(mat["E_Nm"]) * abs(math.log(2 * r / (2 * r + h)))
     for key, v, L0 in imposed_speeds(cfg, data):
         rate = v / L0
-        eta = viscosity(mat, rate)
-        if eta > eta0:
-            # the speed at which eta(V / L0) = eta0 (tau0 / rate is small there)
-            v_max = L0 * (float(mat["kappa0"])) ** (1.0 / (n - 1.0))
+        stress = viscosity(mat, rate) * rate
+        if stress > capacity:
+            lo, hi = 0.0, v  # the speed at which the stress equals the capacity (it grows with v)
+            for _ in range(100):
+                mid = 0.5 * (lo + hi)
+                lo, hi = (mid, hi) if viscosity(mat, mid / L0) * mid / L0 <= capacity else (lo, mid)
             raise InputError(
-                "material.n", n,
-                f"a shear-thickening mortar (n > 1) driven at {v:.3g} m/s ({key}) reaches strain rates of "
-                f"{rate:.3g} 1/s at a contact, where its viscosity {eta:.3g} Pa s exceeds eta0 = kappa0 eta_inf = "
-                f"{eta0:.3g} Pa s, the largest the engine handles: the viscous stresses then crush the aggregate "
-                f"skeleton (a pile pushed at 1 m/s with n = 2 interpenetrates by 0.4 r at any step); keep the "
-                f"speed below about {v_max:.3g} m/s, or use n <= 1")
+                key, f"{v:.3g} m/s",
+                f"must be <= {lo:.3g} m/s with this mortar: at {v:.3g} m/s a contact is sheared at about "
+                f"{rate:.3g} 1/s, where the viscous stress {stress:.3g} Pa exceeds {capacity:.3g} Pa, the most the "
+                f"mortar carries before its aggregates meet (E_Nm |ln(2r / (2r + h))|, r = {r:.3g} m); the drive then "
+                f"crushes the aggregate skeleton into its penalty contact; lower the speed, or use a stiffer "
+                f"(E_Nm) or less viscous (eta_inf, tau0, n) mortar")

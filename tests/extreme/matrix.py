@@ -356,18 +356,16 @@ def run_config(path, *, limits: bool = True) -> Outcome:
     simulation.resolve_device("cpu")
     try:
         with (contextlib.nullcontext() if limits else _limits_off()):
-            cfg = load_config(path)
+            cfg = load_config(path, [] if limits else ["solver.check_dt=false"])
     except InputError as exc:
         out.outcome, out.message = "refused", "error: " + " ".join(str(exc).split())
         try:
             with _limits_off():
-                out.parameters = parameters(load_config(path))
+                out.parameters = parameters(load_config(path, ["solver.check_dt=false"]))
         except InputError:
             out.parameters = "(not a valid config without the limits either)"
         return out
     out.parameters = parameters(cfg)
-    if limits is False:
-        cfg["solver"]["check_dt"] = False
     sim = simulation.Simulation(cfg, device="cpu")
     out.dt, out.n_particles = sim.dt, sim.model.n_particles
     every = max(simulation.CHUNK, int(math.ceil(sim.total_steps / MAX_SAMPLES / simulation.CHUNK)) * simulation.CHUNK)
@@ -412,7 +410,7 @@ def markdown(outcomes: list[Outcome]) -> str:
             "|---|---|---|---|---|---|---|---|"]
     for o in outcomes:
         if o.outcome == "refused":
-            what = "refused: `" + o.message.replace("|", "\\|") + "`"
+            what = "refused: `" + o.message.replace(str(ROOT) + "/", "").replace("|", "\\|") + "`"
             rows.append(f"| `{o.name}` | {o.parameters} | {what} | | | | | |")
             continue
         what = o.outcome if not o.message else f"{o.outcome}: {o.message}"

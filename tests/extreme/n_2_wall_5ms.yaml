@@ -1,5 +1,5 @@
 # Shear-thickening mortar (n = 2) hit by a wall at 5 m/s.
-# expect: refused material.n
+# expect: refused scene.walls[1].velocity
 name: extreme-n_2_wall_5ms
 device: cpu
 seed: 1

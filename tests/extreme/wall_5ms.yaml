@@ -1,5 +1,5 @@
-# A wall moving at 5 m/s into the same pile (pushes it 11 mm).
-# expect: runs
+# A wall moving at 5 m/s into the same pile: its viscous drag exceeds what the mortar carries.
+# expect: refused scene.walls[1].velocity
 name: extreme-wall_5ms
 device: cpu
 seed: 1

@@ -1,0 +1,23 @@
+# A wall at 0.5 m/s into the pile with the softest aggregate contact, E_Na = 1e6 Pa.
+# expect: runs
+name: extreme-wall_0.5ms_e_na_1e6
+device: cpu
+seed: 1
+material: {E_Na: 1000000.0}
+scene:
+  kind: particles
+  file: pile.npz
+  walls:
+  - type: plane
+    point: [0, 0, 0]
+    normal: [0, 0, 1]
+    padding: 0.0015
+  - type: plane
+    point: [-0.0045, 0, 0]
+    normal: [1, 0, 0]
+    padding: 0.0015
+    velocity: [0.5, 0, 0]
+solver: {duration: 0.022}
+output:
+  interval: 0.002
+  fields: [x, v]
