@@ -50,17 +50,18 @@ MAX_START_INTERPENETRATION = 0.1
 REBOUND = 2.0
 
 
-def check_limits(cfg: dict) -> None:
-    """Raise `InputError` for a case outside what the engine supports."""
+def check_limits(cfg: dict, *, walls: bool = True, spin: bool = True) -> None:
+    """Raise `InputError` for a case outside what the engine supports. `walls` and `spin` are
+    the scene's (`warpdfc.scenes.step_traits`), so the step checked is the one that will run."""
     from .timestep import choose_dt
 
-    dt = choose_dt(cfg, walls=_has_walls(cfg))
+    dt = choose_dt(cfg, walls=walls, spin=spin)
     data = _particle_file(cfg)
     check_step_count(cfg, dt)
     check_float32_floor(cfg, dt, data)
     check_soft_contact_bound(cfg, dt)
     check_file_radii(cfg, data)
-    check_start_overlaps(cfg, data)
+    check_start_overlaps(cfg, data, dt)
     check_imposed_speeds(cfg, dt, data)
     check_impact(cfg, data)
     check_viscous_drive(cfg, data)
@@ -70,8 +71,9 @@ def check_limits(cfg: dict) -> None:
 
 
 def _has_walls(cfg: dict) -> bool:
-    sc = cfg["scene"]
-    return bool(sc.get("walls")) if sc["kind"] == "particles" else True
+    from .scenes import step_traits
+
+    return step_traits(cfg)["walls"]
 
 
 def _particle_file(cfg: dict):
@@ -202,7 +204,7 @@ def close_pairs(x: np.ndarray, cutoff: float) -> tuple[np.ndarray, np.ndarray]:
     return np.concatenate(out_i), np.concatenate(out_j)
 
 
-def check_start_overlaps(cfg: dict, data) -> None:
+def check_start_overlaps(cfg: dict, data, dt: float) -> None:
     sc = cfg["scene"]
     if data is not None:
         x, r = data["x"], data["r"]
@@ -230,9 +232,7 @@ def check_start_overlaps(cfg: dict, data) -> None:
         p = int(np.argmax(v))
         from .simulation import RUNAWAY_SPEED
         from .solver import CHUNK, SKIN_FRACTION
-        from .timestep import choose_dt
 
-        dt = choose_dt(cfg, walls=_has_walls(cfg))
         follow = SKIN_FRACTION * 2.0 * (float(r.max()) + h) / (4.0 * CHUNK * dt)
         limit = min(RUNAWAY_SPEED, follow)
         if v[p] > limit:

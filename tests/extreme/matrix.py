@@ -340,7 +340,7 @@ def penetration_now(sim) -> float:
 def _limits_off():
     from warpdfc import limits
 
-    with mock.patch.object(limits, "check_limits", lambda cfg: None):
+    with mock.patch.object(limits, "check_limits", lambda cfg, **traits: None):
         yield
 
 

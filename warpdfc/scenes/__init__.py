@@ -24,6 +24,16 @@ def scene_module(kind: str):
         raise
 
 
+def step_traits(cfg: dict) -> dict:
+    """What the time-step bound needs to know of a case's scene before it is built: whether
+    it has walls and whether particle spin is integrated (``walls=``, ``spin=`` of
+    `warpdfc.timestep.choose_dt`), the same values `Simulation` takes from the built scene."""
+    module = scene_module(cfg["scene"]["kind"])
+    sc = cfg["scene"]
+    walls = bool(sc.get("walls")) if sc["kind"] == "particles" else bool(getattr(module, "HAS_WALLS", True))
+    return {"walls": walls, "spin": bool(getattr(module, "SPIN", True))}
+
+
 def check_scene(cfg: dict) -> None:
     """Checks run by config validation before anything is run (scene inputs, time step)."""
     module = scene_module(cfg["scene"]["kind"])
@@ -32,8 +42,9 @@ def check_scene(cfg: dict) -> None:
     from ..limits import check_limits
     from ..timestep import check_dt
 
-    check_dt(cfg, walls=bool(getattr(module, "HAS_WALLS", True)), spin=bool(getattr(module, "SPIN", True)))
-    check_limits(cfg)
+    traits = step_traits(cfg)
+    check_dt(cfg, **traits)
+    check_limits(cfg, **traits)
 
 
 def build(cfg: dict, rng: np.random.Generator | None = None) -> SceneSetup:
