@@ -17,6 +17,20 @@ Conventions (all from the model page; SI units):
   de_T dt, s_T = alpha_a E_Na eps_T, then, if mu_a is given and |s_T| > mu_a |s_N|, rescale
   eps_T so that |s_T| = mu_a |s_N|. Outside hard contact eps_T is reset to zero.
 - time integration (symplectic Euler, as the page): v += dt (F/m + g); w += dt M/j; x += dt v.
+
+Extensions of issue 8 (not on the model page; as documented in docs/buildability.md):
+- structural build-up A_thix (Pa/s): a contact at rest for t_rest has yield stress
+  tau0 + A_thix t_rest and tensile strength sigma_t + A_thix t_rest (eta0 unchanged, so its
+  regularisation rate is (tau0 + A_thix t_rest) / eta0). After the step t_rest becomes 0 if the
+  equivalent rate exceeded that rate (the contact flows), else t_rest + dt.
+- static friction {mu, k_t}: in soft compression the stored tangential strain works like the
+  hard one, with modulus k_t and cap mu |s_N|; in tension it is reset to zero.
+- rolling {k, damping_ratio, mu}: spring moment M_s (stored per contact, as seen from i) is
+  turned into the tangent plane keeping its length, then M_s -= k dt w_r, where w_r is w_i - w_j
+  without its component along e_N (a wall: w_i). If |M_s| > mu R_roll N (N = max(-A s_N, 0),
+  R_roll = max(a_i a_j / L, 0), a wall: max(a, 0)), M_s is scaled down to that and the moment is
+  M_s; else it is M_s - 2 damping_ratio sqrt(j* k) w_r with j* = j_i j_j / (j_i + j_j) (a wall:
+  j_i). The moment acts on i; -moment on j.
 """
 
 from __future__ import annotations
@@ -60,6 +74,12 @@ class Material:
     eta_inf: float = 20.0      # plastic viscosity [Pa s]
     n: float = 1.0             # Herschel-Bulkley exponent (1 = Bingham)
     mu_a: Optional[float] = None  # Coulomb cap on |s_T| / |s_N| in hard contact; None = no cap
+    A_thix: float = 0.0        # structural build-up rate [Pa/s]
+    static_friction: Optional[dict] = None  # {"mu": ..., "k_t": [Pa]} or None
+    rolling: Optional[dict] = None  # {"k": [N m/rad], "damping_ratio": ..., "mu": ...} or None
+
+    def __hash__(self):
+        return id(self)
 
 
 def outer_radius(r: float, h: float) -> float:
@@ -84,19 +104,31 @@ def _vec(a) -> np.ndarray:
 # ---------------------------------------------------------------------------------------------
 # constitutive pieces
 # ---------------------------------------------------------------------------------------------
-def viscosity(mat: Material, gdot: float) -> float:
-    """Regularised Herschel-Bulkley viscosity.
+def viscosity(mat: Material, gdot: float, tau0: Optional[float] = None) -> float:
+    """Regularised Herschel-Bulkley viscosity (yield stress `tau0`, default the material's).
 
     eta0 = kappa0 eta_inf, gdot0 = tau0 / eta0;
     eta = eta0 if gdot <= gdot0 else tau0 / gdot + eta_inf gdot^(n-1).
     (Not continuous at gdot0 in general: the second branch gives eta0 + eta_inf gdot0^(n-1).)
     """
     gdot = float(gdot)
+    tau0 = mat.tau0 if tau0 is None else float(tau0)
     eta0 = mat.kappa0 * mat.eta_inf
-    gdot0 = mat.tau0 / eta0
+    gdot0 = tau0 / eta0
     if gdot <= gdot0:
         return eta0
-    return mat.tau0 / gdot + mat.eta_inf * gdot ** (mat.n - 1.0)
+    return tau0 / gdot + mat.eta_inf * gdot ** (mat.n - 1.0)
+
+
+def strengths(mat: Material, t_rest: float) -> tuple[float, Optional[float]]:
+    """Yield stress and tensile strength (Pa) of a contact at rest for `t_rest` seconds."""
+    gain = mat.A_thix * float(t_rest)
+    return mat.tau0 + gain, (None if mat.sigma_t is None else mat.sigma_t + gain)
+
+
+def next_rest_time(mat: Material, t_rest: float, gdot: float, dt: float) -> float:
+    tau0, _ = strengths(mat, t_rest)
+    return 0.0 if gdot > tau0 / (mat.kappa0 * mat.eta_inf) else float(t_rest) + dt
 
 
 def _regime(eps_N: float, eps_a: float) -> str:
@@ -107,43 +139,83 @@ def _regime(eps_N: float, eps_a: float) -> str:
     return "hard"
 
 
-def normal_stress(mat: Material, eps_N: float, eps_a: float, regime: Optional[str] = None) -> float:
+def normal_stress(mat: Material, eps_N: float, eps_a: float, regime: Optional[str] = None,
+                  sigma_t: Optional[float] = "material") -> float:
     """Elastic normal stress s_N (positive = tension) for the three regimes.
 
     regime (tension/soft/hard) defaults to the strain classification of eps_N against 0, eps_a.
+    sigma_t: the tensile strength to use (default: the material's).
     """
     if regime is None:
         regime = _regime(eps_N, eps_a)
+    if isinstance(sigma_t, str):
+        sigma_t = mat.sigma_t
     if regime == "tension":
         s = mat.E_Nm * eps_N
-        if mat.sigma_t is not None:
-            s = min(s, mat.sigma_t)
+        if sigma_t is not None:
+            s = min(s, sigma_t)
         return s
     if regime == "soft":
         return mat.E_Nm * eps_N
     return mat.E_Nm * eps_a + mat.E_Na * (eps_N - eps_a)
 
 
-def _hard_shear(mat: Material, eps_T_old, e_N, de_T, dt: float, s_N: float):
-    """Hard-contact tangential strain update; returns (eps_T_new, s_T)."""
-    eps_old = _vec(eps_T_old)
-    old_len = np.linalg.norm(eps_old)
-    proj = eps_old - np.dot(eps_old, e_N) * e_N
+def _turn_into_plane(vec, e_N) -> np.ndarray:
+    """Project a stored vector onto the plane normal to e_N and restore its length."""
+    old = _vec(vec)
+    proj = old - np.dot(old, e_N) * e_N
     proj_len = np.linalg.norm(proj)
     if proj_len > 0.0:
-        rotated = proj * (old_len / proj_len)
-    else:
-        rotated = np.zeros(3)
-    eps_new = rotated + de_T * dt
-    s_T = mat.alpha_a * mat.E_Na * eps_new
-    if mat.mu_a is not None:
-        cap = mat.mu_a * abs(s_N)
+        return proj * (np.linalg.norm(old) / proj_len)
+    return np.zeros(3)
+
+
+def _shear_spring(eps_T_old, e_N, de_T, dt: float, modulus: float, mu: Optional[float], s_N: float):
+    """Tangential strain update of a spring `modulus` with Coulomb cap mu |s_N| (None: no cap);
+    returns (eps_T_new, s_T)."""
+    eps_new = _turn_into_plane(eps_T_old, e_N) + de_T * dt
+    s_T = modulus * eps_new
+    if mu is not None:
+        cap = mu * abs(s_N)
         s_T_len = np.linalg.norm(s_T)
         if s_T_len > cap:
             scale = cap / s_T_len
             eps_new = eps_new * scale
-            s_T = mat.alpha_a * mat.E_Na * eps_new
+            s_T = modulus * eps_new
     return eps_new, s_T
+
+
+def _hard_shear(mat: Material, eps_T_old, e_N, de_T, dt: float, s_N: float):
+    """Hard-contact tangential strain update; returns (eps_T_new, s_T)."""
+    return _shear_spring(eps_T_old, e_N, de_T, dt, mat.alpha_a * mat.E_Na, mat.mu_a, s_N)
+
+
+def _tangential(mat: Material, regime: str, eps_T, e_N, de_T, dt: float, s_N: float):
+    """(eps_T_new, s_T) of a contact in `regime`: hard shear, static friction when soft, else 0."""
+    if regime == "hard":
+        return _hard_shear(mat, eps_T, e_N, de_T, dt, s_N)
+    if regime == "soft" and mat.static_friction is not None:
+        sf = mat.static_friction
+        return _shear_spring(eps_T, e_N, de_T, dt, float(sf["k_t"]), float(sf["mu"]), s_N)
+    return np.zeros(3), np.zeros(3)
+
+
+def _rolling(mat: Material, spring, w_rel, e_N, normal_force: float, radius: float, j_star: float,
+             dt: float):
+    """Rolling resistance moment on i and the spring to store (see the module docstring)."""
+    if mat.rolling is None:
+        return np.zeros(3), np.zeros(3)
+    k = float(mat.rolling["k"])
+    w_rel = _vec(w_rel)
+    w_r = w_rel - np.dot(w_rel, e_N) * e_N
+    spring_new = _turn_into_plane(spring, e_N) - k * dt * w_r
+    cap = float(mat.rolling["mu"]) * max(radius, 0.0) * max(normal_force, 0.0)
+    size = np.linalg.norm(spring_new)
+    if size > cap:
+        spring_new = spring_new * (cap / size) if size > 0 else spring_new
+        return spring_new.copy(), spring_new
+    d = 2.0 * float(mat.rolling["damping_ratio"]) * math.sqrt(j_star * k)
+    return spring_new - d * w_r, spring_new
 
 
 def _rates(du, L: float, e_N, beta: float):
@@ -157,11 +229,14 @@ def _rates(du, L: float, e_N, beta: float):
 # ---------------------------------------------------------------------------------------------
 # pair contact
 # ---------------------------------------------------------------------------------------------
-def pair(xi, xj, vi, vj, wi, wj, ri, rj, hi, hj, mat: Material, eps_T, dt: float) -> dict:
+def pair(xi, xj, vi, vj, wi, wj, ri, rj, hi, hj, mat: Material, eps_T, dt: float, *, t_rest: float = 0.0,
+         roll_spring=(0.0, 0.0, 0.0), ji: float = 1.0, jj: float = 1.0) -> dict:
     """DFC force between particles i and j (model page: pair geometry, kinematics, stresses).
 
-    eps_T is the stored hard-contact tangential strain of the pair as seen from i (a 3-vector;
-    zeros when none). Returns a dict with F_i, F_j, M_i, M_j, eps_T_new, regime and the
+    eps_T is the stored tangential strain of the pair as seen from i (a 3-vector; zeros when
+    none); t_rest its time at rest (s), roll_spring its rolling spring moment (N m, as seen from
+    i), ji, jj the rotational inertias (kg m^2; only rolling damping uses them). Returns a dict
+    with F_i, F_j, M_i, M_j, eps_T_new, t_rest_new, roll_new, M_roll, regime and the
     intermediates (L, L0, eps_N, eps_a, A, a_i, a_j, H2, e_N, du, de, deps_N, de_T, gdot, eta,
     s_N, s_T, s_v, s, c).
     """
@@ -186,7 +261,8 @@ def pair(xi, xj, vi, vj, wi, wj, ri, rj, hi, hj, mat: Material, eps_T, dt: float
             regime="none", F_i=zero.copy(), F_j=zero.copy(), M_i=zero.copy(), M_j=zero.copy(),
             eps_T_new=zero.copy(), A=0.0, H2=0.0, a_i=0.0, a_j=0.0, du=zero.copy(),
             de=zero.copy(), deps_N=0.0, de_T=zero.copy(), gdot=0.0, eta=0.0, s_N=0.0,
-            s_T=zero.copy(), s_v=zero.copy(), s=zero.copy(), c=xi + 0.5 * d,
+            s_T=zero.copy(), s_v=zero.copy(), s=zero.copy(), c=xi + 0.5 * d, t_rest_new=0.0,
+            roll_new=zero.copy(), M_roll=zero.copy(),
         )
         return out
 
@@ -202,22 +278,23 @@ def pair(xi, xj, vi, vj, wi, wj, ri, rj, hi, hj, mat: Material, eps_T, dt: float
     u_j = vj + np.cross(wj, -a_j * e_N)
     du = u_j - u_i
     de, deps_N, de_T, gdot = _rates(du, L, e_N, mat.beta)
-    eta = viscosity(mat, gdot)
+    tau0, sigma_t = strengths(mat, t_rest)
+    eta = viscosity(mat, gdot, tau0)
     s_v = eta * (mat.beta * deps_N * e_N + de_T)
 
     regime = _regime(eps_N, eps_a)
-    s_N = normal_stress(mat, eps_N, eps_a, regime)
-    if regime == "hard":
-        eps_T_new, s_T = _hard_shear(mat, eps_T, e_N, de_T, dt, s_N)
-    else:
-        eps_T_new, s_T = zero.copy(), zero.copy()
+    s_N = normal_stress(mat, eps_N, eps_a, regime, sigma_t)
+    eps_T_new, s_T = _tangential(mat, regime, eps_T, e_N, de_T, dt, s_N)
 
     s = s_N * e_N + s_T + s_v
     F_i = A * s
     F_j = -F_i
-    M_i = np.cross(a_i * e_N, F_i)
-    M_j = np.cross(a_j * e_N, F_i)
+    M_roll, roll_new = _rolling(mat, roll_spring, wi - wj, e_N, -A * s_N, a_i * a_j / L,
+                                ji * jj / (ji + jj), dt)
+    M_i = np.cross(a_i * e_N, F_i) + M_roll
+    M_j = np.cross(a_j * e_N, F_i) - M_roll
     out.update(
+        t_rest_new=next_rest_time(mat, t_rest, gdot, dt), roll_new=roll_new, M_roll=M_roll,
         regime=regime, F_i=F_i, F_j=F_j, M_i=M_i, M_j=M_j, eps_T_new=eps_T_new, A=A, H2=H2,
         a_i=a_i, a_j=a_j, du=du, de=de, deps_N=deps_N, de_T=de_T, gdot=gdot, eta=eta,
         s_N=s_N, s_T=s_T, s_v=s_v, s=s, c=c, u_i=u_i, u_j=u_j,
@@ -237,13 +314,15 @@ def plane_distance(x, point, normal):
     return L, -n_hat
 
 
-def wall(x, v, w, r, h, mat: Material, L: float, e_N, u_wall, p: float, eps_T, dt: float) -> dict:
+def wall(x, v, w, r, h, mat: Material, L: float, e_N, u_wall, p: float, eps_T, dt: float, *,
+         t_rest: float = 0.0, roll_spring=(0.0, 0.0, 0.0), j: float = 1.0) -> dict:
     """DFC force of a padded wall on one particle (model page: Walls).
 
     L: distance from the particle centre to the wall's core surface; e_N: unit vector from the
     particle to the wall; u_wall: wall velocity at the contact; p: padding thickness; eps_T: the
-    stored hard-contact tangential strain of this particle-wall contact. Returns F, M,
-    eps_T_new, regime and intermediates (L0, eps_N, eps_a, a, A, du, deps_N, de_T, gdot, eta,
+    stored tangential strain of this particle-wall contact; t_rest, roll_spring, j as for `pair`
+    (j the particle's inertia). Returns F, M, eps_T_new, t_rest_new, roll_new, regime and
+    intermediates (L0, eps_N, eps_a, a, A, du, deps_N, de_T, gdot, eta,
     s_N, s_T, s_v, s, c).
     """
     x, v, w, e_N, u_wall = (_vec(a) for a in (x, v, w, e_N, u_wall))
@@ -262,6 +341,7 @@ def wall(x, v, w, r, h, mat: Material, L: float, e_N, u_wall, p: float, eps_T, d
             regime="none", F=zero.copy(), M=zero.copy(), eps_T_new=zero.copy(), a=L - p, A=0.0,
             du=zero.copy(), de=zero.copy(), deps_N=0.0, de_T=zero.copy(), gdot=0.0, eta=0.0,
             s_N=0.0, s_T=zero.copy(), s_v=zero.copy(), s=zero.copy(), c=x + (L - p) * e_N,
+            t_rest_new=0.0, roll_new=zero.copy(),
         )
         return out
 
@@ -274,18 +354,18 @@ def wall(x, v, w, r, h, mat: Material, L: float, e_N, u_wall, p: float, eps_T, d
     u_particle = v + np.cross(w, a * e_N)
     du = u_wall - u_particle
     de, deps_N, de_T, gdot = _rates(du, L, e_N, mat.beta)
-    eta = viscosity(mat, gdot)
+    tau0, sigma_t = strengths(mat, t_rest)
+    eta = viscosity(mat, gdot, tau0)
     s_v = eta * (mat.beta * deps_N * e_N + de_T)
 
     regime = "hard" if L < r else ("tension" if eps_N >= 0.0 else "soft")
-    s_N = normal_stress(mat, eps_N, eps_a, regime)
-    if regime == "hard":
-        eps_T_new, s_T = _hard_shear(mat, eps_T, e_N, de_T, dt, s_N)
-    else:
-        eps_T_new, s_T = zero.copy(), zero.copy()
+    s_N = normal_stress(mat, eps_N, eps_a, regime, sigma_t)
+    eps_T_new, s_T = _tangential(mat, regime, eps_T, e_N, de_T, dt, s_N)
     s = s_N * e_N + s_T + s_v
     F = A * s
-    M = np.cross(a * e_N, F)
+    M_roll, roll_new = _rolling(mat, roll_spring, w, e_N, -A * s_N, a, float(j), dt)
+    M = np.cross(a * e_N, F) + M_roll
+    out.update(t_rest_new=next_rest_time(mat, t_rest, gdot, dt), roll_new=roll_new, M_roll=M_roll)
     out.update(
         regime=regime, F=F, M=M, eps_T_new=eps_T_new, a=a, A=A, du=du, de=de, deps_N=deps_N,
         de_T=de_T, gdot=gdot, eta=eta, s_N=s_N, s_T=s_T, s_v=s_v, s=s, c=c,

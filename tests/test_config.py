@@ -62,7 +62,9 @@ def test_defaults_filled():
                             "nozzle_padding": None}
     assert cfg["solver"]["dt"] == "auto" and cfg["solver"]["gravity"] == [0.0, 0.0, -9.81]
     assert cfg["solver"]["integrator"] == "symplectic_euler"
-    assert cfg["solver"]["history_slots"] == 12 and cfg["solver"]["check_dt"] is True
+    assert cfg["solver"]["history_slots"] == "auto" and cfg["solver"]["check_dt"] is True
+    assert cfg["material"]["A_thix"] == 0.0
+    assert cfg["material"]["static_friction"] is None and cfg["material"]["rolling"] is None
     assert cfg["output"] == {"interval": 0.05, "fields": ["x"]}
     assert "sweep" not in cfg
 
@@ -278,8 +280,9 @@ BAD = [
     ("duration 0", _with(solver__duration=0), ["solver.duration", "got 0", "> 0"]),
     ("safety > 1", _with(solver__safety=1.5), ["solver.safety", "1.5", "<= 1"]),
     ("history_slots 0", _with(solver__history_slots=0), ["solver.history_slots", "got 0",
-                                                         "integer >= 1 and <= 64"]),
-    ("history_slots 65", _with(solver__history_slots=65), ["solver.history_slots", "65"]),
+                                                         "integer >= 1 and <= 256"]),
+    ("history_slots 257", _with(solver__history_slots=257), ["solver.history_slots", "257", "'auto'"]),
+    ("history_slots word", _with(solver__history_slots="many"), ["solver.history_slots", "many", "'auto'"]),
     ("coordination 0", _with(solver__coordination=0), ["solver.coordination", "got 0"]),
     ("check_dt not bool", _with(solver__check_dt="yes"), ["solver.check_dt", "'yes'",
                                                           "true or false"]),

@@ -226,6 +226,28 @@ def custom(default, check, allowed, units="", long_name="", doc="") -> Spec:
     return Spec(default, check, allowed, units, long_name, doc)
 
 
+@dataclass(frozen=True)
+class GroupSpec(Spec):
+    """A key whose value is null (the feature is off) or a mapping with its own keys (`fields`);
+    its sub-keys are dotted keys too (``material.static_friction.mu``)."""
+
+    fields: dict = None
+
+
+def group(fields: dict[str, Spec], long_name="", doc="", *, off: str) -> GroupSpec:
+    """A null-or-mapping key (null means `off`, in words), each field validated by its `Spec`."""
+    allowed = f"must be null ({off}) or a mapping with keys " + ", ".join(fields)
+
+    def check(v, key):
+        if v is None:
+            return None
+        if not isinstance(v, dict):
+            raise make_error(key, v, allowed)
+        return _section(v, key, fields)
+
+    return GroupSpec(None, check, allowed, "", long_name, doc, fields)
+
+
 # --- material -------------------------------------------------------------------------------
 
 _DISTRIBUTIONS = ("constant", "uniform", "fuller")
@@ -273,9 +295,27 @@ MATERIAL: dict[str, Spec] = {
     "eta_inf": num(20.0, "Pa s", "plastic viscosity", gt=0),
     "n": num(1.0, "1", "flow index", gt=0, le=3),
     "mu_a": num(None, "1", "Coulomb cap on hard-contact shear", gt=0, null="no cap"),
+    "A_thix": num(0.0, "Pa s-1", "structural build-up rate", ge=0,
+                  doc="yield stress and tensile strength of a contact grow by A_thix * t_rest, "
+                      "t_rest its time at rest (reset while the contact flows: rate above "
+                      "(tau0 + A_thix t_rest) / eta0)"),
+    "static_friction": group({
+        "mu": num(REQUIRED, "1", "static friction coefficient", gt=0),
+        "k_t": num(REQUIRED, "Pa", "static friction tangential modulus", gt=0),
+    }, "static friction of soft contacts", off="none",
+        doc="a tangential spring k_t (stress per unit tangential strain) in soft compression, "
+            "capped at mu |s_N|"),
+    "rolling": group({
+        "k": num(REQUIRED, "N m rad-1", "rolling resistance stiffness", gt=0),
+        "damping_ratio": num(0.0, "1", "rolling resistance damping ratio", ge=0),
+        "mu": num(REQUIRED, "1", "rolling resistance coefficient", gt=0),
+    }, "rolling resistance", off="none",
+        doc="rotational spring-damper-slider (seed paper Eq. 6): moment -k theta - d w, "
+            "d = 2 damping_ratio sqrt(j* k), capped at mu R_roll N"),
 }
 
-WALL_MATERIAL_KEYS = ("E_Nm", "E_Na", "alpha_a", "sigma_t", "tau0", "eta_inf", "n")
+WALL_MATERIAL_KEYS = ("E_Nm", "E_Na", "alpha_a", "sigma_t", "tau0", "eta_inf", "n", "A_thix",
+                      "static_friction", "rolling")
 
 # --- walls ----------------------------------------------------------------------------------
 
@@ -453,6 +493,19 @@ SCENES: dict[str, dict[str, Spec]] = {
 
 # --- solver, output, top --------------------------------------------------------------------
 
+_SLOTS = integer(12, "1", ge=1, le=256)
+_SLOTS_ALLOWED = "must be 'auto' or an integer >= 1 and <= 256"
+
+
+def _check_slots(v, key):
+    if v == "auto":
+        return v
+    try:
+        return _SLOTS.check(v, key)
+    except InputError:
+        raise make_error(key, v, _SLOTS_ALLOWED) from None
+
+
 SOLVER: dict[str, Spec] = {
     "dt": num("auto", "s", "time step", gt=0, literals=("auto",)),
     "duration": num(1.0, "s", "simulated duration", gt=0),
@@ -464,7 +517,11 @@ SOLVER: dict[str, Spec] = {
                           "implicit: linearised backward Euler per particle, stable at the elastic limit"),
     "safety": num(0.5, "1", "fraction of the stable time step used by dt=auto", gt=0, le=1),
     "check_dt": flag(True, "refuse an unstable fixed dt"),
-    "history_slots": integer(12, "1", "contact history slots per particle", ge=1, le=64),
+    "history_slots": custom("auto", _check_slots, _SLOTS_ALLOWED, "1",
+                            "contact history slots per particle",
+                            "auto: 12 when only hard contacts keep history; as many as the "
+                            "neighbour list holds when every contact does (static friction, "
+                            "build-up, rolling resistance)"),
     "coordination": integer(12, "1", "contacts per particle assumed in the dt bound", ge=1),
 }
 
@@ -650,6 +707,11 @@ def key_spec(cfg: dict | None, dotted: str, errkey: str | None = None) -> Spec:
                              f"{', '.join(specs)}")
         if parts[1] not in specs:
             raise _unknown(errkey, where, specs)
+        sub = specs[parts[1]]
+        if isinstance(sub, GroupSpec) and len(parts) == 3:
+            if parts[2] not in sub.fields:
+                raise _unknown(errkey, f"{head}.{parts[1]}", sub.fields)
+            return sub.fields[parts[2]]
         if len(parts) > 2:
             raise make_error(errkey, dotted, "dotted keys stop at the section's keys",
                              f"{errkey}: unknown key; dotted keys stop at "

@@ -6,9 +6,12 @@ when some particle has moved more than half the skin (in slow concrete flows, ev
 thousand steps), which is what makes a step cheap. Both force kernels are gathers: one thread per particle sums the forces on its own particle, so no
 atomics are needed and results do not depend on thread order. Every pair is evaluated twice, once
 from each side, with the same law (`warpdfc.law.dfc_stress`); action-reaction holds to float32
-round-off. Hard-contact shear history is private to the thread that owns the particle: particle i
-keeps, in K fixed slots, the neighbour id, the stored tangential strain and the step at which the
-slot was last used. A slot not used in the previous step is free.
+round-off. Contact history is private to the thread that owns the particle: particle i keeps, in
+K fixed slots, the neighbour id, the stored tangential strain and the step at which the slot was
+last used (and, when the material asks for them, the time at rest of structural build-up and the
+rolling-resistance spring). A slot not used in the previous step is free. Without build-up,
+static friction or rolling resistance only hard contacts take a slot; with any of them, every
+contact does (`all_contacts`).
 
 Per-particle tables (neighbour list, history slots) are stored slot-major, ``[slot, particle]``,
 so that neighbouring threads read neighbouring addresses (coalesced on GPUs, streaming on CPUs).
@@ -23,7 +26,7 @@ import functools
 
 import warp as wp
 
-from .law import Material, dfc_stress, viscous_tensors
+from .law import Material, dfc_stress, rest_since, rolling_moment, viscous_tensors
 from .walls import Wall, wall_contact
 
 PI = wp.constant(3.14159265358979)
@@ -95,8 +98,13 @@ def neighbour_kernel(*, grouped: bool, insertion: bool, half: bool):
 
 
 @functools.cache
-def pair_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: bool, half: bool, implicit: bool):
+def pair_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: bool, half: bool, implicit: bool,
+                all_contacts: bool = False, build_up: bool = False, rolling: bool = False):
     """The particle-pair force kernel for one combination of features (over the Verlet list).
+
+    `all_contacts`: every contact keeps a history slot (for static friction, build-up and
+    rolling), not only hard ones. `build_up`: slots carry the time at rest. `rolling`: slots
+    carry the rolling-resistance spring (needs `spin`).
 
     With `half` (the CPU choice) each pair is evaluated once, by its lower-index particle, which
     adds the reaction to the other with atomics: half the law evaluations of the gather. On the
@@ -112,6 +120,7 @@ def pair_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: boo
         outer_radius: wp.array(dtype=wp.float32),
         aggregate_radius: wp.array(dtype=wp.float32),
         mortar_thickness: wp.array(dtype=wp.float32),
+        inertia: wp.array(dtype=wp.float32),
         world: wp.array(dtype=wp.int32),
         materials: wp.array(dtype=Material),
         materials_per_world: wp.int32,
@@ -129,6 +138,8 @@ def pair_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: boo
         hist_id: wp.array2d(dtype=wp.int32),
         hist_eps: wp.array2d(dtype=wp.vec3f),
         hist_stamp: wp.array2d(dtype=wp.int32),
+        hist_rest: wp.array2d(dtype=wp.int32),
+        hist_roll: wp.array2d(dtype=wp.vec3f),
         energy: wp.array(dtype=wp.vec3d),
         # outputs
         force: wp.array(dtype=wp.vec3f),
@@ -198,15 +209,21 @@ def pair_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: boo
             de = (u_j - u_i) * inv_L
 
             eps_T = wp.vec3f(0.0)
+            since = now  # a new contact starts its time at rest now
+            spring = wp.vec3f(0.0)
             slot = int(-1)
             if wp.static(history):
-                if eps_N < eps_a:
+                if wp.static(all_contacts) or eps_N < eps_a:
                     free = int(-1)
                     for s in range(n_slots):
                         stamp = hist_stamp[s, i]
                         if stamp >= now - 1 and hist_id[s, i] == j:
                             slot = s
                             eps_T = hist_eps[s, i]
+                            if wp.static(build_up):
+                                since = hist_rest[s, i]
+                            if wp.static(rolling):
+                                spring = hist_roll[s, i]
                             break
                         if free < 0 and stamp < now - 1:
                             free = s
@@ -214,7 +231,17 @@ def pair_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: boo
                         slot = free
                         if free < 0:
                             wp.atomic_add(overflow, world[i], 1)
-            s_tot, eps_T_new, diss, eta = dfc_stress(mat, eps_N, eps_a, e_N, de, eps_T, dt)
+            s_tot, eps_T_new, diss, eta, flowing, s_N = dfc_stress(mat, eps_N, eps_a, e_N, de, eps_T, dt,
+                                                                   mat.A_thix * float(now - since) * dt)
+            M_roll = wp.vec3f(0.0)
+            roll_damped = float(0.0)
+            if wp.static(rolling):
+                # rolling radius a_i a_j / (a_i + a_j) = a_i a_j / L; pair inertia j_i j_j / (j_i + j_j)
+                j_i = inertia[i]
+                j_j = inertia[j]
+                M_roll, spring, roll_damped = rolling_moment(mat, spring, wi - w[j], e_N, -area * s_N,
+                                                             wp.max(a_i * a_j * inv_L, 0.0),
+                                                             j_i * j_j / (j_i + j_j), dt)
             if wp.static(implicit):
                 D_ij, T_ij = viscous_tensors(mat, eta, area, L, e_N)
                 D = D + D_ij
@@ -229,14 +256,18 @@ def pair_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: boo
                     hist_id[slot, i] = j
                     hist_eps[slot, i] = eps_T_new
                     hist_stamp[slot, i] = now
+                    if wp.static(build_up):
+                        hist_rest[slot, i] = rest_since(since, now, flowing)
+                    if wp.static(rolling):
+                        hist_roll[slot, i] = spring
             F = area * s_tot
             f = f + F
             if wp.static(spin):
-                m = m + wp.cross(a_i * e_N, F)
+                m = m + wp.cross(a_i * e_N, F) + M_roll
             if wp.static(half):
                 wp.atomic_sub(force, j, F)
                 if wp.static(spin):
-                    wp.atomic_add(torque, j, wp.cross(a_j * e_N, F))
+                    wp.atomic_add(torque, j, wp.cross(a_j * e_N, F) - M_roll)
             if wp.static(track_energy):
                 # the pair's power into dissipation and elastic storage; a gather books half
                 # of it here and the other half from j's thread
@@ -245,6 +276,10 @@ def pair_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: boo
                     share = 0.5
                 dissipated += share * area * L * diss
                 stored += share * area * L * (wp.dot(s_tot, de) - diss)
+                if wp.static(rolling):
+                    # the couple's power taken from the spins: -M_roll . (w_i - w_j)
+                    dissipated += share * roll_damped
+                    stored += share * (-wp.dot(M_roll, wi - w[j]) - roll_damped)
 
         if wp.static(half):
             wp.atomic_add(force, i, f)
@@ -317,10 +352,13 @@ def wall_cull_kernel(*, box_faces: int):
 
 
 @functools.cache
-def wall_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: bool, box_faces: int, implicit: bool):
+def wall_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: bool, box_faces: int, implicit: bool,
+                build_up: bool = False, rolling: bool = False):
     """The particle-wall force kernel; adds to the forces the pair kernel wrote.
 
-    `box_faces` is the most contacts one wall can give (6 with an inside box, else 1)."""
+    `box_faces` is the most contacts one wall can give (6 with an inside box, else 1). Each
+    wall contact has its own history slot (tangential strain; time at rest with `build_up`;
+    rolling spring with `rolling`), reset when the particle leaves the wall."""
 
     @wp.kernel(module="unique", module_options=FORCE_KERNEL_OPTIONS)
     def wall_forces(
@@ -328,6 +366,7 @@ def wall_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: boo
         walls_per_world: wp.int32,
         aggregate_radius: wp.array(dtype=wp.float32),
         mortar_thickness: wp.array(dtype=wp.float32),
+        inertia: wp.array(dtype=wp.float32),
         world: wp.array(dtype=wp.int32),
         materials: wp.array(dtype=Material),
         materials_per_world: wp.int32,
@@ -338,6 +377,9 @@ def wall_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: boo
         w: wp.array(dtype=wp.vec3f),
         active: wp.array(dtype=wp.int32),
         wall_hist: wp.array2d(dtype=wp.vec3f),
+        wall_rest: wp.array2d(dtype=wp.int32),
+        step: wp.array(dtype=wp.int32),
+        wall_roll: wp.array2d(dtype=wp.vec3f),
         energy: wp.array(dtype=wp.vec3d),
         wall_near: wp.array(dtype=wp.int32),
         force: wp.array(dtype=wp.vec3f),
@@ -399,29 +441,58 @@ def wall_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: boo
                         u_p = u_p + wp.cross(wi, a * e_N)
                     de = (wall.velocity - u_p) / L
                     mat = materials[wid * materials_per_world + wall.material]
+                    hs = wall.slot + face
                     eps_T = wp.vec3f(0.0)
                     if wp.static(history):
-                        eps_T = wall_hist[wall.slot + face, i]
-                    s_tot, eps_T_new, diss, eta = dfc_stress(mat, eps_N, eps_a, e_N, de, eps_T, dt)
+                        eps_T = wall_hist[hs, i]
+                    build = float(0.0)
+                    since = int(0)
+                    now = int(0)
+                    if wp.static(build_up):
+                        # wall_rest holds (step the contact came to rest) + 1; 0 marks no contact
+                        now = step[0]
+                        since = wall_rest[hs, i] - 1
+                        if since < 0:
+                            since = now
+                        build = mat.A_thix * float(now - since) * dt
+                    s_tot, eps_T_new, diss, eta, flowing, s_N = dfc_stress(mat, eps_N, eps_a, e_N, de, eps_T, dt,
+                                                                           build)
+                    if wp.static(build_up):
+                        wall_rest[hs, i] = rest_since(since, now, flowing) + 1
+                    M_roll = wp.vec3f(0.0)
+                    roll_damped = float(0.0)
+                    if wp.static(rolling):
+                        # a wall does not spin; rolling radius: the arm a; inertia: the particle's
+                        M_roll, spring, roll_damped = rolling_moment(mat, wall_roll[hs, i], wi, e_N, -area * s_N,
+                                                                     wp.max(a, 0.0), inertia[i], dt)
+                        wall_roll[hs, i] = spring
                     if wp.static(implicit):
                         D_w, T_w = viscous_tensors(mat, eta, area, L, e_N)
                         D = D + D_w
                         K = K + (a * a) * T_w
                     if wp.static(history):
-                        wall_hist[wall.slot + face, i] = eps_T_new
+                        wall_hist[hs, i] = eps_T_new
                     F = area * s_tot
                     f = f + F
                     if wp.static(spin):
-                        m = m + wp.cross(a * e_N, F)
+                        m = m + wp.cross(a * e_N, F) + M_roll
                     if wp.static(track_energy):
-                        dissipated += area * L * diss
-                        stored += area * L * (wp.dot(s_tot, de) - diss)
+                        dissipated += area * L * diss + roll_damped
+                        stored += area * L * (wp.dot(s_tot, de) - diss) - wp.dot(M_roll, wi) - roll_damped
                         supplied += wp.dot(F, wall.velocity)
                 else:
+                    hs = wall.slot + face
                     if wp.static(history):
-                        old = wall_hist[wall.slot + face, i]
+                        old = wall_hist[hs, i]
                         if old[0] != 0.0 or old[1] != 0.0 or old[2] != 0.0:
-                            wall_hist[wall.slot + face, i] = wp.vec3f(0.0)
+                            wall_hist[hs, i] = wp.vec3f(0.0)
+                    if wp.static(build_up):
+                        if wall_rest[hs, i] != 0:
+                            wall_rest[hs, i] = 0
+                    if wp.static(rolling):
+                        old_roll = wall_roll[hs, i]
+                        if old_roll[0] != 0.0 or old_roll[1] != 0.0 or old_roll[2] != 0.0:
+                            wall_roll[hs, i] = wp.vec3f(0.0)
         force[i] = force[i] + f
         if wp.static(spin):
             torque[i] = torque[i] + m

@@ -30,6 +30,13 @@ class Material:
         n: Herschel-Bulkley flow index, 1.
         sigma_t: tensile strength of the mortar bridge, Pa (`NO_CAP` when none).
         mu_a: Coulomb cap on hard-contact shear, 1 (`NO_CAP` when none).
+        A_thix: structural build-up rate, Pa/s: a contact at rest for ``t_rest`` has yield stress
+            ``tau0 + A_thix t_rest`` and tensile strength ``sigma_t + A_thix t_rest`` (0: none).
+        k_t: static-friction modulus of soft (mortar) compression, Pa: tangential stress per
+            unit tangential strain (0: no static friction). mu_s: its Coulomb cap, 1.
+        k_roll: rolling-resistance spring, N m/rad (0: none). xi_roll: its damping ratio, 1.
+        mu_roll: its slider cap, 1: ``|M| <= mu_roll * R_roll * N`` with ``R_roll`` the rolling
+            radius and ``N`` the compressive normal force.
     """
 
     E_Nm: wp.float32
@@ -43,6 +50,12 @@ class Material:
     n: wp.float32
     sigma_t: wp.float32
     mu_a: wp.float32
+    A_thix: wp.float32
+    k_t: wp.float32
+    mu_s: wp.float32
+    k_roll: wp.float32
+    xi_roll: wp.float32
+    mu_roll: wp.float32
 
 
 def make_material(params: dict) -> Material:
@@ -59,17 +72,26 @@ def make_material(params: dict) -> Material:
     m.n = float(params["n"])
     m.sigma_t = NO_CAP if params.get("sigma_t") is None else float(params["sigma_t"])
     m.mu_a = NO_CAP if params.get("mu_a") is None else float(params["mu_a"])
+    m.A_thix = float(params.get("A_thix") or 0.0)
+    friction = params.get("static_friction")
+    m.k_t = 0.0 if friction is None else float(friction["k_t"])
+    m.mu_s = 0.0 if friction is None else float(friction["mu"])
+    rolling = params.get("rolling")
+    m.k_roll = 0.0 if rolling is None else float(rolling["k"])
+    m.xi_roll = 0.0 if rolling is None else float(rolling["damping_ratio"])
+    m.mu_roll = 0.0 if rolling is None else float(rolling["mu"])
     return m
 
 
 @wp.func
-def viscosity(mat: Material, gdot: wp.float32) -> wp.float32:
-    """Regularised Herschel-Bulkley viscosity at equivalent strain rate `gdot` (1/s), Pa s."""
-    if gdot <= mat.gdot0:
+def viscosity(mat: Material, tau0: wp.float32, gdot0: wp.float32, gdot: wp.float32) -> wp.float32:
+    """Regularised Herschel-Bulkley viscosity at equivalent strain rate `gdot` (1/s), Pa s, for
+    a contact of yield stress `tau0` (Pa) and regularisation rate ``gdot0 = tau0 / eta0``."""
+    if gdot <= gdot0:
         return mat.eta0
     if mat.n == 1.0:
-        return mat.tau0 / gdot + mat.eta_inf
-    return mat.tau0 / gdot + mat.eta_inf * wp.pow(gdot, mat.n - 1.0)
+        return tau0 / gdot + mat.eta_inf
+    return tau0 / gdot + mat.eta_inf * wp.pow(gdot, mat.n - 1.0)
 
 
 @wp.func
@@ -84,6 +106,21 @@ def rotate_into_plane(eps_T: wp.vec3f, e_N: wp.vec3f) -> wp.vec3f:
 
 
 @wp.func
+def tangential_spring(eps_T: wp.vec3f, e_N: wp.vec3f, de_T: wp.vec3f, dt: wp.float32, modulus: wp.float32,
+                      cap: wp.float32):
+    """Elastic tangential stress ``modulus * eps_T`` (Pa) after one step of tangential strain
+    rate `de_T`, slid back to the Coulomb `cap` (Pa) where it exceeds it; and the strain to store."""
+    eps_new = rotate_into_plane(eps_T, e_N) + de_T * dt
+    s_T = modulus * eps_new
+    ls = wp.length(s_T)
+    if ls > cap:
+        scale = cap / ls
+        s_T = s_T * scale
+        eps_new = eps_new * scale
+    return s_T, eps_new
+
+
+@wp.func
 def dfc_stress(
     mat: Material,
     eps_N: wp.float32,
@@ -92,6 +129,7 @@ def dfc_stress(
     de: wp.vec3f,
     eps_T: wp.vec3f,
     dt: wp.float32,
+    build_up: wp.float32,
 ):
     """Total DFC stress on body i (force per contact area, Pa) and the updated shear strain.
 
@@ -99,40 +137,79 @@ def dfc_stress(
         eps_N: normal strain ``ln(L / L0)``; eps_a: hard-contact threshold strain.
         e_N: unit normal from i to j (or from the particle to the wall).
         de: strain-rate vector ``(u_j - u_i) / L``, 1/s.
-        eps_T: stored hard-contact tangential strain from the last step (zero when new).
+        eps_T: stored tangential strain from the last step (zero when new).
         dt: time step, s.
+        build_up: strength gained at rest, ``A_thix * t_rest``, Pa (0 without build-up): added to
+            the yield stress and to the tensile strength.
 
     Returns:
-        (stress, eps_T_new, dissipation_density, eta): ``s = s_N e_N + s_T + s_v`` in Pa,
-        the tangential strain to store (zero unless in hard contact), ``s_v . de`` in Pa/s
-        (viscous power per contact area per unit length, never negative), and the viscosity
-        used, Pa s (for the implicit treatment of the viscous stress).
+        (stress, eps_T_new, dissipation_density, eta, flowing, s_N): ``s = s_N e_N + s_T + s_v`` in Pa,
+        the tangential strain to store (zero unless in hard contact, or in soft compression with
+        static friction), ``s_v . de`` in Pa/s (viscous power per contact area per unit length,
+        never negative), the viscosity used, Pa s (for the implicit treatment of the viscous
+        stress), and whether the contact flows: its equivalent rate is above the regularisation
+        rate ``(tau0 + build_up) / eta0``, so its viscous stress exceeds its current yield stress
+        (this resets the time at rest), and the elastic normal stress s_N, Pa (negative in
+        compression).
     """
     deps_N = wp.dot(de, e_N)
     de_T = de - deps_N * e_N
     gdot = wp.sqrt(mat.beta * deps_N * deps_N + wp.dot(de_T, de_T))
-    eta = viscosity(mat, gdot)
+    tau0 = mat.tau0
+    gdot0 = mat.gdot0
+    sigma_t = mat.sigma_t
+    if build_up > 0.0:
+        tau0 = mat.tau0 + build_up
+        gdot0 = tau0 / mat.eta0
+        sigma_t = mat.sigma_t + build_up
+    eta = viscosity(mat, tau0, gdot0, gdot)
     s_v = eta * (mat.beta * deps_N * e_N + de_T)
 
     s_N = float(0.0)
     s_T = wp.vec3f(0.0)
     eps_T_new = wp.vec3f(0.0)
     if eps_N >= 0.0:
-        s_N = wp.min(mat.E_Nm * eps_N, mat.sigma_t)
+        s_N = wp.min(mat.E_Nm * eps_N, sigma_t)
     elif eps_N >= eps_a:
         s_N = mat.E_Nm * eps_N
+        if mat.k_t > 0.0:  # static friction: a tangential spring in soft compression
+            s_T, eps_T_new = tangential_spring(eps_T, e_N, de_T, dt, mat.k_t, mat.mu_s * wp.abs(s_N))
     else:
         s_N = mat.E_Nm * eps_a + mat.E_Na * (eps_N - eps_a)
-        eps_T_new = rotate_into_plane(eps_T, e_N) + de_T * dt
-        s_T = mat.alpha_a * mat.E_Na * eps_T_new
-        cap = mat.mu_a * wp.abs(s_N)
-        ls = wp.length(s_T)
-        if ls > cap:
-            scale = cap / ls
-            s_T = s_T * scale
-            eps_T_new = eps_T_new * scale
+        s_T, eps_T_new = tangential_spring(eps_T, e_N, de_T, dt, mat.alpha_a * mat.E_Na, mat.mu_a * wp.abs(s_N))
     dissipation = wp.dot(s_v, de)
-    return s_N * e_N + s_T + s_v, eps_T_new, dissipation, eta
+    return s_N * e_N + s_T + s_v, eps_T_new, dissipation, eta, gdot > gdot0, s_N
+
+
+@wp.func
+def rest_since(since: wp.int32, now: wp.int32, flowing: bool) -> wp.int32:
+    """The step from which a contact has been at rest, after step `now`: flow resets it to the
+    next step. The time at rest is ``(step - since) * dt``; a step count, not a float32 sum of
+    steps, because ``t + 1e-6`` no longer changes a float32 ``t`` beyond about 16 s."""
+    if flowing:
+        return now + 1
+    return since
+
+
+@wp.func
+def rolling_moment(mat: Material, spring: wp.vec3f, w_rel: wp.vec3f, e_N: wp.vec3f, normal_force: wp.float32,
+                   radius: wp.float32, j_star: wp.float32, dt: wp.float32):
+    """Rolling resistance on body i, the rotational spring-damper-slider of the seed paper's
+    Eq. 6: trial ``M = M_spring - k w_r dt - d w_r`` with ``w_r`` the rolling part (normal twist
+    removed) of the relative spin ``w_i - w_j`` (1/s), ``d = 2 xi sqrt(j* k)``; the spring slides
+    at ``|M_spring| = mu_roll * radius * N`` (N: compressive normal force, N), where the damper
+    is off. Returns (moment N m, spring moment to store N m, damper power W)."""
+    w_r = w_rel - wp.dot(w_rel, e_N) * e_N
+    m_spring = rotate_into_plane(spring, e_N) - mat.k_roll * dt * w_r
+    cap = mat.mu_roll * radius * wp.max(normal_force, 0.0)
+    ls = wp.length(m_spring)
+    if ls > cap:
+        scale = float(0.0)
+        if ls > 0.0:
+            scale = cap / ls
+        return m_spring * scale, m_spring * scale, 0.0
+    d = 2.0 * mat.xi_roll * wp.sqrt(j_star * mat.k_roll)
+    return m_spring - d * w_r, m_spring, d * wp.dot(w_r, w_r)
 
 
 def outer_radius(aggregate_radius, mortar_thickness):

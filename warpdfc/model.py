@@ -14,11 +14,13 @@ import numpy as np
 import warp as wp
 
 from .law import Material, make_material, particle_mass
+from .config import WALL_MATERIAL_KEYS
 from .scene import SceneSetup
 from .walls import BOX_FACES, Wall, WallKind
 
-#: Material keys a wall may override.
-WALL_MATERIAL_KEYS = ("E_Nm", "E_Na", "alpha_a", "sigma_t", "tau0", "eta_inf", "n")
+#: Contact history slots per particle when only hard contacts keep history (``solver.history_slots:
+#: auto``); when every contact keeps one, the slots match the neighbour-list capacity instead.
+HARD_CONTACT_SLOTS = 12
 
 
 @dataclass(frozen=True)
@@ -27,7 +29,11 @@ class Features:
 
     Attributes:
         spin: moments and spin integration. orientation: quaternion per particle.
-        history: hard-contact shear history (pair slots, and wall slots when there are walls).
+        history: contact history slots (pair slots, and wall slots when there are walls).
+        all_contacts: every contact keeps a slot, not only hard ones (static friction,
+            build-up or rolling resistance in some material).
+        build_up: structural build-up (``material.A_thix > 0``): slots carry the time at rest.
+        rolling: rolling resistance (``material.rolling``): slots carry the rolling spring.
         insertion: inactive particles are skipped. walls: there is at least one wall.
         box_faces: the most contacts a single wall gives (6 for an inside box, else 1).
         grouped: more than one world (grouped neighbour grid).
@@ -47,19 +53,29 @@ class Features:
     energy: bool
     verlet: bool = False
     implicit_viscous: bool = False
+    all_contacts: bool = False
+    build_up: bool = False
+    rolling: bool = False
 
     @staticmethod
     def decide(setups: list[SceneSetup], materials: list[dict], *, energy: bool = True,
                integrator: str = "symplectic_euler", viscous: str = "explicit") -> "Features":
         needs = setups[0].needs
-        hard_shear = any(float(m["alpha_a"]) > 0.0 for m in materials) or any(
-            float(wall_material(m, w.material)["alpha_a"]) > 0.0 for m, s in zip(materials, setups) for w in s.walls
-        )
+        every = [m for m in materials] + [wall_material(m, w.material) for m, s in zip(materials, setups)
+                                          for w in s.walls]
+        hard_shear = any(float(m["alpha_a"]) > 0.0 for m in every)
+        build_up = any(float(m.get("A_thix") or 0.0) > 0.0 for m in every)
+        friction = any(m.get("static_friction") is not None for m in every)
+        rolling = needs.spin and any(m.get("rolling") is not None for m in every)
+        all_contacts = build_up or friction or rolling
         walls = setups[0].walls
         return Features(
             spin=needs.spin,
             orientation=needs.spin and needs.orientation,
-            history=needs.hard_contacts and hard_shear,
+            history=(needs.hard_contacts and hard_shear) or all_contacts,
+            all_contacts=all_contacts,
+            build_up=build_up,
+            rolling=rolling,
             insertion=needs.insertion,
             walls=len(walls) > 0,
             box_faces=max([w.n_contacts for w in walls], default=1),
@@ -88,6 +104,8 @@ class Model:
         gravity: m/s^2, (W,) vec3f.
         max_outer_radius: largest R, m (neighbour cut-off and grid cell size).
         dt: time step, s. features: the `Features` in use. device: Warp device.
+        history_follows_list: the pair-history slots are sized with the neighbour list
+            (``history_slots: auto`` with history for every contact).
     """
 
     n_particles: int
@@ -114,6 +132,7 @@ class Model:
     mass_np: np.ndarray
     inertia_np: np.ndarray
     world_np: np.ndarray
+    history_follows_list: bool = False
 
 
 @dataclass
@@ -125,9 +144,15 @@ class State:
             (empty without spin). q: orientation, (N,) quatf (empty unless tracked).
         force: N, torque: N m, (N,) vec3f; the contact forces of the last step.
         active: 1 for inserted particles, (N,) int32 (empty without insertion).
-        hist_id, hist_eps, hist_stamp: hard-contact history, (K, N): neighbour index,
+        hist_id, hist_eps, hist_stamp: contact history, (K, N): neighbour index,
             tangential strain (1), step of last use; empty without history.
-        wall_hist: tangential strain per particle-wall contact, (wall_slots, N) vec3f.
+        hist_rest: step from which each slot's contact has been at rest, (K, N) int32 (its time at
+            rest is ``(step - hist_rest) dt``; empty without build-up).
+        hist_roll: rolling-resistance spring moment on the owner, N m, (K, N) vec3f (empty
+            without rolling resistance).
+        wall_hist: tangential strain per particle-wall contact, (wall_slots, N) vec3f;
+            wall_rest (int32: the step the contact came to rest, plus 1; 0: no contact) and
+            wall_roll (N m, vec3f) likewise, when used.
         energy: per particle (dissipated, stored elastic, supplied by moving walls), J, vec3d.
         step: (1,) int32 steps taken. time: (1,) float64 simulated time, s.
         overflow: (W,) int32, per world, hard contacts that found no free history slot.
@@ -151,7 +176,11 @@ class State:
     hist_id: wp.array
     hist_eps: wp.array
     hist_stamp: wp.array
+    hist_rest: wp.array
+    hist_roll: wp.array
     wall_hist: wp.array
+    wall_rest: wp.array
+    wall_roll: wp.array
     energy: wp.array
     step: wp.array
     time: wp.array
@@ -185,15 +214,22 @@ def build(
     gravities: list,
     dt: float,
     *,
-    history_slots: int,
+    history_slots: int | None,
     device,
     energy: bool = True,
     neighbour_slots: int = 32,
     integrator: str = "symplectic_euler",
     viscous: str = "explicit",
 ) -> tuple[Model, State]:
-    """Model and State for one world per setup (all setups of the same scene kind)."""
+    """Model and State for one world per setup (all setups of the same scene kind).
+
+    `history_slots`: contact history slots per particle; None (``auto``): `HARD_CONTACT_SLOTS`,
+    or, when every contact keeps history, as many as the neighbour list holds (the solver sizes
+    them with the list, see `resize_history`)."""
     features = Features.decide(setups, materials, energy=energy, integrator=integrator, viscous=viscous)
+    follows = history_slots is None and features.all_contacts
+    if history_slots is None:
+        history_slots = neighbour_slots if features.all_contacts else HARD_CONTACT_SLOTS
     n_worlds = len(setups)
     n_walls = len(setups[0].walls)
     for s in setups:
@@ -247,6 +283,7 @@ def build(
         mass_np=mass,
         inertia_np=inertia,
         world_np=world,
+        history_follows_list=follows,
     )
 
     def stack(name, default):
@@ -257,6 +294,7 @@ def build(
     v = stack("v", lambda s: np.zeros((s.n_particles, 3)))
     w = stack("w", lambda s: np.zeros((s.n_particles, 3)))
     f = features
+    pair_slots = history_slots if f.history else 0
     state = State(
         x=arr(x.astype(np.float64), wp.vec3d),
         v=arr(v, wp.vec3f),
@@ -267,17 +305,15 @@ def build(
         active=arr(stack("active", lambda s: np.ones(s.n_particles, bool)).astype(np.int32), wp.int32)
         if f.insertion
         else _empty(wp.int32, device),
-        hist_id=wp.full((history_slots, n), -1, dtype=wp.int32, device=device)
-        if f.history
-        else _empty(wp.int32, device, 2),
-        hist_eps=wp.zeros((history_slots, n), dtype=wp.vec3f, device=device)
-        if f.history
-        else _empty(wp.vec3f, device, 2),
-        hist_stamp=wp.full((history_slots, n), -1000, dtype=wp.int32, device=device)
-        if f.history
-        else _empty(wp.int32, device, 2),
+        **history_arrays(f, pair_slots, n, device),
         wall_hist=wp.zeros((max(wall_slots, 1), n), dtype=wp.vec3f, device=device)
         if (f.history and f.walls)
+        else _empty(wp.vec3f, device, 2),
+        wall_rest=wp.zeros((max(wall_slots, 1), n), dtype=wp.int32, device=device)
+        if (f.build_up and f.walls)
+        else _empty(wp.int32, device, 2),
+        wall_roll=wp.zeros((max(wall_slots, 1), n), dtype=wp.vec3f, device=device)
+        if (f.rolling and f.walls)
         else _empty(wp.vec3f, device, 2),
         energy=wp.zeros(n, dtype=wp.vec3d, device=device) if f.energy else _empty(wp.vec3d, device),
         step=wp.zeros(1, dtype=wp.int32, device=device),
@@ -300,6 +336,28 @@ def build(
     return model, state
 
 
+def history_arrays(f: Features, slots: int, n: int, device) -> dict:
+    """The pair-history arrays of `State` for `slots` slots per particle (empty where unused)."""
+    def table(dtype, fill, used):
+        if not used:
+            return _empty(dtype, device, 2)
+        return wp.full((slots, n), fill, dtype=dtype, device=device)
+
+    return {
+        "hist_id": table(wp.int32, -1, f.history),
+        "hist_eps": table(wp.vec3f, wp.vec3f(0.0), f.history),
+        "hist_stamp": table(wp.int32, -1000, f.history),
+        "hist_rest": table(wp.int32, 0, f.history and f.build_up),
+        "hist_roll": table(wp.vec3f, wp.vec3f(0.0), f.history and f.rolling),
+    }
+
+
+def resize_history(model: Model, state: State, slots: int) -> None:
+    """Give every particle `slots` empty history slots (before the first step)."""
+    for name, arr in history_arrays(model.features, slots, model.n_particles, model.device).items():
+        setattr(state, name, arr)
+
+
 def upload_walls(model: Model) -> None:
     """Copy the host-side wall specs (after a scene changed a wall's motion) to the device."""
     rows = []
@@ -312,4 +370,5 @@ def upload_walls(model: Model) -> None:
         model.walls.assign(wp.array(rows, dtype=Wall, device="cpu"))
 
 
-__all__ = ["Features", "Model", "State", "build", "upload_walls", "BOX_FACES", "WallKind"]
+__all__ = ["Features", "Model", "State", "build", "history_arrays", "resize_history", "upload_walls", "BOX_FACES",
+           "WallKind"]

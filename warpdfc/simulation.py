@@ -209,8 +209,8 @@ class World:
                 f"{self.state.neighbours.shape[0]} its list holds (the packing compacted far beyond its start)", step)
         if self.model.features.history and self.solver.history_overflow(self.index):
             raise CaseFailure(
-                f"a particle had more hard contacts than its {self.state.hist_id.shape[0]} history slots; "
-                "raise solver.history_slots", step)
+                f"a particle had more {'contacts' if self.model.features.all_contacts else 'hard contacts'} "
+                f"than its {self.state.hist_id.shape[0]} history slots; raise solver.history_slots", step)
 
     # -- output ---------------------------------------------------------------------------
     def snapshot(self) -> None:
@@ -330,7 +330,7 @@ class Simulation:
                 [c["material"] for c in configs],
                 [c["solver"]["gravity"] for c in configs],
                 self.dt,
-                history_slots=int(sol.get("history_slots", 12)),
+                history_slots=None if sol.get("history_slots", "auto") == "auto" else int(sol["history_slots"]),
                 device=device,
                 integrator=sol.get("integrator", "symplectic_euler"),
                 viscous=sol.get("viscous", "explicit"),

@@ -12,7 +12,7 @@ import warp as wp
 
 from .kernels_contact import neighbour_kernel, pair_kernel, wall_cull_kernel, wall_kernel
 from .kernels_integrate import integrate_kernel, verlet_kick_kernel
-from .model import Model, State
+from .model import Model, State, resize_history
 
 #: Largest number of hash-grid cells per axis (the grid wraps beyond ``dims * cell``).
 MAX_GRID_DIM = 128
@@ -60,11 +60,11 @@ class Solver:
         self._neighbours = neighbour_kernel(grouped=f.grouped, insertion=f.insertion, half=self.half_list)
         self._pair = pair_kernel(
             history=f.history, spin=f.spin, insertion=f.insertion, track_energy=f.energy, half=self.half_list,
-            implicit=f.implicit_viscous,
+            implicit=f.implicit_viscous, all_contacts=f.all_contacts, build_up=f.build_up, rolling=f.rolling,
         )
         self._wall = (
             wall_kernel(history=f.history, spin=f.spin, insertion=f.insertion, track_energy=f.energy,
-                        box_faces=f.box_faces, implicit=f.implicit_viscous)
+                        box_faces=f.box_faces, implicit=f.implicit_viscous, build_up=f.build_up, rolling=f.rolling)
             if f.walls
             else None
         )
@@ -119,6 +119,8 @@ class Solver:
             s.neighbours = wp.zeros((capacity, self.model.n_particles), dtype=wp.int32, device=self.device)
             s.neighbour_overflow.zero_()
             self._build_neighbours()
+        if self.model.history_follows_list and s.hist_id.shape[0] != capacity:
+            resize_history(self.model, s, capacity)  # every neighbour may become a contact
 
     def request_rebuild(self) -> None:
         """Ask for a list rebuild before the next step (after particles were inserted or moved
@@ -175,10 +177,10 @@ class Solver:
             self._pair,
             dim=n,
             inputs=[
-                m.outer_radius, m.aggregate_radius, m.mortar_thickness, m.world, m.materials,
+                m.outer_radius, m.aggregate_radius, m.mortar_thickness, m.inertia, m.world, m.materials,
                 m.materials_per_world, m.dt, s.neighbours, s.neighbour_count,
                 s.x, s.v, s.w, s.active, s.step,
-                s.hist_id, s.hist_eps, s.hist_stamp, s.energy,
+                s.hist_id, s.hist_eps, s.hist_stamp, s.hist_rest, s.hist_roll, s.energy,
             ],
             outputs=[s.force, s.torque, s.overflow, s.damping, s.damping_rot],
             device=self.device,
@@ -188,8 +190,9 @@ class Solver:
                 self._wall,
                 dim=n,
                 inputs=[
-                    m.walls, m.walls_per_world, m.aggregate_radius, m.mortar_thickness, m.world, m.materials,
-                    m.materials_per_world, m.dt, s.time, s.x, s.v, s.w, s.active, s.wall_hist, s.energy,
+                    m.walls, m.walls_per_world, m.aggregate_radius, m.mortar_thickness, m.inertia, m.world,
+                    m.materials, m.materials_per_world, m.dt, s.time, s.x, s.v, s.w, s.active, s.wall_hist,
+                    s.wall_rest, s.step, s.wall_roll, s.energy,
                     s.wall_near,
                 ],
                 outputs=[s.force, s.torque, s.damping, s.damping_rot],
@@ -274,6 +277,10 @@ def stable_dt_bounds(
     includes rotation (``1/m_t = 1/m_i + 1/m_j + a_i^2/j_i + a_j^2/j_j``), which is 3.5 times
     smaller than the normal one for equal particles and so often rules.
 
+    Static friction adds a tangential spring ``k_t A / L``; rolling resistance a rotational
+    spring ``k`` and damper ``d = 2 xi sqrt(j* k)`` on the pair inertia ``j* = j/2`` (``j`` at a
+    wall), which count in the elastic bound (the implicit viscous treatment does not cover them).
+
     Returns a dict with ``elastic``, ``viscous`` and ``bound`` (their minimum, or the elastic
     bound alone when the viscous stresses are implicit).
     """
@@ -301,14 +308,25 @@ def stable_dt_bounds(
         area = math.pi * (R * R if a < 0 else max(R * R - a * a, 0.0))
         contacts.append((L, area, m, 1.0 / (1.0 / m + (a * a / j if spin else 0.0))))
 
+    friction = material.get("static_friction")
+    rolling = material.get("rolling") if spin else None
     elastic, viscous = math.inf, math.inf
     for L, area, m_n, m_t in contacts:
         k_n = Z * E_a * area / L
         elastic = min(elastic, 2.0 * math.sqrt(m_n / k_n))
         if alpha > 0:
             elastic = min(elastic, 2.0 * math.sqrt(m_t / (alpha * k_n)))
+        if friction is not None:
+            elastic = min(elastic, 2.0 * math.sqrt(m_t / (Z * float(friction["k_t"]) * area / L)))
         c_n = Z * beta * eta0 * area / L
         c_t = Z * eta0 * area / L
         viscous = min(viscous, 2.0 * m_n / c_n, 2.0 * m_t / c_t)
+    if rolling is not None:
+        k_r = float(rolling["k"])
+        for j_star in ((j / 2.0, j) if wall_padding is not None else (j / 2.0,)):
+            elastic = min(elastic, 2.0 * math.sqrt(j_star / (Z * k_r)))
+            d_r = 2.0 * float(rolling["damping_ratio"]) * math.sqrt(j_star * k_r)
+            if d_r > 0:
+                elastic = min(elastic, 2.0 * j_star / (Z * d_r))
     return {"elastic": elastic, "viscous": viscous,
             "bound": elastic if implicit_viscous else min(elastic, viscous)}

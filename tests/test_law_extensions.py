@@ -1,0 +1,230 @@
+"""Structural build-up, static friction and rolling resistance (issue 8) in the Warp pair and
+wall kernels, against the float64 oracle (`tests/reference_dfc.py`), for random contacts with
+random stored history (tangential strain, time at rest, rolling spring)."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import reference_dfc as ref
+from conftest import engine_config, make_setup
+
+DT = 1e-6
+BASE = dict(E_Nm=5e4, E_Na=1e8, alpha_a=0.25, beta=0.5, kappa0=100, sigma_t=800.0, tau0=100.0, eta_inf=20.0,
+            n=1.0, mu_a=0.4)
+EXTENDED = {
+    "build-up": dict(BASE, A_thix=5.0),
+    "friction": dict(BASE, static_friction={"mu": 0.5, "k_t": 2e5}),
+    "rolling": dict(BASE, rolling={"k": 2e-4, "damping_ratio": 0.3, "mu": 0.2}),
+    "all": dict(BASE, A_thix=3.0, static_friction={"mu": 0.3, "k_t": 5e5},
+                rolling={"k": 1e-4, "damping_ratio": 0.5, "mu": 0.1}),
+}
+REGIMES = ("tension", "soft", "hard")
+DENSITY = 2300.0
+#: Step count at the evaluated step: 1e8 steps of 1e-6 s, so times at rest up to 100 s fit.
+NOW = 100_000_000
+
+
+def _inertia(r, h):
+    return ref.inertia(DENSITY, r, h)
+
+
+def _sim(setup, material):
+    from warpdfc.simulation import Simulation
+
+    cfg = engine_config(material=material, solver={"dt": DT, "check_dt": False})
+    return Simulation(cfg, device="cpu", setup=setup)
+
+
+def _random_history(rng, res, mat):
+    """Stored history of a contact 'from the last step': a tangential strain of about the size
+    its cap allows (some beyond it), a time at rest and a rolling spring likewise."""
+    s_N = res["s_N"]
+    eps = rng.normal(size=3)
+    eps *= rng.uniform(0.2, 2.0) * 1e-3 / np.linalg.norm(eps)
+    if res["regime"] == "soft" and mat.static_friction is not None and s_N < 0:
+        sf = mat.static_friction
+        eps *= sf["mu"] * abs(s_N) / sf["k_t"] / 1e-3
+    t_rest = round(rng.uniform(0.0, 60.0) / DT) * DT if mat.A_thix > 0 else 0.0  # whole steps
+    spring = np.zeros(3)
+    if mat.rolling is not None and s_N < 0:
+        cap = mat.rolling["mu"] * res["a_i"] * res["a_j"] / res["L"] * res["A"] * abs(s_N)
+        spring = rng.normal(size=3)
+        spring *= rng.uniform(0.2, 1.8) * cap / np.linalg.norm(spring)
+    return eps, t_rest, spring
+
+
+def _near_threshold(res, mat, t_rest):
+    """True where float32 could flip a branch: the rate at the yield rate, a cap just reached."""
+    tau0, _ = ref.strengths(mat, t_rest)
+    gdot0 = tau0 / (mat.kappa0 * mat.eta_inf)
+    return abs(res["gdot"] - gdot0) < 0.02 * gdot0
+
+
+@pytest.mark.parametrize("name", list(EXTENDED))
+def test_pair_extensions_match_numpy_reference(name):
+    material = EXTENDED[name]
+    mat = ref.Material(**material)
+    rng = np.random.default_rng(sum(map(ord, name)))
+    pairs = []
+    while len(pairs) < 60:
+        regime = REGIMES[len(pairs) % 3]
+        ri, rj = rng.uniform(1e-3, 4e-3, 2)
+        hi, hj = rng.uniform(1e-3, 3e-3, 2)
+        Ri, Rj = ri + hi, rj + hj
+        L0 = Ri + Rj - 0.5 * (hi + hj)
+        lo, hi_ = {"tension": (L0 * 1.002, (Ri + Rj) * 0.998), "soft": ((ri + rj) * 1.002, L0 * 0.998),
+                   "hard": ((ri + rj) * 0.97, (ri + rj) * 0.998)}[regime]
+        if lo >= hi_:
+            continue
+        L = rng.uniform(lo, hi_)
+        e = rng.normal(size=3)
+        e /= np.linalg.norm(e)
+        xi = np.array([-2.0 + 0.05 * len(pairs), rng.uniform(-1, 1), rng.uniform(-1, 1)])
+        xj = xi + L * e
+        scale = 10 ** rng.uniform(-5, -2)
+        vi, vj = rng.normal(size=(2, 3)) * scale
+        wi, wj = rng.normal(size=(2, 3)) * scale / 3e-3
+        ji, jj = _inertia(ri, hi), _inertia(rj, hj)
+        probe = ref.pair(xi, xj, vi, vj, wi, wj, ri, rj, hi, hj, mat, np.zeros(3), DT, ji=ji, jj=jj)
+        eps, t_rest, spring = _random_history(rng, probe, mat)
+        res = ref.pair(xi, xj, vi, vj, wi, wj, ri, rj, hi, hj, mat, eps, DT, t_rest=t_rest, roll_spring=spring,
+                       ji=ji, jj=jj)
+        if res["regime"] != regime or _near_threshold(res, mat, t_rest):
+            continue
+        pairs.append(dict(x=(xi, xj), r=(ri, rj), h=(hi, hj), v=(vi, vj), w=(wi, wj), eps=eps, t_rest=t_rest,
+                          spring=spring, res=res))
+    x = np.array([p["x"][k] for p in pairs for k in (0, 1)])
+    cols = {key: np.array([p[key][k] for p in pairs for k in (0, 1)]) for key in ("r", "h", "v", "w")}
+    sim = _sim(make_setup(x, cols["r"], cols["h"], v=cols["v"], w=cols["w"]), material)
+    state, f = sim.state, sim.model.features
+    assert f.all_contacts and f.history
+    assert f.build_up == (mat.A_thix > 0) and f.rolling == (mat.rolling is not None)
+    now = NOW
+    state.step.assign(np.array([now], np.int32))
+    tables = {k: getattr(state, k).numpy() for k in ("hist_id", "hist_eps", "hist_stamp", "hist_rest", "hist_roll")}
+    for p, pair in enumerate(pairs):
+        i, j = 2 * p, 2 * p + 1  # the lower index owns the pair on the CPU (half list)
+        tables["hist_id"][0, i], tables["hist_stamp"][0, i] = j, now - 1
+        tables["hist_eps"][0, i] = pair["eps"]
+        if f.build_up:
+            tables["hist_rest"][0, i] = now - round(pair["t_rest"] / DT)  # the step it came to rest
+        if f.rolling:
+            tables["hist_roll"][0, i] = pair["spring"]
+    for k, table in tables.items():
+        if table.size:
+            getattr(state, k).assign(table)
+
+    sim.solver.compute_forces()
+    F = state.force.numpy().astype(np.float64)
+    M = state.torque.numpy().astype(np.float64)
+    hid = state.hist_id.numpy()
+    new = {k: getattr(state, k).numpy() for k in ("hist_eps", "hist_rest", "hist_roll")}
+    counts = {"capped": 0, "rolling": 0, "reset": 0, "aged": 0}
+    for p, pair in enumerate(pairs):
+        i, j = 2 * p, 2 * p + 1
+        exp = pair["res"]
+        ctx = f"pair {p} ({exp['regime']})"
+        scale_F = np.linalg.norm(exp["F_i"]) + 1e-12
+        scale_M = max(np.linalg.norm(exp["M_i"]), np.linalg.norm(exp["M_j"]), scale_F * 1e-3)
+        np.testing.assert_allclose(F[i], exp["F_i"], rtol=0, atol=2e-4 * scale_F, err_msg=ctx)
+        np.testing.assert_allclose(F[j], exp["F_j"], rtol=0, atol=2e-4 * scale_F, err_msg=ctx)
+        np.testing.assert_allclose(M[i], exp["M_i"], rtol=0, atol=2e-4 * scale_M, err_msg=ctx)
+        np.testing.assert_allclose(M[j], exp["M_j"], rtol=0, atol=2e-4 * scale_M, err_msg=ctx)
+        slot = int(np.flatnonzero(hid[:, i] == j)[0])
+        np.testing.assert_allclose(new["hist_eps"][slot, i], exp["eps_T_new"], rtol=0,
+                                   atol=1e-4 * np.linalg.norm(exp["eps_T_new"]) + 1e-12, err_msg=ctx)
+        if f.build_up:
+            t_new = (now + 1 - new["hist_rest"][slot, i]) * DT  # time at rest at the next step
+            assert t_new == pytest.approx(exp["t_rest_new"], rel=1e-12, abs=1e-12), ctx
+            counts["reset" if exp["t_rest_new"] == 0.0 else "aged"] += 1
+        if f.rolling:
+            np.testing.assert_allclose(new["hist_roll"][slot, i], exp["roll_new"], rtol=0,
+                                       atol=2e-4 * np.linalg.norm(exp["roll_new"]) + 1e-18, err_msg=ctx)
+            if np.linalg.norm(exp["M_roll"]) > 0:
+                counts["rolling"] += 1
+        if mat.static_friction is not None and exp["regime"] == "soft":
+            cap = mat.static_friction["mu"] * abs(exp["s_N"])
+            counts["capped"] += bool(np.isclose(np.linalg.norm(exp["s_T"]), cap, rtol=1e-9))
+    # the random history reaches every branch it is meant to
+    if mat.A_thix > 0:
+        assert counts["reset"] > 0 and counts["aged"] > 0, counts
+    if mat.rolling is not None:
+        assert counts["rolling"] > 10, counts
+    if mat.static_friction is not None:
+        assert counts["capped"] > 0, counts
+
+
+@pytest.mark.parametrize("name", list(EXTENDED))
+def test_wall_extensions_match_numpy_reference(name):
+    """Particles on a padded plane, each with stored wall history, in every regime."""
+    from warpdfc.walls import WallKind, WallSpec
+
+    material = EXTENDED[name]
+    axis = np.array([0.1, -0.2, 1.0]) / np.linalg.norm([0.1, -0.2, 1.0])
+    spec = WallSpec(kind=WallKind.PLANE, origin=np.array([0.0, 0.0, -0.1]), axis=axis, padding=1e-3,
+                    velocity=np.array([0.002, -0.001, 0.0]))
+    mat = ref.Material(**material)
+    rng = np.random.default_rng(len(name) + 100)
+    rows = []
+    t1 = np.cross(axis, [1.0, 0.0, 0.0])
+    t1 /= np.linalg.norm(t1)
+    t2 = np.cross(axis, t1)
+    while len(rows) < 45:
+        regime = REGIMES[len(rows) % 3]
+        r, h = rng.uniform(1.5e-3, 4e-3), rng.uniform(1e-3, 3e-3)
+        p = spec.padding
+        L0 = r + 0.5 * h + p
+        L = rng.uniform(*{"tension": (L0 * 1.01, (r + h + p) * 0.99), "soft": (r * 1.01, L0 * 0.99),
+                          "hard": (r * 0.95, r * 0.995)}[regime])
+        x = spec.origin + 0.02 * (len(rows) % 7 - 3) * t1 + 0.02 * (len(rows) // 7 - 3) * t2 + L * axis
+        v = rng.normal(size=3) * 10 ** rng.uniform(-5, -2)
+        w = rng.normal(size=3) * 10 ** rng.uniform(-3, 0)
+        j = _inertia(r, h)
+        probe = ref.wall(x, v, w, r, h, mat, L, -axis, spec.velocity, p, np.zeros(3), DT, j=j)
+        probe = dict(probe, a_i=probe["a"], a_j=1.0, L=1.0)  # rolling radius a_i a_j / L = a
+        eps, t_rest, spring = _random_history(rng, probe, mat)
+        res = ref.wall(x, v, w, r, h, mat, L, -axis, spec.velocity, p, eps, DT, t_rest=t_rest,
+                       roll_spring=spring, j=j)
+        if res["regime"] != regime or _near_threshold(res, mat, t_rest):
+            continue
+        rows.append(dict(x=x, r=r, h=h, v=v, w=w, eps=eps, t_rest=t_rest, spring=spring, res=res))
+    col = {k: np.array([row[k] for row in rows]) for k in ("x", "r", "h", "v", "w")}
+    sim = _sim(make_setup(col["x"], col["r"], col["h"], v=col["v"], w=col["w"], walls=[spec]), material)
+    state, f = sim.state, sim.model.features
+    state.wall_hist.assign(np.array([row["eps"] for row in rows], np.float32)[None])
+    state.step.assign(np.array([NOW], np.int32))
+    if f.build_up:  # stored: the step the contact came to rest, plus one
+        state.wall_rest.assign(np.array([NOW - round(row["t_rest"] / DT) + 1 for row in rows], np.int32)[None])
+    if f.rolling:
+        state.wall_roll.assign(np.array([row["spring"] for row in rows], np.float32)[None])
+    sim.solver._build_neighbours()
+    state.neighbour_count.zero_()  # the wall alone
+    sim.solver._forces()
+    F, M = state.force.numpy().astype(np.float64), state.torque.numpy().astype(np.float64)
+    for k, row in enumerate(rows):
+        exp = row["res"]
+        ctx = f"particle {k} ({exp['regime']})"
+        scale = np.linalg.norm(exp["F"]) + 1e-12
+        np.testing.assert_allclose(F[k], exp["F"], rtol=0, atol=3e-4 * scale, err_msg=ctx)
+        np.testing.assert_allclose(M[k], exp["M"], rtol=0, atol=3e-4 * max(np.linalg.norm(exp["M"]), scale * 1e-3),
+                                   err_msg=ctx)
+        np.testing.assert_allclose(state.wall_hist.numpy()[0, k], exp["eps_T_new"], rtol=0,
+                                   atol=1e-4 * np.linalg.norm(exp["eps_T_new"]) + 1e-12, err_msg=ctx)
+        if f.build_up:
+            t_new = (NOW + 1 - (state.wall_rest.numpy()[0, k] - 1)) * DT
+            assert t_new == pytest.approx(exp["t_rest_new"], rel=1e-12, abs=1e-12), ctx
+        if f.rolling:
+            np.testing.assert_allclose(state.wall_roll.numpy()[0, k], exp["roll_new"], rtol=0,
+                                       atol=2e-4 * np.linalg.norm(exp["roll_new"]) + 1e-18, err_msg=ctx)
+
+
+def test_plain_material_compiles_none_of_it():
+    """Without the extensions only hard contacts keep history, and no extra arrays exist."""
+    x = np.array([[0.0, 0.0, 0.0], [0.006, 0.0, 0.0]])
+    sim = _sim(make_setup(x, 0.002, 0.0015), dict(BASE))
+    f, s = sim.model.features, sim.state
+    assert not (f.all_contacts or f.build_up or f.rolling)
+    assert s.hist_rest.size == 0 and s.hist_roll.size == 0 and s.hist_id.shape[0] == 12
