@@ -194,12 +194,12 @@ def test_wall_extensions_match_numpy_reference(name):
     col = {k: np.array([row[k] for row in rows]) for k in ("x", "r", "h", "v", "w")}
     sim = _sim(make_setup(col["x"], col["r"], col["h"], v=col["v"], w=col["w"], walls=[spec]), material)
     state, f = sim.state, sim.model.features
-    state.wall_hist.assign(np.array([row["eps"] for row in rows], np.float32)[None])
+    state.wall_hist.assign(np.array([row["eps"] for row in rows], np.float64)[None])
     state.step.assign(np.array([NOW], np.int32))
     if f.build_up:  # stored: the step the contact came to rest, plus one
         state.wall_rest.assign(np.array([NOW - round(row["t_rest"] / DT) + 1 for row in rows], np.int32)[None])
     if f.rolling:
-        state.wall_roll.assign(np.array([row["spring"] for row in rows], np.float32)[None])
+        state.wall_roll.assign(np.array([row["spring"] for row in rows], np.float64)[None])
     sim.solver._build_neighbours()
     state.neighbour_count.zero_()  # the wall alone
     sim.solver._forces()

@@ -136,10 +136,10 @@ def pair_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: boo
         step: wp.array(dtype=wp.int32),
         # state (read and written by the owning thread only)
         hist_id: wp.array2d(dtype=wp.int32),
-        hist_eps: wp.array2d(dtype=wp.vec3f),
+        hist_eps: wp.array2d(dtype=wp.vec3d),
         hist_stamp: wp.array2d(dtype=wp.int32),
         hist_rest: wp.array2d(dtype=wp.int32),
-        hist_roll: wp.array2d(dtype=wp.vec3f),
+        hist_roll: wp.array2d(dtype=wp.vec3d),
         energy: wp.array(dtype=wp.vec3d),
         # outputs
         force: wp.array(dtype=wp.vec3f),
@@ -208,9 +208,9 @@ def pair_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: boo
                 u_j = u_j + wp.cross(w[j], -a_j * e_N)
             de = (u_j - u_i) * inv_L
 
-            eps_T = wp.vec3f(0.0)
+            eps_T = wp.vec3d(0.0)
             since = now  # a new contact starts its time at rest now
-            spring = wp.vec3f(0.0)
+            spring = wp.vec3d(0.0)
             slot = int(-1)
             if wp.static(history):
                 if wp.static(all_contacts) or eps_N < eps_a:
@@ -376,10 +376,10 @@ def wall_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: boo
         v: wp.array(dtype=wp.vec3f),
         w: wp.array(dtype=wp.vec3f),
         active: wp.array(dtype=wp.int32),
-        wall_hist: wp.array2d(dtype=wp.vec3f),
+        wall_hist: wp.array2d(dtype=wp.vec3d),
         wall_rest: wp.array2d(dtype=wp.int32),
         step: wp.array(dtype=wp.int32),
-        wall_roll: wp.array2d(dtype=wp.vec3f),
+        wall_roll: wp.array2d(dtype=wp.vec3d),
         energy: wp.array(dtype=wp.vec3d),
         wall_near: wp.array(dtype=wp.int32),
         force: wp.array(dtype=wp.vec3f),
@@ -442,7 +442,7 @@ def wall_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: boo
                     de = (wall.velocity - u_p) / L
                     mat = materials[wid * materials_per_world + wall.material]
                     hs = wall.slot + face
-                    eps_T = wp.vec3f(0.0)
+                    eps_T = wp.vec3d(0.0)
                     if wp.static(history):
                         eps_T = wall_hist[hs, i]
                     build = float(0.0)
@@ -484,15 +484,15 @@ def wall_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: boo
                     hs = wall.slot + face
                     if wp.static(history):
                         old = wall_hist[hs, i]
-                        if old[0] != 0.0 or old[1] != 0.0 or old[2] != 0.0:
-                            wall_hist[hs, i] = wp.vec3f(0.0)
+                        if wp.length_sq(old) != wp.float64(0.0):
+                            wall_hist[hs, i] = wp.vec3d(0.0)
                     if wp.static(build_up):
                         if wall_rest[hs, i] != 0:
                             wall_rest[hs, i] = 0
                     if wp.static(rolling):
                         old_roll = wall_roll[hs, i]
-                        if old_roll[0] != 0.0 or old_roll[1] != 0.0 or old_roll[2] != 0.0:
-                            wall_roll[hs, i] = wp.vec3f(0.0)
+                        if wp.length_sq(old_roll) != wp.float64(0.0):
+                            wall_roll[hs, i] = wp.vec3d(0.0)
         force[i] = force[i] + f
         if wp.static(spin):
             torque[i] = torque[i] + m

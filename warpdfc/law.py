@@ -95,28 +95,33 @@ def viscosity(mat: Material, tau0: wp.float32, gdot0: wp.float32, gdot: wp.float
 
 
 @wp.func
-def rotate_into_plane(eps_T: wp.vec3f, e_N: wp.vec3f) -> wp.vec3f:
-    """Turn a stored tangential strain into the plane normal to `e_N`, keeping its length."""
-    length = wp.length(eps_T)
-    t = eps_T - wp.dot(eps_T, e_N) * e_N
+def rotate_into_plane(stored: wp.vec3d, e_N: wp.vec3f) -> wp.vec3d:
+    """Turn a stored tangential vector into the plane normal to `e_N`, keeping its length."""
+    e = wp.vec3d(e_N)
+    length = wp.length(stored)
+    t = stored - wp.dot(stored, e) * e
     lt = wp.length(t)
-    if lt > 0.0:
+    if lt > wp.float64(0.0):
         return t * (length / lt)
-    return wp.vec3f(0.0)
+    return wp.vec3d(0.0)
 
 
 @wp.func
-def tangential_spring(eps_T: wp.vec3f, e_N: wp.vec3f, de_T: wp.vec3f, dt: wp.float32, modulus: wp.float32,
+def tangential_spring(eps_T: wp.vec3d, e_N: wp.vec3f, de_T: wp.vec3f, dt: wp.float32, modulus: wp.float32,
                       cap: wp.float32):
     """Elastic tangential stress ``modulus * eps_T`` (Pa) after one step of tangential strain
-    rate `de_T`, slid back to the Coulomb `cap` (Pa) where it exceeds it; and the strain to store."""
-    eps_new = rotate_into_plane(eps_T, e_N) + de_T * dt
-    s_T = modulus * eps_new
+    rate `de_T`, slid back to the Coulomb `cap` (Pa) where it exceeds it; and the strain to store.
+
+    The stored strain accumulates in float64: a step adds ``de_T dt``, which in slow creep is
+    below float32 resolution of the strain itself, and a float32 sum would stop growing (a
+    contact that should stick would creep at the rate that rounding allows)."""
+    eps_new = rotate_into_plane(eps_T, e_N) + wp.vec3d(de_T * dt)
+    s_T = modulus * wp.vec3f(eps_new)
     ls = wp.length(s_T)
     if ls > cap:
         scale = cap / ls
         s_T = s_T * scale
-        eps_new = eps_new * scale
+        eps_new = eps_new * wp.float64(scale)
     return s_T, eps_new
 
 
@@ -127,7 +132,7 @@ def dfc_stress(
     eps_a: wp.float32,
     e_N: wp.vec3f,
     de: wp.vec3f,
-    eps_T: wp.vec3f,
+    eps_T: wp.vec3d,
     dt: wp.float32,
     build_up: wp.float32,
 ):
@@ -167,7 +172,7 @@ def dfc_stress(
 
     s_N = float(0.0)
     s_T = wp.vec3f(0.0)
-    eps_T_new = wp.vec3f(0.0)
+    eps_T_new = wp.vec3d(0.0)
     if eps_N >= 0.0:
         s_N = wp.min(mat.E_Nm * eps_N, sigma_t)
     elif eps_N >= eps_a:
@@ -192,24 +197,26 @@ def rest_since(since: wp.int32, now: wp.int32, flowing: bool) -> wp.int32:
 
 
 @wp.func
-def rolling_moment(mat: Material, spring: wp.vec3f, w_rel: wp.vec3f, e_N: wp.vec3f, normal_force: wp.float32,
+def rolling_moment(mat: Material, spring: wp.vec3d, w_rel: wp.vec3f, e_N: wp.vec3f, normal_force: wp.float32,
                    radius: wp.float32, j_star: wp.float32, dt: wp.float32):
     """Rolling resistance on body i, the rotational spring-damper-slider of the seed paper's
     Eq. 6: trial ``M = M_spring - k w_r dt - d w_r`` with ``w_r`` the rolling part (normal twist
     removed) of the relative spin ``w_i - w_j`` (1/s), ``d = 2 xi sqrt(j* k)``; the spring slides
     at ``|M_spring| = mu_roll * radius * N`` (N: compressive normal force, N), where the damper
-    is off. Returns (moment N m, spring moment to store N m, damper power W)."""
+    is off. Returns (moment N m, spring moment to store N m, damper power W). The spring
+    accumulates in float64, like the tangential strain (see `tangential_spring`)."""
     w_r = w_rel - wp.dot(w_rel, e_N) * e_N
-    m_spring = rotate_into_plane(spring, e_N) - mat.k_roll * dt * w_r
-    cap = mat.mu_roll * radius * wp.max(normal_force, 0.0)
+    m_spring = rotate_into_plane(spring, e_N) - wp.vec3d(mat.k_roll * dt * w_r)
+    cap = wp.float64(mat.mu_roll * radius * wp.max(normal_force, 0.0))
     ls = wp.length(m_spring)
     if ls > cap:
-        scale = float(0.0)
-        if ls > 0.0:
+        scale = wp.float64(0.0)
+        if ls > wp.float64(0.0):
             scale = cap / ls
-        return m_spring * scale, m_spring * scale, 0.0
+        m_spring = m_spring * scale
+        return wp.vec3f(m_spring), m_spring, 0.0
     d = 2.0 * mat.xi_roll * wp.sqrt(j_star * mat.k_roll)
-    return m_spring - d * w_r, m_spring, d * wp.dot(w_r, w_r)
+    return wp.vec3f(m_spring) - d * w_r, m_spring, d * wp.dot(w_r, w_r)
 
 
 def outer_radius(aggregate_radius, mortar_thickness):

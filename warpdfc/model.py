@@ -145,14 +145,15 @@ class State:
         force: N, torque: N m, (N,) vec3f; the contact forces of the last step.
         active: 1 for inserted particles, (N,) int32 (empty without insertion).
         hist_id, hist_eps, hist_stamp: contact history, (K, N): neighbour index,
-            tangential strain (1), step of last use; empty without history.
+            tangential strain (1, vec3d: it accumulates steps below float32 resolution), step
+            of last use; empty without history.
         hist_rest: step from which each slot's contact has been at rest, (K, N) int32 (its time at
             rest is ``(step - hist_rest) dt``; empty without build-up).
-        hist_roll: rolling-resistance spring moment on the owner, N m, (K, N) vec3f (empty
+        hist_roll: rolling-resistance spring moment on the owner, N m, (K, N) vec3d (empty
             without rolling resistance).
-        wall_hist: tangential strain per particle-wall contact, (wall_slots, N) vec3f;
+        wall_hist: tangential strain per particle-wall contact, (wall_slots, N) vec3d;
             wall_rest (int32: the step the contact came to rest, plus 1; 0: no contact) and
-            wall_roll (N m, vec3f) likewise, when used.
+            wall_roll (N m, vec3d) likewise, when used.
         energy: per particle (dissipated, stored elastic, supplied by moving walls), J, vec3d.
         step: (1,) int32 steps taken. time: (1,) float64 simulated time, s.
         overflow: (W,) int32, per world, hard contacts that found no free history slot.
@@ -306,15 +307,15 @@ def build(
         if f.insertion
         else _empty(wp.int32, device),
         **history_arrays(f, pair_slots, n, device),
-        wall_hist=wp.zeros((max(wall_slots, 1), n), dtype=wp.vec3f, device=device)
+        wall_hist=wp.zeros((max(wall_slots, 1), n), dtype=wp.vec3d, device=device)
         if (f.history and f.walls)
-        else _empty(wp.vec3f, device, 2),
+        else _empty(wp.vec3d, device, 2),
         wall_rest=wp.zeros((max(wall_slots, 1), n), dtype=wp.int32, device=device)
         if (f.build_up and f.walls)
         else _empty(wp.int32, device, 2),
-        wall_roll=wp.zeros((max(wall_slots, 1), n), dtype=wp.vec3f, device=device)
+        wall_roll=wp.zeros((max(wall_slots, 1), n), dtype=wp.vec3d, device=device)
         if (f.rolling and f.walls)
-        else _empty(wp.vec3f, device, 2),
+        else _empty(wp.vec3d, device, 2),
         energy=wp.zeros(n, dtype=wp.vec3d, device=device) if f.energy else _empty(wp.vec3d, device),
         step=wp.zeros(1, dtype=wp.int32, device=device),
         time=wp.zeros(1, dtype=wp.float64, device=device),
@@ -345,10 +346,10 @@ def history_arrays(f: Features, slots: int, n: int, device) -> dict:
 
     return {
         "hist_id": table(wp.int32, -1, f.history),
-        "hist_eps": table(wp.vec3f, wp.vec3f(0.0), f.history),
+        "hist_eps": table(wp.vec3d, wp.vec3d(0.0), f.history),
         "hist_stamp": table(wp.int32, -1000, f.history),
         "hist_rest": table(wp.int32, 0, f.history and f.build_up),
-        "hist_roll": table(wp.vec3f, wp.vec3f(0.0), f.history and f.rolling),
+        "hist_roll": table(wp.vec3d, wp.vec3d(0.0), f.history and f.rolling),
     }
 
 

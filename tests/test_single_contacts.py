@@ -1,0 +1,164 @@
+"""Single-contact physics of issue 8 against analytic answers: a particle on an inclined padded
+plane sticks below the friction angle and slides above it (at the analytic terminal speed); with
+rolling resistance it holds below ``tan(theta) = mu_roll`` and rolls above it (at the analytic
+acceleration); a resting pair gains strength at the rate ``A_thix`` and flow resets it."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import reference_dfc as ref
+from conftest import engine_config, make_setup
+
+R_AGG, H, PAD = 2e-3, 1.5e-3, 1e-3
+ETA_INF = 20.0
+G = 9.81
+MASS = 2300 * 4 / 3 * math.pi * (R_AGG + H) ** 3
+
+
+def _material(mu, mu_roll):
+    # tau0 = 0: a sliding contact resists by eta_inf alone (Newtonian), so its speed is analytic
+    return dict(E_Nm=5e4, E_Na=1e8, alpha_a=0.25, beta=0.5, kappa0=100, sigma_t=2500, tau0=0.0, eta_inf=ETA_INF,
+                n=1.0, static_friction={"mu": mu, "k_t": 1e7},
+                rolling={"k": 1e-3, "damping_ratio": 0.5, "mu": mu_roll})
+
+
+def _incline(theta_deg, mu, mu_roll, duration):
+    """A particle at rest at its equilibrium gap on the plane z = 0, gravity tilted by theta
+    about y (downhill is +x). Returns (simulation, gap, samples of (t, x, v_x))."""
+    from warpdfc.simulation import Simulation
+    from warpdfc.walls import WallKind, WallSpec
+
+    th = math.radians(theta_deg)
+    mat = _material(mu, mu_roll)
+    gap = ref.static_equilibrium_gap(R_AGG, H, PAD, ref.Material(**mat), MASS, G * math.cos(th))
+    plane = WallSpec(kind=WallKind.PLANE, origin=np.zeros(3), axis=np.array([0.0, 0.0, 1.0]), padding=PAD,
+                     velocity=np.zeros(3))
+    cfg = engine_config(material=mat, solver={"gravity": [G * math.sin(th), 0.0, -G * math.cos(th)]})
+    sim = Simulation(cfg, device="cpu", setup=make_setup([[0.0, 0.0, gap]], R_AGG, H, walls=[plane]))
+    n = int(duration / sim.dt) // 10
+    samples = []
+    for _ in range(10):
+        sim.advance(n)
+        samples.append((sim.time, sim.positions()[0, 0], sim.velocities()[0, 0]))
+    return sim, gap, np.array(samples)
+
+
+FRICTION_ANGLE = math.degrees(math.atan(0.5))  # 26.6 degrees
+
+
+def test_sticks_below_the_friction_angle():
+    sim, _, s = _incline(FRICTION_ANGLE - 2.0, mu=0.5, mu_roll=1.0, duration=0.15)
+    # after the spring has loaded (a few ms) the particle stands: no drift at all
+    assert abs(s[-1, 2]) < 1e-8, s
+    assert abs(s[-1, 1] - s[4, 1]) < 1e-9, s
+    assert np.all(np.abs(sim.spins()) < 1e-5)
+
+
+def test_slides_above_the_friction_angle_at_the_analytic_speed():
+    theta = FRICTION_ANGLE + 2.0
+    sim, gap, s = _incline(theta, mu=0.5, mu_roll=1.0, duration=0.15)
+    th = math.radians(theta)
+    # steady sliding: weight along the slope = Coulomb cap + viscous drag A eta_inf v / L
+    area = math.pi * ((R_AGG + H) ** 2 - (gap - PAD) ** 2)
+    v_terminal = gap * MASS * G * (math.sin(th) - 0.5 * math.cos(th)) / (area * ETA_INF)
+    assert s[-1, 2] == pytest.approx(v_terminal, rel=3e-3)
+    assert s[-1, 1] - s[4, 1] == pytest.approx(v_terminal * (s[-1, 0] - s[4, 0]), rel=1e-2)
+    residual, scale = sim.energy_residual()
+    assert abs(residual) < 1e-3 * scale  # the friction work is booked in the energy balance
+
+
+ROLLING_ANGLE = math.degrees(math.atan(0.4))  # 21.8 degrees
+
+
+def test_rolling_resistance_holds_below_its_angle():
+    sim, _, s = _incline(ROLLING_ANGLE - 2.0, mu=2.0, mu_roll=0.4, duration=0.15)
+    assert abs(s[-1, 2]) < 1e-8, s
+    assert np.all(np.abs(sim.spins()) < 1e-5)
+
+
+def test_rolls_above_its_angle_with_the_analytic_acceleration():
+    theta = ROLLING_ANGLE + 2.0
+    sim, gap, s = _incline(theta, mu=2.0, mu_roll=0.4, duration=0.15)
+    th = math.radians(theta)
+    # rolling without slip about the contact at arm a, against the slider moment mu_roll a N:
+    # (j + m a^2) alpha = a m g (sin - mu_roll cos), centre acceleration a alpha
+    arm = gap - PAD
+    j = 0.4 * MASS * (R_AGG + H) ** 2
+    accel = arm**2 * MASS * G * (math.sin(th) - 0.4 * math.cos(th)) / (j + MASS * arm**2)
+    measured = np.polyfit(s[3:, 0], s[3:, 2], 1)[0]
+    assert measured == pytest.approx(accel, rel=2e-2)
+    w = sim.spins()[0]
+    assert w[1] == pytest.approx(s[-1, 2] / arm, rel=2e-2)  # it rolls: v = w a
+    residual, scale = sim.energy_residual()
+    assert abs(residual) < 1e-3 * scale
+
+
+def _pair(material, *, dt):
+    """Two very heavy particles (they do not move measurably) whose mortar bridge is stretched
+    beyond its tensile strength, so the normal force is the strength times the contact area."""
+    from warpdfc.simulation import Simulation
+
+    Rsum = 2 * (R_AGG + H)
+    L0 = Rsum - H
+    L = L0 * math.exp(0.05)  # eps_N = 0.05: E_Nm eps_N = 2500 Pa, above the strength
+    x = np.array([[0.0, 0.0, 0.0], [L, 0.0, 0.0]])
+    cfg = engine_config(material=material, solver={"dt": dt, "check_dt": False, "gravity": [0.0, 0.0, 0.0]})
+    return Simulation(cfg, device="cpu", setup=make_setup(x, R_AGG, H, density=1e12)), L
+
+
+BUILD = dict(E_Nm=5e4, E_Na=1e8, alpha_a=0.25, beta=0.5, kappa0=100, sigma_t=200.0, tau0=100.0, eta_inf=20.0,
+             n=1.0, A_thix=50.0)
+
+
+def test_resting_pair_gains_strength_at_the_rate_a_thix():
+    dt = 1e-4
+    sim, L = _pair(BUILD, dt=dt)
+    mat = ref.Material(**BUILD)
+    times, pulls, expected = [], [], []
+    for _ in range(8):
+        sim.advance(2500)
+        sim.solver._forces()  # the force of the current state (t_rest = steps * dt so far)
+        x = sim.positions()
+        times.append(sim.steps * dt)
+        pulls.append(sim.state.force.numpy()[0, 0])
+        exp = ref.pair(x[0], x[1], np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3), R_AGG, R_AGG, H, H, mat,
+                       np.zeros(3), dt, t_rest=sim.steps * dt)
+        expected.append(exp["F_i"][0])
+        area = exp["A"]
+    np.testing.assert_allclose(pulls, expected, rtol=2e-4)
+    rate = np.polyfit(times, np.array(pulls) / area, 1)[0]
+    assert rate == pytest.approx(BUILD["A_thix"], rel=1e-3)  # Pa/s: strength grows at A_thix
+    assert pulls[-1] / area == pytest.approx(BUILD["sigma_t"] + BUILD["A_thix"] * times[-1], rel=1e-3)
+
+
+def test_built_up_contact_resists_a_stress_that_makes_a_fresh_one_flow_and_flow_resets_it():
+    dt = 1e-4
+    sim, L = _pair(BUILD, dt=dt)
+    sim.advance(20000)  # 2 s at rest: yield stress 100 + 50 * 2 = 200 Pa
+    t_rest = sim.steps * dt
+    eta0 = BUILD["kappa0"] * BUILD["eta_inf"]
+    gdot0_built = (BUILD["tau0"] + BUILD["A_thix"] * t_rest) / eta0
+    # a shear rate between the fresh contact's yield rate (0.05 1/s) and the built-up one's
+    gdot = 0.8 * gdot0_built
+    assert gdot > BUILD["tau0"] / eta0
+    sim.write("v", 1, [0.0, gdot * L, 0.0])
+    sim.advance(10)
+    rest = sim.state.hist_rest.numpy()
+    slot = int(np.flatnonzero(sim.state.hist_id.numpy()[:, 0] == 1)[0])
+    assert (sim.steps - rest[slot, 0]) * dt == pytest.approx(t_rest + 10 * dt)  # still at rest
+    sim.solver._forces()
+    area = math.pi * ((R_AGG + H) ** 2 - (L / 2) ** 2)
+    shear = sim.state.force.numpy()[0, 1] / area
+    assert shear == pytest.approx(eta0 * gdot, rel=1e-3)  # 160 Pa, held by the regularised branch
+    assert shear > BUILD["tau0"]  # beyond what a fresh contact holds before it flows
+    # faster than the built-up yield rate: the contact flows and its time at rest restarts
+    sim.write("v", 1, [0.0, 3.0 * gdot0_built * L, 0.0])
+    sim.advance(1)
+    rest = sim.state.hist_rest.numpy()
+    assert rest[slot, 0] == sim.steps  # t_rest = 0 at this step
+    sim.solver._forces()
+    normal = sim.state.force.numpy()[0, 0] / area
+    assert normal == pytest.approx(BUILD["sigma_t"], rel=1e-2)  # back to the fresh strength
