@@ -162,3 +162,24 @@ def test_built_up_contact_resists_a_stress_that_makes_a_fresh_one_flow_and_flow_
     sim.solver._forces()
     normal = sim.state.force.numpy()[0, 0] / area
     assert normal == pytest.approx(BUILD["sigma_t"], rel=1e-2)  # back to the fresh strength
+
+
+@pytest.mark.parametrize("extra, fixed_dt", [
+    ({"static_friction": {"mu": 0.5, "k_t": 1e11}}, 1e-6),
+    ({"rolling": {"k": 1000.0, "damping_ratio": 0.0, "mu": 0.5}}, 1e-6),
+    ({"rolling": {"k": 1e-3, "damping_ratio": 1e4, "mu": 0.5}}, 1e-6),
+])
+def test_stiff_friction_or_rolling_lowers_the_stable_step(extra, fixed_dt):
+    """The spring (or damper) of the new contact terms enters the elastic bound: `dt: auto`
+    shrinks below the plain material's, and the old step is refused."""
+    from warpdfc.config import validate_config
+    from warpdfc.errors import InputError
+    from warpdfc.timestep import bounds_for
+
+    base = {"scene": {"kind": "bed", "particles": 8}, "solver": {"duration": 0.01}, "output": {"interval": 0.01}}
+    plain = bounds_for(validate_config(base))["bound"]
+    assert plain > fixed_dt
+    stiff = {**base, "material": extra}
+    assert bounds_for(validate_config(stiff))["elastic"] < fixed_dt
+    with pytest.raises(InputError, match="solver.dt.*elastic"):
+        validate_config({**stiff, "solver": {"duration": 0.01, "dt": fixed_dt}})

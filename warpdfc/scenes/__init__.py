@@ -31,7 +31,8 @@ def step_traits(cfg: dict) -> dict:
     module = scene_module(cfg["scene"]["kind"])
     sc = cfg["scene"]
     walls = bool(sc.get("walls")) if sc["kind"] == "particles" else bool(getattr(module, "HAS_WALLS", True))
-    return {"walls": walls, "spin": bool(getattr(module, "SPIN", True))}
+    spin = module.spins(cfg) if hasattr(module, "spins") else True  # a scene without `spins` always spins
+    return {"walls": walls, "spin": bool(spin)}
 
 
 def check_scene(cfg: dict) -> None:

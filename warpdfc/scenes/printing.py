@@ -33,11 +33,13 @@ carried the volume of the batches before it (the cycle after batch k lasts ``V_k
 inserted volume follows ``Q t`` within one batch, and the column moves at the mean speed
 ``extrusion_speed``.
 
-Spin is not integrated (`SPIN`): the DFC law has no rolling resistance, and a particle squeezed
-out of the strand rolls away on the substrate without losing energy; translations only is the
-limit of a strong rolling resistance (a mortar-coated aggregate does not roll on a bed).
+Spin is integrated only with rolling resistance (`spins`): the DFC law alone has none, and a
+particle squeezed out of the strand rolls away on the substrate without losing energy;
+translations only is the limit of a strong rolling resistance (a mortar-coated aggregate does not
+roll on a bed). With ``material.rolling`` the particles spin and the resistance is the one given.
 
-Uses: pair kernel, wall kernel (plane, tube, plane), hard-contact history, insertion; no spin.
+Uses: pair kernel, wall kernel (plane, tube, plane), hard-contact history, insertion; spin only
+with rolling resistance.
 Metrics: see `PrintScene.finish`. Error estimate: the mass-conservation residual
 ``|V_deposited - Q T| / (Q T)`` at the end of extrusion T (deposited: out of the nozzle).
 """
@@ -55,8 +57,12 @@ from ..sizes import radius_range, sample_radii
 from ..walls import WallKind, WallSpec
 
 HAS_WALLS = True
-#: Particle spin is integrated (False: translations only; see the module notes)
-SPIN = False
+
+
+def spins(cfg: dict) -> bool:
+    """Particle spin is integrated: only with rolling resistance (see the module notes)."""
+    return cfg["material"].get("rolling") is not None
+
 #: Yield stress of the substrate contacts over the mortar's (a rough bed the strand grips)
 SUBSTRATE_GRIP = 10.0
 
@@ -727,7 +733,7 @@ def build(cfg: dict, rng: np.random.Generator) -> SceneSetup:
     events = sorted({0.0, *b.times.tolist(), *scene.plan.boundaries})
     setup = SceneSetup(
         x=x, aggregate_radius=b.r.copy(), mortar_thickness=np.full(n, g.h), density=b.rho_s, v=v, active=active,
-        walls=walls, needs=Needs(spin=SPIN, orientation=SPIN and "q" in cfg["output"]["fields"], hard_contacts=True,
+        walls=walls, needs=Needs(spin=spins(cfg), orientation=spins(cfg) and "q" in cfg["output"]["fields"], hard_contacts=True,
                                  insertion=True),
         bounds=bounds, events=events, on_event=scene.on_event, measure=scene.measure, finish=scene.finish,
         max_neighbours=NEIGHBOUR_CAPACITY,
