@@ -175,14 +175,18 @@ def test_step_count_refusal_counts_right():
     assert f"{steps:.3g} steps" in o.message
 
 
-def test_radius_mismatch_would_run_at_a_step_made_for_larger_particles():
+def test_the_step_of_a_particle_file_is_made_for_its_smallest_particle():
+    """``material.aggregate_radius`` (2 mm here) does not size a particles file's particles: the
+    step follows the file's smallest (0.5 mm), as with the matching config."""
     from warpdfc.config import load_config
+    from warpdfc.scenes import step_traits
     from warpdfc.timestep import choose_dt
 
-    with matrix._limits_off():
-        wrong = load_config(HERE / "ratio10_radius_mismatch.yaml")
+    mismatch = load_config(HERE / "ratio10_radius_mismatch.yaml")
     right = load_config(HERE / "ratio10.yaml")
-    assert choose_dt(wrong) > 5 * choose_dt(right)  # ten times the step its small particles allow
+    assert step_traits(mismatch)["aggregate_radius"] == pytest.approx(0.0005)
+    assert choose_dt(mismatch, **step_traits(mismatch)) == pytest.approx(choose_dt(right, **step_traits(right)))
+    assert choose_dt(mismatch) > 5 * choose_dt(right)  # what the config's radius alone would give
 
 
 # ----------------------------------------------------------------------------- the helper itself

@@ -76,3 +76,19 @@ def test_good_particle_file_runs(tmp_path, capsys):
     out = tmp_path / "out"
     assert main(["run", str(_config(tmp_path, tmp_path / "ok.npz")), "--out", str(out), "--quiet"]) == 0
     assert (out / "sweep.nc").exists()
+
+
+def test_auto_step_follows_the_radii_of_the_particles_file(tmp_path):
+    """The stable step is set by the smallest particle in the file, not by
+    ``material.aggregate_radius`` (which the particles scene does not use for sizes)."""
+    from warpdfc.config import load_config
+    from warpdfc.simulation import Simulation
+    from warpdfc.timestep import choose_dt
+
+    small = _good()
+    small["r"][2] = 0.0005  # one small particle in the file; the config says 1.5 mm
+    np.savez(tmp_path / "small.npz", **small)
+    cfg = load_config(str(_config(tmp_path, tmp_path / "small.npz")))
+    sim = Simulation(cfg, device="cpu")
+    assert sim.dt == pytest.approx(choose_dt(cfg, aggregate_radius=0.0005))
+    assert sim.dt < 0.8 * choose_dt(cfg)  # the config's radius would give a longer, unsafe step

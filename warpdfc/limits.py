@@ -50,17 +50,17 @@ MAX_START_INTERPENETRATION = 0.1
 REBOUND = 2.0
 
 
-def check_limits(cfg: dict, *, walls: bool = True, spin: bool = True) -> None:
-    """Raise `InputError` for a case outside what the engine supports. `walls` and `spin` are
-    the scene's (`warpdfc.scenes.step_traits`), so the step checked is the one that will run."""
+def check_limits(cfg: dict, *, walls: bool = True, spin: bool = True, aggregate_radius: float | None = None) -> None:
+    """Raise `InputError` for a case outside what the engine supports. `walls`, `spin` and
+    `aggregate_radius` are the scene's (`warpdfc.scenes.step_traits`), so the step checked is
+    the one that will run."""
     from .timestep import choose_dt
 
-    dt = choose_dt(cfg, walls=walls, spin=spin)
+    dt = choose_dt(cfg, walls=walls, spin=spin, aggregate_radius=aggregate_radius)
     data = _particle_file(cfg)
     check_step_count(cfg, dt)
     check_float32_floor(cfg, dt, data)
     check_soft_contact_bound(cfg, dt)
-    check_file_radii(cfg, data)
     check_start_overlaps(cfg, data, dt)
     check_imposed_speeds(cfg, dt, data)
     check_impact(cfg, data)
@@ -99,7 +99,9 @@ def _dt_words(cfg: dict, dt: float) -> str:
 def _ruling_bound(cfg: dict) -> str:
     from .timestep import bounds_for
 
-    b = bounds_for(cfg, walls=_has_walls(cfg))
+    from .scenes import step_traits
+
+    b = bounds_for(cfg, **step_traits(cfg))
     if cfg["solver"]["viscous"] == "explicit" and b["viscous"] < b["elastic"]:
         return (f"the explicit viscous bound {b['viscous']:.3g} s rules (eta0 = kappa0 eta_inf = "
                 f"{cfg['material']['kappa0'] * cfg['material']['eta_inf']:.3g} Pa s): solver.viscous: implicit "
@@ -316,22 +318,6 @@ def check_impact(cfg: dict, data) -> None:
                 f"contact {v * math.sqrt(m / k) / r:.3g} r deep (V sqrt(m / k), k = E_Na A(2r) / 2r = "
                 f"{k:.3g} N/m), more than the {MAX_START_INTERPENETRATION:g} r an aggregate may interpenetrate; "
                 f"lower the speed or raise E_Na")
-
-
-def check_file_radii(cfg: dict, data) -> None:
-    if data is None:
-        return
-    from .sizes import radius_range
-
-    lo, hi = radius_range(cfg["material"]["aggregate_radius"])
-    r_min, r_max = float(data["r"].min()), float(data["r"].max())
-    if r_min < lo * (1 - 1e-9):
-        raise InputError(
-            "material.aggregate_radius", cfg["material"]["aggregate_radius"],
-            f"must cover the radii of scene.file ({r_min:.3g} - {r_max:.3g} m): the stable step is bounded for "
-            f"the smallest radius of material.aggregate_radius ({lo:.3g} m), so the file's smaller aggregates "
-            f"would run at a step made for larger ones; set it to {{distribution: uniform, min: {r_min:.6g}, "
-            f"max: {r_max:.6g}}}")
 
 
 def imposed_speeds(cfg: dict, data) -> list[tuple[str, float, float]]:

@@ -308,8 +308,10 @@ class Simulation:
     def __init__(self, config, *, device: str = "cpu", setup=None):
         configs = [config] if isinstance(config, dict) else list(config)
         setups = setup if isinstance(setup, (list, tuple)) else ([setup] if setup is not None else None)
+        built_here = False
         if setups is None:
             setups = [scenes.build(c) for c in configs]
+            built_here = True
         self.configs, self.device = configs, device
         first = configs[0]
         for c in configs[1:]:
@@ -319,7 +321,12 @@ class Simulation:
             if c["output"]["interval"] != first["output"]["interval"] or c["scene"]["kind"] != first["scene"]["kind"]:
                 raise ValueError("worlds of one simulation must share output.interval and scene.kind")
         sol = first["solver"]
-        self.dt = min(choose_dt(c, walls=bool(s.walls), spin=s.needs.spin) for c, s in zip(configs, setups))
+        # each world's step: the one its pre-run checks saw (`scenes.step_traits`), or for a
+        # setup handed in, from that setup's own walls, spin and radii
+        self.dt = min(choose_dt(c, **(scenes.step_traits(c) if built_here else
+                                      {"walls": bool(s.walls), "spin": s.needs.spin,
+                                       "aggregate_radius": float(np.min(s.aggregate_radius))}))
+                      for c, s in zip(configs, setups))
         self.duration = float(sol["duration"])
         self.interval = float(first["output"]["interval"])
         self.total_steps = int(round(self.duration / self.dt))

@@ -1,5 +1,5 @@
-# The 1:10 file with material.aggregate_radius left at 2 mm: the auto step would be made for 2 mm particles.
-# expect: refused material.aggregate_radius
+# The 1:10 file with material.aggregate_radius left at 2 mm: the auto step is made for the file's smallest (0.5 mm) particle all the same.
+# expect: runs
 name: extreme-ratio10_radius_mismatch
 device: cpu
 seed: 1

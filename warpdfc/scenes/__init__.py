@@ -26,13 +26,22 @@ def scene_module(kind: str):
 
 def step_traits(cfg: dict) -> dict:
     """What the time-step bound needs to know of a case's scene before it is built: whether
-    it has walls and whether particle spin is integrated (``walls=``, ``spin=`` of
-    `warpdfc.timestep.choose_dt`), the same values `Simulation` takes from the built scene."""
+    it has walls, whether particle spin is integrated and its smallest aggregate radius
+    (``walls=``, ``spin=``, ``aggregate_radius=`` of `warpdfc.timestep.choose_dt`), the same
+    values `Simulation` takes from the built scene. A scene module may define ``spins(cfg)``
+    (default: spin) and ``smallest_radius(cfg)`` (default: the smallest radius that
+    ``material.aggregate_radius`` allows)."""
     module = scene_module(cfg["scene"]["kind"])
     sc = cfg["scene"]
     walls = bool(sc.get("walls")) if sc["kind"] == "particles" else bool(getattr(module, "HAS_WALLS", True))
     spin = module.spins(cfg) if hasattr(module, "spins") else True  # a scene without `spins` always spins
-    return {"walls": walls, "spin": bool(spin)}
+    if hasattr(module, "smallest_radius"):
+        r_min = float(module.smallest_radius(cfg))
+    else:
+        from ..sizes import radius_range
+
+        r_min = float(radius_range(cfg["material"]["aggregate_radius"])[0])
+    return {"walls": walls, "spin": bool(spin), "aggregate_radius": r_min}
 
 
 def check_scene(cfg: dict) -> None:

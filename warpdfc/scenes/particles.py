@@ -58,6 +58,11 @@ def _walls(cfg: dict) -> list[WallSpec]:
     return [WallSpec.from_config(entry, h) for entry in cfg["scene"].get("walls", [])]
 
 
+def smallest_radius(cfg: dict) -> float:
+    """The smallest aggregate radius of the particles file, m (it sets the stable step)."""
+    return float(load_npz(cfg["scene"]["file"])["r"].min())
+
+
 def check(cfg: dict) -> None:
     data = load_npz(cfg["scene"]["file"])
     for k, wall in enumerate(_walls(cfg)):
