@@ -36,8 +36,11 @@ name; `remove_stale_temporaries` clears what a killed run left behind.
     with ``[c for c in ds.coords if ds[c].attrs.get("config_key") == "material.tau0"]``.
     Data variables: ``status`` (``ok``, ``pending`` or the failure reason), ``wall_time`` (s),
     ``steps``, ``dt`` (s), ``n_particles``, ``error`` and the union of all cases' metrics (NaN
-    where a case failed or has not run). ``steps`` and ``n_particles`` are integers on disk with
-    ``_FillValue`` -1, so xarray reads them as float with NaN where unknown.
+    where a case failed or has not run); a convergence study (a sweep over ``solver.dt`` or
+    ``material.aggregate_radius`` of a scene with a convergence metric) also has
+    ``error_vs_finest`` and ``observed_order`` (`warpdfc.convergence`, added by the runner).
+    ``steps`` and ``n_particles`` are integers on disk with ``_FillValue`` -1, so xarray reads
+    them as float with NaN where unknown.
 
 Reading::
 
@@ -414,6 +417,9 @@ SUMMARY_FIRST = ("strand_width", "strand_height", "area_ratio", "slump", "spread
                  "apparent_viscosity")
 #: Row variables that the table leaves out (bookkeeping, not results).
 SUMMARY_SKIP = ("status", "steps", "n_particles", "dt", "wall_time", "traceback")
+#: Shown last, when the sweep has them: a convergence study's bookkeeping (`warpdfc.convergence`),
+#: the case's own error, its cost.
+SUMMARY_LAST = ("error_vs_finest", "observed_order", "error", "wall_time")
 
 
 def _cell(value) -> str:
@@ -434,13 +440,13 @@ def _cell(value) -> str:
 
 def summary_table(ds) -> str:
     """Plain-text table of a sweep: one row per case with the swept values, the scene's metrics,
-    ``error``, ``wall_time`` and ``status`` (units in the header). For a print sweep this is the
-    printability table."""
+    a convergence study's ``error_vs_finest`` and ``observed_order``, ``error``, ``wall_time`` and
+    ``status`` (units in the header). For a print sweep this is the printability table."""
     keys = [c for c in ds.coords if ds[c].attrs.get("config_key")]
     numeric = [v for v in ds.data_vars if ds[v].dims == ("case",) and ds[v].dtype.kind in "fiu"
-               and v not in SUMMARY_SKIP and v != "error"]
+               and v not in SUMMARY_SKIP and v not in SUMMARY_LAST]
     metrics = [m for m in SUMMARY_FIRST if m in numeric] + [m for m in numeric if m not in SUMMARY_FIRST]
-    metrics = metrics[:8] + [m for m in ("error", "wall_time") if m in ds]
+    metrics = metrics[:8] + [m for m in SUMMARY_LAST if m in ds]
     head = ["case"] + [ds[k].attrs["config_key"] for k in keys] + \
         [f"{m} [{ds[m].attrs.get('units', '')}]" for m in metrics] + ["status"]
     rows = []

@@ -33,7 +33,7 @@ import numpy as np
 import xarray as xr
 import yaml
 
-from warpdfc import output
+from warpdfc import convergence, output
 from warpdfc.errors import CaseFailure, InputError
 from warpdfc.progress import Progress
 
@@ -369,8 +369,10 @@ def execute(plan: Plan, *, engine=None, quiet=False, stream=None) -> int:
                        config=output.to_yaml(plan.config))
 
     def save():
-        output.write_netcdf(output.sweep_dataset([c.id for c in plan.cases], params, list(summaries.values()),
-                                                 plan.param_meta, sweep_attrs), plan.out / "sweep.nc")
+        table = output.sweep_dataset([c.id for c in plan.cases], params, list(summaries.values()), plan.param_meta,
+                                     sweep_attrs)
+        convergence.annotate(table, plan.config)  # error_vs_finest, observed_order of a convergence study
+        output.write_netcdf(table, plan.out / "sweep.nc")
         manifest["cases"] = [{"id": c.id, "params": output.plain(c.params), "status": summaries[c.id]["status"]}
                              for c in plan.cases]
         output.write_text(plan.out / "manifest.yaml", output.to_yaml(manifest))
