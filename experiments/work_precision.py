@@ -4,12 +4,14 @@ treatment (``solver.integrator`` x ``solver.viscous``), with the observed order 
     python experiments/work_precision.py results/convergence-settle                # one sweep
     python experiments/work_precision.py results/convergence-settle results/convergence-rest \\
         --out docs/work_precision.png                                             # several
-    python experiments/work_precision.py results/convergence-size --metric spread_diameter
+    python experiments/work_precision.py results/convergence-print-size            # particle size
 
 Each argument is a sweep's output folder (or its ``sweep.nc``). Cases are grouped by their time
 treatment and by every swept parameter except the refinement parameter, which is ``solver.dt``
-when it is swept, else ``material.aggregate_radius`` (a particle-size study). Per case the error
-is measured
+when it is swept, else ``material.aggregate_radius`` (a particle-size study), and the keys zipped
+with it (``material.mortar_thickness`` shrinking with the radius): `warpdfc.convergence`, which
+also writes the same finest-case error and local order of the scene's metric into ``sweep.nc``
+(``error_vs_finest``, ``observed_order``). Per case the error is measured
 
 - against an **analytic answer** where the config has one: a single particle on one horizontal
   padded plane under gravity that has come to rest (final speed below `REST_SPEED`) rests at the
@@ -18,20 +20,28 @@ is measured
   against the float64 oracle); the error is the distance of the final centre from that height;
 - otherwise against the **finest case** of its group: the largest distance between the two
   cases' particle centres over all snapshots (same particles, same snapshot times), or, with
-  ``--metric NAME``, the difference of that scalar metric of sweep.nc (``--metric error`` takes
-  each case's own ``error`` as it is, for scenes whose error already is against an analytic
-  answer, e.g. the mass balance of a printed strand).
+  ``--metric NAME``, the relative difference ``|q - q_finest| / |q_finest|`` of that scalar
+  metric of sweep.nc (``--metric error`` takes each case's own ``error`` as it is, for scenes
+  whose error already is against an analytic answer, e.g. the mass balance of a printed strand).
+  A particle-size study has no common particles to compare: it takes the scene's convergence
+  metric (`warpdfc.convergence.CONVERGENCE_METRIC`, e.g. the print strand's width) unless
+  ``--metric`` names another, and draws the scene's own ``error`` beside it.
 
-The **observed order** comes from successive differences ``d_k = |q(s_k) - q(s_k+1)|`` of
-neighbouring refinements (``p = log(d_k / d_k+1) / log(s_k / s_k+1)``), which the finest case's own
-error does not bias; the fitted order is the least-squares slope of ``log d`` against ``log s``
-over the differences above the round-off floor. With positions, that floor is
-``FLOOR_FACTOR * eps32 * v_max * T`` (velocities are float32: a step's velocity is rounded by
-``eps32 |v|``; over the run that moves a position by up to about ``eps32 v_max T``).
+The **observed order** comes from successive differences ``d_k = q(s_k) - q(s_k+1)`` of
+neighbouring refinements, which the finest case's own error does not bias: the local order of
+three refinements solves ``(s_k^p - s_k+1^p) / (s_k+1^p - s_k+2^p) = d_k / d_k+1``
+(`warpdfc.convergence.observed_order`; ``log(d_k / d_k+1) / log(s_k / s_k+1)`` for a constant
+ratio; none where a scalar's differences change sign); the fitted order is the least-squares fit
+of the same model over the differences above the round-off floor
+(`warpdfc.convergence.fitted_order`; the slope of ``log d`` against ``log s`` for a constant
+ratio). With positions, that floor is ``FLOOR_FACTOR * eps32 * v_max * T`` (velocities are
+float32: a step's velocity is rounded by ``eps32 |v|``; over the run that moves a position by up
+to about ``eps32 v_max T``).
 
 Prints one table (a row per case, then the fitted order per group) and writes a PNG (matplotlib
 Agg): error against wall time, log-log (the work-precision diagram), and error against the
-refinement parameter with the integrators' nominal slopes for comparison.
+refinement parameter with the integrators' nominal slopes for comparison (a size study: one
+labelled marker per size, its particle count beside it).
 """
 from __future__ import annotations
 
@@ -43,6 +53,8 @@ from pathlib import Path
 
 import numpy as np
 import yaml
+
+from warpdfc import convergence
 
 #: A particle whose final speed is below this (m/s) counts as at rest.
 REST_SPEED = 1e-6
@@ -147,7 +159,8 @@ class Case:
     dt: float
     steps: int
     wall_time: float
-    energy_residual: float
+    scene_error: float  # the case's own `error` in sweep.nc (energy residual, mass balance, ...)
+    n_particles: int = 0
     metric: float = math.nan
     times: np.ndarray | None = None
     x: np.ndarray | None = None
@@ -169,6 +182,8 @@ class Group:
     fitted_order: float = math.nan
     fitted_pairs: int = 0
     reference: str = ""
+    metric: str | None = None  # the scalar compared (None: particle positions)
+    scene_error_name: str = "error"  # long_name of the cases' own `error`
 
 
 def _open(path):
@@ -191,13 +206,18 @@ def load_sweep(path, metric: str | None = None) -> tuple[str, list[Group]]:
     ds = _open(nc)
     keys = {name: ds[name].attrs.get("config_key", name) for name in ds.coords if name != "case"}
     by_key = {k: n for n, k in keys.items()}
-    if "solver.dt" in by_key:
-        ref_key = "solver.dt"
-    elif "material.aggregate_radius" in by_key:
-        ref_key = "material.aggregate_radius"
-    else:
-        raise SystemExit(f"{nc}: neither solver.dt nor material.aggregate_radius is swept")
-    other = [k for k in by_key if k not in (ref_key, "solver.integrator", "solver.viscous")]
+    ref_key = convergence.refinement_key(by_key)
+    if ref_key is None:
+        raise SystemExit(f"{nc}: neither solver.dt nor {convergence.SIZE_KEY} is swept")
+    sweep_cfg = yaml.safe_load(ds.attrs.get("config") or "{}") or {}
+    tied = convergence.co_refined(sweep_cfg.get("sweep"), ref_key)
+    other = [k for k in by_key if k not in tied and k not in ("solver.integrator", "solver.viscous")]
+    if metric is None and ref_key == convergence.SIZE_KEY:  # no common particles: compare a metric
+        kind = (sweep_cfg.get("scene") or {}).get("kind")
+        metric = convergence.CONVERGENCE_METRIC.get(kind)
+        if metric is None:
+            raise SystemExit(f"{nc}: a particle-size study of the {kind!r} scene has no convergence metric; "
+                             "give --metric")
     name = str(ds.attrs.get("name") or root.name)
     groups: dict = {}
     for k, cid in enumerate(ds["case"].values):
@@ -205,15 +225,15 @@ def load_sweep(path, metric: str | None = None) -> tuple[str, list[Group]]:
             continue
         case = _open(root / "cases" / f"{cid}.nc")
         cfg = yaml.safe_load(case.attrs["config"])
-        ref_value = cfg["material"]["aggregate_radius"] if ref_key != "solver.dt" else cfg["solver"]["dt"]
-        if isinstance(ref_value, dict):  # a distribution: refine by its largest radius
-            ref_value = ref_value.get("max", ref_value.get("value"))
+        dt = float(ds["dt"].values[k])  # the step taken (also for dt: auto)
+        ref_value = cfg["material"]["aggregate_radius"] if ref_key != "solver.dt" else dt
         meth = method_of(cfg)
         gkey = (meth,) + tuple(str(ds[by_key[o]].values[k]) for o in other)
         label = meth + "".join(f", {o.rsplit('.', 1)[-1]}={ds[by_key[o]].values[k]}" for o in other)
-        c = Case(id=str(cid), config=cfg, method=meth, group=gkey, refinement=float(ref_value),
-                 dt=float(ds["dt"].values[k]), steps=int(ds["steps"].values[k]),
-                 wall_time=float(ds["wall_time"].values[k]), energy_residual=float(ds["error"].values[k]))
+        c = Case(id=str(cid), config=cfg, method=meth, group=gkey,
+                 refinement=convergence.refinement_value(ref_value), dt=dt,
+                 steps=int(ds["steps"].values[k]), wall_time=float(ds["wall_time"].values[k]),
+                 scene_error=float(ds["error"].values[k]), n_particles=int(ds["n_particles"].values[k]))
         if metric is not None:
             if metric not in ds:
                 raise SystemExit(f"{nc}: no variable {metric!r} (have: {', '.join(ds.data_vars)})")
@@ -226,7 +246,9 @@ def load_sweep(path, metric: str | None = None) -> tuple[str, list[Group]]:
             c.analytic = analytic_rest_position(cfg, case)
         else:
             raise SystemExit(f"{nc}: cases store no positions (output.fields lacks x); give --metric")
-        groups.setdefault(gkey, Group(name, meth, label, ref_key)).cases.append(c)
+        groups.setdefault(gkey, Group(name, meth, label, ref_key, metric=metric,
+                                      scene_error_name=str(ds["error"].attrs.get("long_name", "error")))
+                          ).cases.append(c)
     for g in groups.values():
         g.cases.sort(key=lambda c: -c.refinement)
     return name, list(groups.values())
@@ -236,8 +258,7 @@ def load_sweep(path, metric: str | None = None) -> tuple[str, list[Group]]:
 
 
 def _distance(a: Case, b: Case) -> float:
-    if a.metric == a.metric or b.metric == b.metric:  # scalar metric
-        return abs(a.metric - b.metric)
+    """The largest distance between the two cases' particle centres over all snapshots (m)."""
     if a.x.shape != b.x.shape or not np.allclose(a.times, b.times, rtol=1e-9, atol=1e-12):
         raise SystemExit(f"cases {a.id} and {b.id} differ in particles or snapshot times: "
                          "choose output.interval a whole number of every step")
@@ -263,17 +284,26 @@ def round_off_floor(group: Group) -> float:
 
 
 def evaluate(group: Group, metric: str | None = None) -> None:
-    """Errors, successive differences, local and fitted orders of one group (in place)."""
+    """Errors, successive differences, local and fitted orders of one group (in place).
+    `metric` (default: the group's own, None for positions) is the scalar of sweep.nc compared."""
+    metric = metric if metric is not None else group.metric
     cases = group.cases
     finest = cases[-1]
     if metric == "error":
         group.reference = "analytic (the scene's own error)"
         for c in cases:
-            c.error, c.reference = abs(c.energy_residual), "scene"
-        values = [c.energy_residual for c in cases]
-        diffs = [abs(values[i] - values[i + 1]) for i in range(len(cases) - 1)]
+            c.error, c.reference = abs(c.scene_error), "scene"
+        diffs = [cases[i].scene_error - cases[i + 1].scene_error for i in range(len(cases) - 1)]
+    elif metric is not None:
+        at = (f"r = {finest.refinement * 1e3:.3g} mm" if group.refinement_key == convergence.SIZE_KEY
+              else f"{finest.refinement:.4g}")
+        group.reference = f"finest case ({at}), {metric}"
+        for c in cases[:-1]:
+            c.error = abs(c.metric - finest.metric) / abs(finest.metric) if finest.metric else math.nan
+            c.reference = "finest"
+        diffs = [cases[i].metric - cases[i + 1].metric for i in range(len(cases) - 1)]
     else:
-        analytic = metric is None and all(c.analytic is not None for c in cases)
+        analytic = all(c.analytic is not None for c in cases)
         group.reference = "analytic equilibrium height" if analytic else f"finest case ({finest.refinement:.4g})"
         for c in cases:
             if analytic:
@@ -287,18 +317,16 @@ def evaluate(group: Group, metric: str | None = None) -> None:
         else:
             diffs = [_distance(cases[i], cases[i + 1]) for i in range(len(cases) - 1)]
     for i, d in enumerate(diffs):
-        cases[i].diff_next = d
+        cases[i].diff_next = abs(d)
     floor = round_off_floor(group) if metric is None else 0.0
+    s = [c.refinement for c in cases]
     for i in range(len(diffs) - 1):
-        ratio = cases[i].refinement / cases[i + 1].refinement
-        if diffs[i] > floor and diffs[i + 1] > floor:
-            cases[i].order = math.log(diffs[i] / diffs[i + 1]) / math.log(ratio)
-    use = [i for i, d in enumerate(diffs) if d > floor]
+        if abs(diffs[i]) > floor and abs(diffs[i + 1]) > floor:
+            cases[i].order = convergence.observed_order(s[i:i + 3], diffs[i:i + 2])
+    use = [i for i, d in enumerate(diffs) if abs(d) > floor]
     group.fitted_pairs = len(use)
-    if len(use) >= 2:
-        s = np.log([cases[i].refinement for i in use])
-        e = np.log([diffs[i] for i in use])
-        group.fitted_order = float(np.polyfit(s, e, 1)[0])
+    if len({math.copysign(1.0, diffs[i]) for i in use}) == 1:  # a scalar that oscillates has no order
+        group.fitted_order = convergence.fitted_order([s[i:i + 2] for i in use], [diffs[i] for i in use])
 
 
 # ----------------------------------------------------------------------------- output
@@ -306,23 +334,42 @@ def evaluate(group: Group, metric: str | None = None) -> None:
 
 def table(groups: list[Group]) -> str:
     lines = []
-    head = (f"{'sweep':<20} {'method':<26} {'refine':>11} {'steps':>8} {'wall s':>8} {'error':>10} "
-            f"{'diff next':>10} {'order':>6} {'E resid':>9}")
+    head = (f"{'sweep':<20} {'method':<26} {'refine':>11} {'particles':>9} {'steps':>8} {'wall s':>8} "
+            f"{'error':>10} {'diff next':>10} {'order':>6} {'own error':>9}")
     lines.append(head)
     lines.append("-" * len(head))
     for g in groups:
         for c in g.cases:
             err = "ref" if (c.reference == "" and c is g.cases[-1]) else f"{c.error:.3e}"
-            lines.append(f"{g.sweep:<20.20} {g.label:<26.26} {c.refinement:>11.4e} {c.steps:>8d} "
-                         f"{c.wall_time:>8.3f} {err:>10} {c.diff_next:>10.3e} {c.order:>6.2f} "
-                         f"{c.energy_residual:>9.2e}")
+            lines.append(f"{g.sweep:<20.20} {g.label:<26.26} {c.refinement:>11.4e} {c.n_particles:>9d} "
+                         f"{c.steps:>8d} {c.wall_time:>8.3f} {err:>10} {c.diff_next:>10.3e} {c.order:>6.2f} "
+                         f"{c.scene_error:>9.2e}")
     lines.append("")
-    lines.append(f"{'sweep':<20} {'method':<26} {'reference':<34} {'fitted order':>12} {'pairs':>5} {'nominal':>7}")
+    lines.append(f"{'sweep':<20} {'method':<26} {'reference':<44} {'fitted order':>12} {'pairs':>5} {'nominal':>7}")
     for g in groups:
         nominal = NOMINAL_ORDER.get(g.method.split("/")[0], math.nan) if g.refinement_key == "solver.dt" else math.nan
-        lines.append(f"{g.sweep:<20.20} {g.label:<26.26} {g.reference:<34.34} {g.fitted_order:>12.2f} "
+        lines.append(f"{g.sweep:<20.20} {g.label:<26.26} {g.reference:<44.44} {g.fitted_order:>12.2f} "
                      f"{g.fitted_pairs:>5d} {nominal:>7.0f}")
     return "\n".join(lines)
+
+
+def _plot_size_group(ax_w, ax_s, g: Group, label: str) -> None:
+    """A particle-size study: the metric against the finest size and the scene's own error, one
+    marker per size labelled with its radius and particle count."""
+    series = [(lambda c: c.error, "o-", f"{label}: {g.metric} vs finest")]
+    if g.metric != "error":
+        what = g.scene_error_name.split(" |")[0].split(" (")[0]
+        series.append((lambda c: abs(c.scene_error), "s--", f"{g.label}: own error ({what})"))
+    for value, style, lab in series:
+        pts = [(c, value(c)) for c in g.cases if math.isfinite(value(c)) and value(c) > 0]
+        if not pts:
+            continue
+        lines = ax_w.loglog([c.wall_time for c, _ in pts], [e for _, e in pts], style, label=lab)
+        ax_s.loglog([c.refinement * 1e3 for c, _ in pts], [e for _, e in pts], style, color=lines[0].get_color(),
+                    label=lab)
+        for c, e in pts:
+            ax_w.annotate(f"r={c.refinement * 1e3:.3g} mm\n{c.n_particles} p", (c.wall_time, e), fontsize=6,
+                          textcoords="offset points", xytext=(4, 4))
 
 
 def plot(sweeps: list[tuple[str, list[Group]]], out: Path) -> None:
@@ -339,6 +386,9 @@ def plot(sweeps: list[tuple[str, list[Group]]], out: Path) -> None:
             if not pts:
                 continue
             lab = g.label + (f" (order {g.fitted_order:.2f})" if math.isfinite(g.fitted_order) else "")
+            if g.refinement_key == convergence.SIZE_KEY:
+                _plot_size_group(ax_w, ax_s, g, lab)
+                continue
             ax_w.loglog([c.wall_time for c in pts], [c.error for c in pts], "o-", label=lab)
             ax_s.loglog([c.refinement for c in pts], [c.error for c in pts], "o-", label=g.label)
         if groups and groups[0].refinement_key == "solver.dt" and not groups[0].reference.startswith("analytic"):
@@ -355,12 +405,25 @@ def plot(sweeps: list[tuple[str, list[Group]]], out: Path) -> None:
                 ax.axhline(floor, color="0.6", lw=0.8, ls="-.")
             ax_s.text(ax_s.get_xlim()[0], floor, " float32 round-off floor", va="bottom", fontsize=7, color="0.4")
         ref = groups[0].reference if groups else ""
-        ax_w.set(xlabel="wall time (s)", ylabel="error (m)" if not groups or groups[0].cases[0].metric != groups[0].cases[0].metric else "error",
-                 title=f"{name}: error vs wall time\n(reference: {ref})")
-        ax_s.set(xlabel=groups[0].refinement_key if groups else "", ylabel="error", title=f"{name}: error vs refinement")
+        metric = groups[0].metric if groups else None
+        ylabel = "error (m)" if metric is None else ("error (the scene's own)" if metric == "error" else
+                                                     "relative error")
+        ax_w.set(xlabel="wall time (s)", ylabel=ylabel, title=f"{name}: error vs wall time\n(reference: {ref})")
+        size = bool(groups) and groups[0].refinement_key == convergence.SIZE_KEY
+        ax_s.set(xlabel="aggregate radius (mm)" if size else (groups[0].refinement_key + " (s)" if groups else ""),
+                 ylabel=ylabel, title=f"{name}: error vs refinement")
+        if size:  # a narrow range of radii: plain tick labels
+            from matplotlib.ticker import NullFormatter, ScalarFormatter
+
+            ax_s.xaxis.set_major_formatter(ScalarFormatter())
+            ax_s.xaxis.set_minor_formatter(NullFormatter())
+            ax_s.set_xticks(sorted({c.refinement * 1e3 for g in groups for c in g.cases}))
         for ax in (ax_w, ax_s):
             ax.grid(True, which="both", lw=0.3)
-            ax.legend(fontsize=7)
+            if size:  # below the axes, clear of the markers' labels
+                ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.2))
+            else:
+                ax.legend(fontsize=7)
     fig.tight_layout()
     out.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out, dpi=120)
