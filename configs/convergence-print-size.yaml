@@ -1,14 +1,20 @@
 # Convergence in particle size of a printed strand (the quickstart's squeezed strand, 16 mm
-# nozzle 8 mm above a rough bed): aggregate radius and mortar thickness shrink together (h/r
-# fixed), so the number of particles across the strand grows. Each case's `error` is the
-# strand's mass-conservation residual (analytic: deposited volume = flux x time), next to its
-# wall_time; compare the metrics (strand_width, area_ratio) across sizes in the summary table:
+# nozzle 8 mm above a rough bed): aggregate radius and mortar thickness shrink together (h/r =
+# 2/3), so the number of particles across the strand grows. r = 2 mm is the coarsest the nozzle
+# takes (3 effective diameters across). About 5 minutes on one CPU core (the 1 mm case: 3 min).
 #   warpdfc run configs/convergence-print-size.yaml
-# experiments/work_precision.py draws time-step studies only; it does not yet read a size sweep.
-# Measured 2026-12-13 on one CPU core: r = 2 mm: width 30.6 mm, area ratio 0.99, error 0.8 %,
-# 5 s; r = 1.5 mm: width 22.6 mm, area ratio 0.92, error 1.6 %, 25 s (the stadium estimate is
-# 26.9 mm). With 2-3 particles across the strand height the width is far from converged; the
-# 1 mm size (add it to the zip) needs a GPU (about 20 min on a CPU core).
+#   python experiments/work_precision.py results/convergence-print-size
+#
+# Per case, sweep.nc holds `error`, the mass-conservation residual (analytic: deposited volume =
+# flux x time), and, being a particle-size study of the print scene, `error_vs_finest` (the
+# strand width against the finest case's, relative) and `observed_order` (warpdfc.convergence),
+# next to `wall_time`; work_precision.py draws both errors against wall time, one marker a size.
+#
+# Measured 2026-12-13 (CPU, one core; docs/stability.md, "Particle size"): widths 29.3, 24.4,
+# 22.6, 26.1, 26.4 mm at r = 2, 1.75, 1.5, 1.25, 1 mm (137 to 1054 particles), mass residual
+# 1.6-7.1 %: the strand is 2-3 particles high and its width is not converged (it moves by 7-17 %
+# between neighbouring sizes, in both directions, so no order can be observed). The finer sizes
+# are configs/convergence-print-size-gpu.yaml.
 name: convergence-print-size
 seed: 1
 material:
@@ -34,5 +40,5 @@ output:
   fields: [x]
 sweep:
   zip:
-    material.aggregate_radius: [0.002, 0.0015]
-    material.mortar_thickness: [0.00133, 0.001]
+    material.aggregate_radius: [0.002, 0.00175, 0.0015, 0.00125, 0.001]
+    material.mortar_thickness: [0.0013333, 0.0011667, 0.001, 0.0008333, 0.0006667]
