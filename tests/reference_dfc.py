@@ -31,6 +31,11 @@ Extensions of issue 8 (not on the model page; as documented in docs/buildability
   R_roll = max(a_i a_j / L, 0), a wall: max(a, 0)), M_s is scaled down to that and the moment is
   M_s; else it is M_s - 2 damping_ratio sqrt(j* k) w_r with j* = j_i j_j / (j_i + j_j) (a wall:
   j_i). The moment acts on i; -moment on j.
+- thixotropy {T, m, beta_f, lambda0}: per contact a structural parameter lambda (a new contact:
+  the mean of its particles' contacts, given by the caller) scales the yield stress and the
+  tensile strength by (1 + lambda), before A_thix adds to them. After the step lambda is advanced
+  by dlambda/dt = 1/(T lambda^m) - beta_f gdot lambda, split exactly: first
+  lambda^(m+1) += (m+1) dt / T, then lambda *= exp(-beta_f gdot dt).
 """
 
 from __future__ import annotations
@@ -77,6 +82,7 @@ class Material:
     A_thix: float = 0.0        # structural build-up rate [Pa/s]
     static_friction: Optional[dict] = None  # {"mu": ..., "k_t": [Pa]} or None
     rolling: Optional[dict] = None  # {"k": [N m/rad], "damping_ratio": ..., "mu": ...} or None
+    thixotropy: Optional[dict] = None  # {"T": [s], "m": ..., "beta_f": ..., "lambda0": ...} or None
 
     def __hash__(self):
         return id(self)
@@ -120,15 +126,27 @@ def viscosity(mat: Material, gdot: float, tau0: Optional[float] = None) -> float
     return tau0 / gdot + mat.eta_inf * gdot ** (mat.n - 1.0)
 
 
-def strengths(mat: Material, t_rest: float) -> tuple[float, Optional[float]]:
-    """Yield stress and tensile strength (Pa) of a contact at rest for `t_rest` seconds."""
+def strengths(mat: Material, t_rest: float, lam: float = 0.0) -> tuple[float, Optional[float]]:
+    """Yield stress and tensile strength (Pa) of a contact at rest for `t_rest` seconds with
+    structural parameter `lam`."""
     gain = mat.A_thix * float(t_rest)
-    return mat.tau0 + gain, (None if mat.sigma_t is None else mat.sigma_t + gain)
+    scale = 1.0 + float(lam)
+    return mat.tau0 * scale + gain, (None if mat.sigma_t is None else mat.sigma_t * scale + gain)
 
 
-def next_rest_time(mat: Material, t_rest: float, gdot: float, dt: float) -> float:
-    tau0, _ = strengths(mat, t_rest)
+def next_rest_time(mat: Material, t_rest: float, gdot: float, dt: float, lam: float = 0.0) -> float:
+    tau0, _ = strengths(mat, t_rest, lam)
     return 0.0 if gdot > tau0 / (mat.kappa0 * mat.eta_inf) else float(t_rest) + dt
+
+
+def next_structure(mat: Material, lam: float, gdot: float, dt: float) -> float:
+    """The structural parameter after one step (0 without thixotropy)."""
+    if mat.thixotropy is None:
+        return 0.0
+    th = mat.thixotropy
+    p = float(th["m"]) + 1.0
+    grown = (float(lam) ** p + p * dt / float(th["T"])) ** (1.0 / p)
+    return grown * math.exp(-float(th["beta_f"]) * gdot * dt)
 
 
 def _regime(eps_N: float, eps_a: float) -> str:
@@ -230,13 +248,14 @@ def _rates(du, L: float, e_N, beta: float):
 # pair contact
 # ---------------------------------------------------------------------------------------------
 def pair(xi, xj, vi, vj, wi, wj, ri, rj, hi, hj, mat: Material, eps_T, dt: float, *, t_rest: float = 0.0,
-         roll_spring=(0.0, 0.0, 0.0), ji: float = 1.0, jj: float = 1.0) -> dict:
+         roll_spring=(0.0, 0.0, 0.0), ji: float = 1.0, jj: float = 1.0, lam: float = 0.0) -> dict:
     """DFC force between particles i and j (model page: pair geometry, kinematics, stresses).
 
     eps_T is the stored tangential strain of the pair as seen from i (a 3-vector; zeros when
     none); t_rest its time at rest (s), roll_spring its rolling spring moment (N m, as seen from
-    i), ji, jj the rotational inertias (kg m^2; only rolling damping uses them). Returns a dict
-    with F_i, F_j, M_i, M_j, eps_T_new, t_rest_new, roll_new, M_roll, regime and the
+    i), ji, jj the rotational inertias (kg m^2; only rolling damping uses them), lam its
+    structural parameter. Returns a dict
+    with F_i, F_j, M_i, M_j, eps_T_new, t_rest_new, roll_new, lam_new, M_roll, regime and the
     intermediates (L, L0, eps_N, eps_a, A, a_i, a_j, H2, e_N, du, de, deps_N, de_T, gdot, eta,
     s_N, s_T, s_v, s, c).
     """
@@ -262,7 +281,7 @@ def pair(xi, xj, vi, vj, wi, wj, ri, rj, hi, hj, mat: Material, eps_T, dt: float
             eps_T_new=zero.copy(), A=0.0, H2=0.0, a_i=0.0, a_j=0.0, du=zero.copy(),
             de=zero.copy(), deps_N=0.0, de_T=zero.copy(), gdot=0.0, eta=0.0, s_N=0.0,
             s_T=zero.copy(), s_v=zero.copy(), s=zero.copy(), c=xi + 0.5 * d, t_rest_new=0.0,
-            roll_new=zero.copy(), M_roll=zero.copy(),
+            roll_new=zero.copy(), M_roll=zero.copy(), lam_new=None,
         )
         return out
 
@@ -278,7 +297,7 @@ def pair(xi, xj, vi, vj, wi, wj, ri, rj, hi, hj, mat: Material, eps_T, dt: float
     u_j = vj + np.cross(wj, -a_j * e_N)
     du = u_j - u_i
     de, deps_N, de_T, gdot = _rates(du, L, e_N, mat.beta)
-    tau0, sigma_t = strengths(mat, t_rest)
+    tau0, sigma_t = strengths(mat, t_rest, lam)
     eta = viscosity(mat, gdot, tau0)
     s_v = eta * (mat.beta * deps_N * e_N + de_T)
 
@@ -294,7 +313,8 @@ def pair(xi, xj, vi, vj, wi, wj, ri, rj, hi, hj, mat: Material, eps_T, dt: float
     M_i = np.cross(a_i * e_N, F_i) + M_roll
     M_j = np.cross(a_j * e_N, F_i) - M_roll
     out.update(
-        t_rest_new=next_rest_time(mat, t_rest, gdot, dt), roll_new=roll_new, M_roll=M_roll,
+        t_rest_new=next_rest_time(mat, t_rest, gdot, dt, lam), roll_new=roll_new, M_roll=M_roll,
+        lam_new=next_structure(mat, lam, gdot, dt),
         regime=regime, F_i=F_i, F_j=F_j, M_i=M_i, M_j=M_j, eps_T_new=eps_T_new, A=A, H2=H2,
         a_i=a_i, a_j=a_j, du=du, de=de, deps_N=deps_N, de_T=de_T, gdot=gdot, eta=eta,
         s_N=s_N, s_T=s_T, s_v=s_v, s=s, c=c, u_i=u_i, u_j=u_j,
@@ -315,7 +335,7 @@ def plane_distance(x, point, normal):
 
 
 def wall(x, v, w, r, h, mat: Material, L: float, e_N, u_wall, p: float, eps_T, dt: float, *,
-         t_rest: float = 0.0, roll_spring=(0.0, 0.0, 0.0), j: float = 1.0) -> dict:
+         t_rest: float = 0.0, roll_spring=(0.0, 0.0, 0.0), j: float = 1.0, lam: float = 0.0) -> dict:
     """DFC force of a padded wall on one particle (model page: Walls).
 
     L: distance from the particle centre to the wall's core surface; e_N: unit vector from the
@@ -341,7 +361,7 @@ def wall(x, v, w, r, h, mat: Material, L: float, e_N, u_wall, p: float, eps_T, d
             regime="none", F=zero.copy(), M=zero.copy(), eps_T_new=zero.copy(), a=L - p, A=0.0,
             du=zero.copy(), de=zero.copy(), deps_N=0.0, de_T=zero.copy(), gdot=0.0, eta=0.0,
             s_N=0.0, s_T=zero.copy(), s_v=zero.copy(), s=zero.copy(), c=x + (L - p) * e_N,
-            t_rest_new=0.0, roll_new=zero.copy(),
+            t_rest_new=0.0, roll_new=zero.copy(), lam_new=None,
         )
         return out
 
@@ -354,7 +374,7 @@ def wall(x, v, w, r, h, mat: Material, L: float, e_N, u_wall, p: float, eps_T, d
     u_particle = v + np.cross(w, a * e_N)
     du = u_wall - u_particle
     de, deps_N, de_T, gdot = _rates(du, L, e_N, mat.beta)
-    tau0, sigma_t = strengths(mat, t_rest)
+    tau0, sigma_t = strengths(mat, t_rest, lam)
     eta = viscosity(mat, gdot, tau0)
     s_v = eta * (mat.beta * deps_N * e_N + de_T)
 
@@ -365,7 +385,8 @@ def wall(x, v, w, r, h, mat: Material, L: float, e_N, u_wall, p: float, eps_T, d
     F = A * s
     M_roll, roll_new = _rolling(mat, roll_spring, w, e_N, -A * s_N, a, float(j), dt)
     M = np.cross(a * e_N, F) + M_roll
-    out.update(t_rest_new=next_rest_time(mat, t_rest, gdot, dt), roll_new=roll_new, M_roll=M_roll)
+    out.update(t_rest_new=next_rest_time(mat, t_rest, gdot, dt, lam), roll_new=roll_new, M_roll=M_roll,
+               lam_new=next_structure(mat, lam, gdot, dt))
     out.update(
         regime=regime, F=F, M=M, eps_T_new=eps_T_new, a=a, A=A, du=du, de=de, deps_N=deps_N,
         de_T=de_T, gdot=gdot, eta=eta, s_N=s_N, s_T=s_T, s_v=s_v, s=s, c=c,

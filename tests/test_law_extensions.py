@@ -18,8 +18,10 @@ EXTENDED = {
     "build-up": dict(BASE, A_thix=5.0),
     "friction": dict(BASE, static_friction={"mu": 0.5, "k_t": 2e5}),
     "rolling": dict(BASE, rolling={"k": 2e-4, "damping_ratio": 0.3, "mu": 0.2}),
+    "thixotropy": dict(BASE, thixotropy={"T": 20.0, "m": 1.0, "beta_f": 0.5, "lambda0": 0.2}),
     "all": dict(BASE, A_thix=3.0, static_friction={"mu": 0.3, "k_t": 5e5},
-                rolling={"k": 1e-4, "damping_ratio": 0.5, "mu": 0.1}),
+                rolling={"k": 1e-4, "damping_ratio": 0.5, "mu": 0.1},
+                thixotropy={"T": 5.0, "m": 0.0, "beta_f": 2.0, "lambda0": 0.0}),
 }
 REGIMES = ("tension", "soft", "hard")
 DENSITY = 2300.0
@@ -53,12 +55,15 @@ def _random_history(rng, res, mat):
         cap = mat.rolling["mu"] * res["a_i"] * res["a_j"] / res["L"] * res["A"] * abs(s_N)
         spring = rng.normal(size=3)
         spring *= rng.uniform(0.2, 1.8) * cap / np.linalg.norm(spring)
-    return eps, t_rest, spring
+    # structure: stored (>= 0) or, for a new contact (None), inherited from the particles
+    lam = None if (mat.thixotropy is not None and rng.uniform() < 0.3) else (
+        rng.uniform(0.0, 3.0) if mat.thixotropy is not None else 0.0)
+    return eps, t_rest, spring, lam
 
 
-def _near_threshold(res, mat, t_rest):
+def _near_threshold(res, mat, t_rest, lam=0.0):
     """True where float32 could flip a branch: the rate at the yield rate, a cap just reached."""
-    tau0, _ = ref.strengths(mat, t_rest)
+    tau0, _ = ref.strengths(mat, t_rest, lam)
     gdot0 = tau0 / (mat.kappa0 * mat.eta_inf)
     return abs(res["gdot"] - gdot0) < 0.02 * gdot0
 
@@ -89,30 +94,42 @@ def test_pair_extensions_match_numpy_reference(name):
         wi, wj = rng.normal(size=(2, 3)) * scale / 3e-3
         ji, jj = _inertia(ri, hi), _inertia(rj, hj)
         probe = ref.pair(xi, xj, vi, vj, wi, wj, ri, rj, hi, hj, mat, np.zeros(3), DT, ji=ji, jj=jj)
-        eps, t_rest, spring = _random_history(rng, probe, mat)
+        eps, t_rest, spring, lam = _random_history(rng, probe, mat)
+        means = rng.uniform(0.0, 2.0, 2)  # the particles' mean structure, inherited when new
+        new = lam is None
+        if new:  # a new contact: nothing stored, the structure is the particles' mean
+            eps, t_rest, spring, lam = np.zeros(3), 0.0, np.zeros(3), 0.5 * (means[0] + means[1])
         res = ref.pair(xi, xj, vi, vj, wi, wj, ri, rj, hi, hj, mat, eps, DT, t_rest=t_rest, roll_spring=spring,
-                       ji=ji, jj=jj)
-        if res["regime"] != regime or _near_threshold(res, mat, t_rest):
+                       ji=ji, jj=jj, lam=lam)
+        if res["regime"] != regime or _near_threshold(res, mat, t_rest, lam):
             continue
         pairs.append(dict(x=(xi, xj), r=(ri, rj), h=(hi, hj), v=(vi, vj), w=(wi, wj), eps=eps, t_rest=t_rest,
-                          spring=spring, res=res))
+                          spring=spring, lam=lam, new=new, means=means, res=res))
     x = np.array([p["x"][k] for p in pairs for k in (0, 1)])
     cols = {key: np.array([p[key][k] for p in pairs for k in (0, 1)]) for key in ("r", "h", "v", "w")}
     sim = _sim(make_setup(x, cols["r"], cols["h"], v=cols["v"], w=cols["w"]), material)
     state, f = sim.state, sim.model.features
     assert f.all_contacts and f.history
     assert f.build_up == (mat.A_thix > 0) and f.rolling == (mat.rolling is not None)
+    assert f.thixotropy == (mat.thixotropy is not None)
     now = NOW
     state.step.assign(np.array([now], np.int32))
-    tables = {k: getattr(state, k).numpy() for k in ("hist_id", "hist_eps", "hist_stamp", "hist_rest", "hist_roll")}
+    tables = {k: getattr(state, k).numpy()
+              for k in ("hist_id", "hist_eps", "hist_stamp", "hist_rest", "hist_roll", "hist_lambda")}
+    if f.thixotropy:
+        state.structure_mean.assign(np.array([pr["means"][k] for pr in pairs for k in (0, 1)], np.float32))
     for p, pair in enumerate(pairs):
         i, j = 2 * p, 2 * p + 1  # the lower index owns the pair on the CPU (half list)
+        if pair["new"]:
+            continue
         tables["hist_id"][0, i], tables["hist_stamp"][0, i] = j, now - 1
         tables["hist_eps"][0, i] = pair["eps"]
         if f.build_up:
             tables["hist_rest"][0, i] = now - round(pair["t_rest"] / DT)  # the step it came to rest
         if f.rolling:
             tables["hist_roll"][0, i] = pair["spring"]
+        if f.thixotropy:
+            tables["hist_lambda"][0, i] = pair["lam"]
     for k, table in tables.items():
         if table.size:
             getattr(state, k).assign(table)
@@ -121,8 +138,9 @@ def test_pair_extensions_match_numpy_reference(name):
     F = state.force.numpy().astype(np.float64)
     M = state.torque.numpy().astype(np.float64)
     hid = state.hist_id.numpy()
-    new = {k: getattr(state, k).numpy() for k in ("hist_eps", "hist_rest", "hist_roll")}
-    counts = {"capped": 0, "rolling": 0, "reset": 0, "aged": 0}
+    new = {k: getattr(state, k).numpy() for k in ("hist_eps", "hist_rest", "hist_roll", "hist_lambda")}
+    sums = (state.structure_sum.numpy(), state.structure_count.numpy()) if f.thixotropy else None
+    counts = {"capped": 0, "rolling": 0, "reset": 0, "aged": 0, "new": 0}
     for p, pair in enumerate(pairs):
         i, j = 2 * p, 2 * p + 1
         exp = pair["res"]
@@ -145,6 +163,12 @@ def test_pair_extensions_match_numpy_reference(name):
                                        atol=2e-4 * np.linalg.norm(exp["roll_new"]) + 1e-18, err_msg=ctx)
             if np.linalg.norm(exp["M_roll"]) > 0:
                 counts["rolling"] += 1
+        if f.thixotropy:
+            assert new["hist_lambda"][slot, i] == pytest.approx(exp["lam_new"], rel=1e-6), ctx
+            # each particle sums its contacts' new structure for the next step's mean
+            for k in (i, j):
+                assert sums[1][k] == 1 and sums[0][k] == pytest.approx(exp["lam_new"], rel=1e-6), ctx
+            counts["new"] += pair["new"]
         if mat.static_friction is not None and exp["regime"] == "soft":
             cap = mat.static_friction["mu"] * abs(exp["s_N"])
             counts["capped"] += bool(np.isclose(np.linalg.norm(exp["s_T"]), cap, rtol=1e-9))
@@ -155,6 +179,8 @@ def test_pair_extensions_match_numpy_reference(name):
         assert counts["rolling"] > 10, counts
     if mat.static_friction is not None:
         assert counts["capped"] > 0, counts
+    if mat.thixotropy is not None:
+        assert 5 < counts["new"] < 55, counts
 
 
 @pytest.mark.parametrize("name", list(EXTENDED))
@@ -185,12 +211,17 @@ def test_wall_extensions_match_numpy_reference(name):
         j = _inertia(r, h)
         probe = ref.wall(x, v, w, r, h, mat, L, -axis, spec.velocity, p, np.zeros(3), DT, j=j)
         probe = dict(probe, a_i=probe["a"], a_j=1.0, L=1.0)  # rolling radius a_i a_j / L = a
-        eps, t_rest, spring = _random_history(rng, probe, mat)
+        eps, t_rest, spring, lam = _random_history(rng, probe, mat)
+        mean = rng.uniform(0.0, 2.0)
+        new = lam is None
+        if new:
+            eps, t_rest, spring, lam = np.zeros(3), 0.0, np.zeros(3), mean
         res = ref.wall(x, v, w, r, h, mat, L, -axis, spec.velocity, p, eps, DT, t_rest=t_rest,
-                       roll_spring=spring, j=j)
-        if res["regime"] != regime or _near_threshold(res, mat, t_rest):
+                       roll_spring=spring, j=j, lam=lam)
+        if res["regime"] != regime or _near_threshold(res, mat, t_rest, lam):
             continue
-        rows.append(dict(x=x, r=r, h=h, v=v, w=w, eps=eps, t_rest=t_rest, spring=spring, res=res))
+        rows.append(dict(x=x, r=r, h=h, v=v, w=w, eps=eps, t_rest=t_rest, spring=spring, lam=lam, new=new,
+                         mean=mean, res=res))
     col = {k: np.array([row[k] for row in rows]) for k in ("x", "r", "h", "v", "w")}
     sim = _sim(make_setup(col["x"], col["r"], col["h"], v=col["v"], w=col["w"], walls=[spec]), material)
     state, f = sim.state, sim.model.features
@@ -200,6 +231,9 @@ def test_wall_extensions_match_numpy_reference(name):
         state.wall_rest.assign(np.array([NOW - round(row["t_rest"] / DT) + 1 for row in rows], np.int32)[None])
     if f.rolling:
         state.wall_roll.assign(np.array([row["spring"] for row in rows], np.float64)[None])
+    if f.thixotropy:
+        state.wall_lambda.assign(np.array([-1.0 if row["new"] else row["lam"] for row in rows], np.float64)[None])
+        state.structure_mean.assign(np.array([row["mean"] for row in rows], np.float32))
     sim.solver._build_neighbours()
     state.neighbour_count.zero_()  # the wall alone
     sim.solver._forces()
@@ -219,6 +253,8 @@ def test_wall_extensions_match_numpy_reference(name):
         if f.rolling:
             np.testing.assert_allclose(state.wall_roll.numpy()[0, k], exp["roll_new"], rtol=0,
                                        atol=2e-4 * np.linalg.norm(exp["roll_new"]) + 1e-18, err_msg=ctx)
+        if f.thixotropy:
+            assert state.wall_lambda.numpy()[0, k] == pytest.approx(exp["lam_new"], rel=1e-6), ctx
 
 
 def test_plain_material_compiles_none_of_it():

@@ -183,3 +183,44 @@ def test_stiff_friction_or_rolling_lowers_the_stable_step(extra, fixed_dt):
     assert bounds_for(validate_config(stiff))["elastic"] < fixed_dt
     with pytest.raises(InputError, match="solver.dt.*elastic"):
         validate_config({**stiff, "solver": {"duration": 0.01, "dt": fixed_dt}})
+
+
+THIX = dict(BUILD, A_thix=0.0, thixotropy={"T": 2.0, "m": 1.0, "beta_f": 0.5, "lambda0": 0.3})
+
+
+def test_resting_contact_flocculates_as_the_analytic_structure():
+    """At rest ``dlambda/dt = 1/(T lambda^m)``: ``lambda^(m+1) = lambda0^(m+1) + (m+1) t / T``;
+    the mortar bridge's tensile strength is ``sigma_t (1 + lambda)``."""
+    dt = 1e-4
+    sim, L = _pair(THIX, dt=dt)
+    th = THIX["thixotropy"]
+    area = math.pi * ((R_AGG + H) ** 2 - (L / 2) ** 2)
+    for k in range(4):
+        sim.advance(5000)
+        # the contact formed at step 0 with lambda0; each force evaluation below is one more update
+        t = (sim.steps + k) * dt
+        lam = (th["lambda0"] ** (th["m"] + 1) + (th["m"] + 1) * t / th["T"]) ** (1 / (th["m"] + 1))
+        slot = int(np.flatnonzero(sim.state.hist_id.numpy()[:, 0] == 1)[0])
+        assert sim.state.hist_lambda.numpy()[slot, 0] == pytest.approx(lam, rel=1e-6)
+        assert sim.state.structure_mean.numpy()[0] == pytest.approx(lam, rel=1e-3)  # one contact: its own
+        sim.solver._forces()
+        strength = sim.state.force.numpy()[0, 0] / area
+        assert strength == pytest.approx(THIX["sigma_t"] * (1 + lam), rel=2e-3)
+
+
+def test_sheared_contact_reaches_the_structural_equilibrium():
+    """At a steady rate ``gdot`` the structure settles where flocculation balances
+    destructuration, ``lambda_eq = (1 / (T beta_f gdot))^(1/(m+1))``. The rate is imposed by
+    spinning one very heavy particle, so the centres do not move."""
+    dt = 1e-4
+    sim, L = _pair(THIX, dt=dt)
+    spin = 2.0  # rad/s about z: contact-point speed a_j w across the contact
+    sim.write("w", 1, [0.0, 0.0, spin])
+    sim.advance(100000)  # 10 s: 5 flocculation times
+    arm = L / 2
+    gdot = spin * arm / L
+    th = THIX["thixotropy"]
+    lam_eq = (1.0 / (th["T"] * th["beta_f"] * gdot)) ** (1.0 / (th["m"] + 1.0))
+    slot = int(np.flatnonzero(sim.state.hist_id.numpy()[:, 0] == 1)[0])
+    assert sim.state.hist_lambda.numpy()[slot, 0] == pytest.approx(lam_eq, rel=1e-3)
+    assert abs(sim.spins()[1, 2] - spin) < 1e-6 * spin  # the rate stayed as imposed

@@ -312,10 +312,18 @@ MATERIAL: dict[str, Spec] = {
     }, "rolling resistance", off="none",
         doc="rotational spring-damper-slider (seed paper Eq. 6): moment -k theta - d w, "
             "d = 2 damping_ratio sqrt(j* k), capped at mu R_roll N"),
+    "thixotropy": group({
+        "T": num(REQUIRED, "s", "flocculation time", gt=0),
+        "m": num(0.0, "1", "flocculation exponent", ge=0),
+        "beta_f": num(REQUIRED, "1", "destructuration coefficient", ge=0),
+        "lambda0": num(0.0, "1", "structural parameter of fresh material", ge=0),
+    }, "thixotropic structural parameter", off="none",
+        doc="per contact dlambda/dt = 1/(T lambda^m) - beta_f gdot lambda; yield stress and "
+            "tensile strength scaled by 1 + lambda; a new contact inherits its particles' mean"),
 }
 
 WALL_MATERIAL_KEYS = ("E_Nm", "E_Na", "alpha_a", "sigma_t", "tau0", "eta_inf", "n", "A_thix",
-                      "static_friction", "rolling")
+                      "static_friction", "rolling", "thixotropy")
 
 # --- walls ----------------------------------------------------------------------------------
 

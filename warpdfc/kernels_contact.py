@@ -26,7 +26,7 @@ import functools
 
 import warp as wp
 
-from .law import Material, dfc_stress, rest_since, rolling_moment, viscous_tensors
+from .law import Material, dfc_stress, rest_since, rolling_moment, structure_step, viscous_tensors
 from .walls import Wall, wall_contact
 
 PI = wp.constant(3.14159265358979)
@@ -99,12 +99,15 @@ def neighbour_kernel(*, grouped: bool, insertion: bool, half: bool):
 
 @functools.cache
 def pair_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: bool, half: bool, implicit: bool,
-                all_contacts: bool = False, build_up: bool = False, rolling: bool = False):
+                all_contacts: bool = False, build_up: bool = False, rolling: bool = False, thixotropy: bool = False):
     """The particle-pair force kernel for one combination of features (over the Verlet list).
 
     `all_contacts`: every contact keeps a history slot (for static friction, build-up and
     rolling), not only hard ones. `build_up`: slots carry the time at rest. `rolling`: slots
-    carry the rolling-resistance spring (needs `spin`).
+    carry the rolling-resistance spring (needs `spin`). `thixotropy`: slots carry
+    the structural parameter lambda; a new contact takes the mean lambda of its two particles'
+    contacts of the step before (`structure_mean`), and each particle sums its contacts' new
+    lambda (`structure_sum`, `structure_count`) for the next step's mean.
 
     With `half` (the CPU choice) each pair is evaluated once, by its lower-index particle, which
     adds the reaction to the other with atomics: half the law evaluations of the gather. On the
@@ -140,6 +143,8 @@ def pair_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: boo
         hist_stamp: wp.array2d(dtype=wp.int32),
         hist_rest: wp.array2d(dtype=wp.int32),
         hist_roll: wp.array2d(dtype=wp.vec3d),
+        hist_lambda: wp.array2d(dtype=wp.float64),
+        structure_mean: wp.array(dtype=wp.float32),
         energy: wp.array(dtype=wp.vec3d),
         # outputs
         force: wp.array(dtype=wp.vec3f),
@@ -147,12 +152,16 @@ def pair_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: boo
         overflow: wp.array(dtype=wp.int32),
         damping: wp.array(dtype=wp.mat33f),
         damping_rot: wp.array(dtype=wp.mat33f),
+        structure_sum: wp.array(dtype=wp.float32),
+        structure_count: wp.array(dtype=wp.int32),
     ):
         i = wp.tid()
         f = wp.vec3f(0.0)
         m = wp.vec3f(0.0)
         D = wp.mat33f(0.0)
         K = wp.mat33f(0.0)
+        lam_sum = float(0.0)
+        lam_count = int(0)
         if wp.static(insertion):
             if active[i] == 0:
                 if wp.static(not half):
@@ -211,6 +220,9 @@ def pair_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: boo
             eps_T = wp.vec3d(0.0)
             since = now  # a new contact starts its time at rest now
             spring = wp.vec3d(0.0)
+            lam = wp.float64(0.0)
+            if wp.static(thixotropy):  # a new contact inherits its particles' structure
+                lam = wp.float64(0.5 * (structure_mean[i] + structure_mean[j]))
             slot = int(-1)
             if wp.static(history):
                 if wp.static(all_contacts) or eps_N < eps_a:
@@ -224,6 +236,8 @@ def pair_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: boo
                                 since = hist_rest[s, i]
                             if wp.static(rolling):
                                 spring = hist_roll[s, i]
+                            if wp.static(thixotropy):
+                                lam = hist_lambda[s, i]
                             break
                         if free < 0 and stamp < now - 1:
                             free = s
@@ -231,8 +245,18 @@ def pair_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: boo
                         slot = free
                         if free < 0:
                             wp.atomic_add(overflow, world[i], 1)
-            s_tot, eps_T_new, diss, eta, flowing, s_N = dfc_stress(mat, eps_N, eps_a, e_N, de, eps_T, dt,
-                                                                   mat.A_thix * float(now - since) * dt)
+            s_tot, eps_T_new, diss, eta, flowing, s_N, gdot = dfc_stress(
+                mat, eps_N, eps_a, e_N, de, eps_T, dt, mat.A_thix * float(now - since) * dt, float(lam))
+            if wp.static(thixotropy):
+                if mat.T_floc > 0.0:
+                    lam = structure_step(mat, lam, gdot, dt)
+                else:
+                    lam = wp.float64(0.0)
+                lam_sum += float(lam)
+                lam_count += 1
+                if wp.static(half):
+                    wp.atomic_add(structure_sum, j, float(lam))
+                    wp.atomic_add(structure_count, j, 1)
             M_roll = wp.vec3f(0.0)
             roll_damped = float(0.0)
             if wp.static(rolling):
@@ -260,6 +284,8 @@ def pair_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: boo
                         hist_rest[slot, i] = rest_since(since, now, flowing)
                     if wp.static(rolling):
                         hist_roll[slot, i] = spring
+                    if wp.static(thixotropy):
+                        hist_lambda[slot, i] = lam
             F = area * s_tot
             f = f + F
             if wp.static(spin):
@@ -281,6 +307,13 @@ def pair_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: boo
                     dissipated += share * roll_damped
                     stored += share * (-wp.dot(M_roll, wi - w[j]) - roll_damped)
 
+        if wp.static(thixotropy):
+            if wp.static(half):
+                wp.atomic_add(structure_sum, i, lam_sum)
+                wp.atomic_add(structure_count, i, lam_count)
+            else:
+                structure_sum[i] = lam_sum
+                structure_count[i] = lam_count
         if wp.static(half):
             wp.atomic_add(force, i, f)
             if wp.static(spin):
@@ -302,6 +335,22 @@ def pair_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: boo
             energy[i] = wp.vec3d(e[0] + wp.float64(dissipated * dt), e[1] + wp.float64(stored * dt), e[2])
 
     return pair_forces
+
+
+@wp.kernel(module="unique")
+def structure_mean_kernel(
+    structure_sum: wp.array(dtype=wp.float32),
+    structure_count: wp.array(dtype=wp.int32),
+    structure_mean: wp.array(dtype=wp.float32),
+):
+    """Before a step's contacts: each particle's mean structural parameter over its contacts of
+    the step before (kept when it had none), what its new contacts inherit; the sums restart."""
+    i = wp.tid()
+    count = structure_count[i]
+    if count > 0:
+        structure_mean[i] = structure_sum[i] / float(count)
+    structure_sum[i] = 0.0
+    structure_count[i] = 0
 
 
 #: Wall contacts per particle that the near-wall mask can describe (one bit each); the next
@@ -353,12 +402,13 @@ def wall_cull_kernel(*, box_faces: int):
 
 @functools.cache
 def wall_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: bool, box_faces: int, implicit: bool,
-                build_up: bool = False, rolling: bool = False):
+                build_up: bool = False, rolling: bool = False, thixotropy: bool = False):
     """The particle-wall force kernel; adds to the forces the pair kernel wrote.
 
     `box_faces` is the most contacts one wall can give (6 with an inside box, else 1). Each
     wall contact has its own history slot (tangential strain; time at rest with `build_up`;
-    rolling spring with `rolling`), reset when the particle leaves the wall."""
+    rolling spring with `rolling`; structural parameter with `thixotropy`, -1 when there is no
+    contact: a new one takes the particle's mean), reset when the particle leaves the wall."""
 
     @wp.kernel(module="unique", module_options=FORCE_KERNEL_OPTIONS)
     def wall_forces(
@@ -380,12 +430,16 @@ def wall_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: boo
         wall_rest: wp.array2d(dtype=wp.int32),
         step: wp.array(dtype=wp.int32),
         wall_roll: wp.array2d(dtype=wp.vec3d),
+        wall_lambda: wp.array2d(dtype=wp.float64),
+        structure_mean: wp.array(dtype=wp.float32),
         energy: wp.array(dtype=wp.vec3d),
         wall_near: wp.array(dtype=wp.int32),
         force: wp.array(dtype=wp.vec3f),
         torque: wp.array(dtype=wp.vec3f),
         damping: wp.array(dtype=wp.mat33f),
         damping_rot: wp.array(dtype=wp.mat33f),
+        structure_sum: wp.array(dtype=wp.float32),
+        structure_count: wp.array(dtype=wp.int32),
     ):
         i = wp.tid()
         if wp.static(insertion):
@@ -455,8 +509,22 @@ def wall_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: boo
                         if since < 0:
                             since = now
                         build = mat.A_thix * float(now - since) * dt
-                    s_tot, eps_T_new, diss, eta, flowing, s_N = dfc_stress(mat, eps_N, eps_a, e_N, de, eps_T, dt,
-                                                                           build)
+                    lam = wp.float64(0.0)
+                    if wp.static(thixotropy):
+                        lam = wall_lambda[hs, i]
+                        if lam < wp.float64(0.0):  # a new wall contact inherits the particle's structure
+                            lam = wp.float64(structure_mean[i])
+                    s_tot, eps_T_new, diss, eta, flowing, s_N, gdot = dfc_stress(
+                        mat, eps_N, eps_a, e_N, de, eps_T, dt, build, float(lam))
+                    if wp.static(thixotropy):
+                        if mat.T_floc > 0.0:
+                            lam = structure_step(mat, lam, gdot, dt)
+                        else:
+                            lam = wp.float64(0.0)
+                        wall_lambda[hs, i] = lam
+                        # after the pair kernel of this step, which wrote or summed these already
+                        wp.atomic_add(structure_sum, i, float(lam))
+                        wp.atomic_add(structure_count, i, 1)
                     if wp.static(build_up):
                         wall_rest[hs, i] = rest_since(since, now, flowing) + 1
                     M_roll = wp.vec3f(0.0)
@@ -489,6 +557,9 @@ def wall_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: boo
                     if wp.static(build_up):
                         if wall_rest[hs, i] != 0:
                             wall_rest[hs, i] = 0
+                    if wp.static(thixotropy):
+                        if wall_lambda[hs, i] >= wp.float64(0.0):
+                            wall_lambda[hs, i] = wp.float64(-1.0)
                     if wp.static(rolling):
                         old_roll = wall_roll[hs, i]
                         if wp.length_sq(old_roll) != wp.float64(0.0):

@@ -37,6 +37,10 @@ class Material:
         k_roll: rolling-resistance spring, N m/rad (0: none). xi_roll: its damping ratio, 1.
         mu_roll: its slider cap, 1: ``|M| <= mu_roll * R_roll * N`` with ``R_roll`` the rolling
             radius and ``N`` the compressive normal force.
+        T_floc: flocculation time of the thixotropic structural parameter lambda, s (0: no
+            thixotropy). m_floc: its exponent, 1. beta_f: its destructuration coefficient, 1.
+            lambda0: lambda of a fresh contact with no neighbourhood to inherit from, 1. A contact
+            of structure lambda has yield stress and tensile strength scaled by ``1 + lambda``.
     """
 
     E_Nm: wp.float32
@@ -56,6 +60,10 @@ class Material:
     k_roll: wp.float32
     xi_roll: wp.float32
     mu_roll: wp.float32
+    T_floc: wp.float32
+    m_floc: wp.float32
+    beta_f: wp.float32
+    lambda0: wp.float32
 
 
 def make_material(params: dict) -> Material:
@@ -80,6 +88,11 @@ def make_material(params: dict) -> Material:
     m.k_roll = 0.0 if rolling is None else float(rolling["k"])
     m.xi_roll = 0.0 if rolling is None else float(rolling["damping_ratio"])
     m.mu_roll = 0.0 if rolling is None else float(rolling["mu"])
+    thix = params.get("thixotropy")
+    m.T_floc = 0.0 if thix is None else float(thix["T"])
+    m.m_floc = 0.0 if thix is None else float(thix["m"])
+    m.beta_f = 0.0 if thix is None else float(thix["beta_f"])
+    m.lambda0 = 0.0 if thix is None else float(thix["lambda0"])
     return m
 
 
@@ -135,6 +148,7 @@ def dfc_stress(
     eps_T: wp.vec3d,
     dt: wp.float32,
     build_up: wp.float32,
+    structure: wp.float32,
 ):
     """Total DFC stress on body i (force per contact area, Pa) and the updated shear strain.
 
@@ -146,16 +160,18 @@ def dfc_stress(
         dt: time step, s.
         build_up: strength gained at rest, ``A_thix * t_rest``, Pa (0 without build-up): added to
             the yield stress and to the tensile strength.
+        structure: thixotropic structural parameter lambda (0 without thixotropy): the material's
+            yield stress and tensile strength are scaled by ``1 + lambda`` (before `build_up`).
 
     Returns:
-        (stress, eps_T_new, dissipation_density, eta, flowing, s_N): ``s = s_N e_N + s_T + s_v`` in Pa,
+        (stress, eps_T_new, dissipation_density, eta, flowing, s_N, gdot): ``s = s_N e_N + s_T + s_v`` in Pa,
         the tangential strain to store (zero unless in hard contact, or in soft compression with
         static friction), ``s_v . de`` in Pa/s (viscous power per contact area per unit length,
         never negative), the viscosity used, Pa s (for the implicit treatment of the viscous
         stress), and whether the contact flows: its equivalent rate is above the regularisation
         rate ``(tau0 + build_up) / eta0``, so its viscous stress exceeds its current yield stress
-        (this resets the time at rest), and the elastic normal stress s_N, Pa (negative in
-        compression).
+        (this resets the time at rest), the elastic normal stress s_N, Pa (negative in
+        compression), and the equivalent strain rate, 1/s.
     """
     deps_N = wp.dot(de, e_N)
     de_T = de - deps_N * e_N
@@ -163,10 +179,10 @@ def dfc_stress(
     tau0 = mat.tau0
     gdot0 = mat.gdot0
     sigma_t = mat.sigma_t
-    if build_up > 0.0:
-        tau0 = mat.tau0 + build_up
+    if build_up > 0.0 or structure > 0.0:
+        tau0 = mat.tau0 * (1.0 + structure) + build_up
         gdot0 = tau0 / mat.eta0
-        sigma_t = mat.sigma_t + build_up
+        sigma_t = mat.sigma_t * (1.0 + structure) + build_up
     eta = viscosity(mat, tau0, gdot0, gdot)
     s_v = eta * (mat.beta * deps_N * e_N + de_T)
 
@@ -183,7 +199,7 @@ def dfc_stress(
         s_N = mat.E_Nm * eps_a + mat.E_Na * (eps_N - eps_a)
         s_T, eps_T_new = tangential_spring(eps_T, e_N, de_T, dt, mat.alpha_a * mat.E_Na, mat.mu_a * wp.abs(s_N))
     dissipation = wp.dot(s_v, de)
-    return s_N * e_N + s_T + s_v, eps_T_new, dissipation, eta, gdot > gdot0, s_N
+    return s_N * e_N + s_T + s_v, eps_T_new, dissipation, eta, gdot > gdot0, s_N, gdot
 
 
 @wp.func
@@ -194,6 +210,18 @@ def rest_since(since: wp.int32, now: wp.int32, flowing: bool) -> wp.int32:
     if flowing:
         return now + 1
     return since
+
+
+@wp.func
+def structure_step(mat: Material, structure: wp.float64, gdot: wp.float32, dt: wp.float32) -> wp.float64:
+    """One step of ``dlambda/dt = 1/(T lambda^m) - beta_f gdot lambda`` by exact splitting:
+    flocculation alone gives ``lambda^(m+1) += (m+1) dt / T``, then destructuration alone
+    ``lambda *= exp(-beta_f gdot dt)``. Each part is exact, so the step is stable at any `dt`
+    and the build-up is finite from lambda = 0. float64: a step adds about dt/T (1e-8 for
+    T = 100 s), below float32 resolution of lambda."""
+    p = wp.float64(mat.m_floc) + wp.float64(1.0)
+    grown = wp.pow(wp.pow(structure, p) + p * wp.float64(dt) / wp.float64(mat.T_floc), wp.float64(1.0) / p)
+    return grown * wp.float64(wp.exp(-mat.beta_f * gdot * dt))
 
 
 @wp.func

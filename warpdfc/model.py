@@ -34,6 +34,7 @@ class Features:
             build-up or rolling resistance in some material).
         build_up: structural build-up (``material.A_thix > 0``): slots carry the time at rest.
         rolling: rolling resistance (``material.rolling``): slots carry the rolling spring.
+        thixotropy: structural parameter per contact (``material.thixotropy``).
         insertion: inactive particles are skipped. walls: there is at least one wall.
         box_faces: the most contacts a single wall gives (6 for an inside box, else 1).
         grouped: more than one world (grouped neighbour grid).
@@ -56,6 +57,7 @@ class Features:
     all_contacts: bool = False
     build_up: bool = False
     rolling: bool = False
+    thixotropy: bool = False
 
     @staticmethod
     def decide(setups: list[SceneSetup], materials: list[dict], *, energy: bool = True,
@@ -67,7 +69,8 @@ class Features:
         build_up = any(float(m.get("A_thix") or 0.0) > 0.0 for m in every)
         friction = any(m.get("static_friction") is not None for m in every)
         rolling = needs.spin and any(m.get("rolling") is not None for m in every)
-        all_contacts = build_up or friction or rolling
+        thixotropy = any(m.get("thixotropy") is not None for m in every)
+        all_contacts = build_up or friction or rolling or thixotropy
         walls = setups[0].walls
         return Features(
             spin=needs.spin,
@@ -76,6 +79,7 @@ class Features:
             all_contacts=all_contacts,
             build_up=build_up,
             rolling=rolling,
+            thixotropy=thixotropy,
             insertion=needs.insertion,
             walls=len(walls) > 0,
             box_faces=max([w.n_contacts for w in walls], default=1),
@@ -151,6 +155,11 @@ class State:
             rest is ``(step - hist_rest) dt``; empty without build-up).
         hist_roll: rolling-resistance spring moment on the owner, N m, (K, N) vec3d (empty
             without rolling resistance).
+        hist_lambda: structural parameter of each slot's contact, 1, (K, N) float64 (empty
+            without thixotropy); wall_lambda likewise per wall contact (-1: no contact).
+        structure_mean: per particle, the mean structural parameter of its contacts at the step
+            before, 1, (N,) float32 (what a new contact inherits); structure_sum (float32),
+            structure_count (int32): this step's sums for it.
         wall_hist: tangential strain per particle-wall contact, (wall_slots, N) vec3d;
             wall_rest (int32: the step the contact came to rest, plus 1; 0: no contact) and
             wall_roll (N m, vec3d) likewise, when used.
@@ -179,9 +188,14 @@ class State:
     hist_stamp: wp.array
     hist_rest: wp.array
     hist_roll: wp.array
+    hist_lambda: wp.array
     wall_hist: wp.array
     wall_rest: wp.array
     wall_roll: wp.array
+    wall_lambda: wp.array
+    structure_mean: wp.array
+    structure_sum: wp.array
+    structure_count: wp.array
     energy: wp.array
     step: wp.array
     time: wp.array
@@ -316,6 +330,15 @@ def build(
         wall_roll=wp.zeros((max(wall_slots, 1), n), dtype=wp.vec3d, device=device)
         if (f.rolling and f.walls)
         else _empty(wp.vec3d, device, 2),
+        wall_lambda=wp.full((max(wall_slots, 1), n), -1.0, dtype=wp.float64, device=device)
+        if (f.thixotropy and f.walls)
+        else _empty(wp.float64, device, 2),
+        structure_mean=arr(np.concatenate([np.full(s.n_particles, float(_thixotropy(materials[k])["lambda0"]))
+                                           for k, s in enumerate(setups)]), wp.float32)
+        if f.thixotropy
+        else _empty(wp.float32, device),
+        structure_sum=wp.zeros(n, dtype=wp.float32, device=device) if f.thixotropy else _empty(wp.float32, device),
+        structure_count=wp.zeros(n, dtype=wp.int32, device=device) if f.thixotropy else _empty(wp.int32, device),
         energy=wp.zeros(n, dtype=wp.vec3d, device=device) if f.energy else _empty(wp.vec3d, device),
         step=wp.zeros(1, dtype=wp.int32, device=device),
         time=wp.zeros(1, dtype=wp.float64, device=device),
@@ -350,7 +373,13 @@ def history_arrays(f: Features, slots: int, n: int, device) -> dict:
         "hist_stamp": table(wp.int32, -1000, f.history),
         "hist_rest": table(wp.int32, 0, f.history and f.build_up),
         "hist_roll": table(wp.vec3d, wp.vec3d(0.0), f.history and f.rolling),
+        "hist_lambda": table(wp.float64, 0.0, f.history and f.thixotropy),
     }
+
+
+def _thixotropy(material: dict) -> dict:
+    """The thixotropy parameters of a material (zeros where it has none)."""
+    return material.get("thixotropy") or {"T": 0.0, "m": 0.0, "beta_f": 0.0, "lambda0": 0.0}
 
 
 def resize_history(model: Model, state: State, slots: int) -> None:

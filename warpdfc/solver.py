@@ -10,7 +10,7 @@ import math
 import numpy as np
 import warp as wp
 
-from .kernels_contact import neighbour_kernel, pair_kernel, wall_cull_kernel, wall_kernel
+from .kernels_contact import neighbour_kernel, pair_kernel, structure_mean_kernel, wall_cull_kernel, wall_kernel
 from .kernels_integrate import integrate_kernel, verlet_kick_kernel
 from .model import Model, State, resize_history
 
@@ -61,10 +61,12 @@ class Solver:
         self._pair = pair_kernel(
             history=f.history, spin=f.spin, insertion=f.insertion, track_energy=f.energy, half=self.half_list,
             implicit=f.implicit_viscous, all_contacts=f.all_contacts, build_up=f.build_up, rolling=f.rolling,
+            thixotropy=f.thixotropy,
         )
         self._wall = (
             wall_kernel(history=f.history, spin=f.spin, insertion=f.insertion, track_energy=f.energy,
-                        box_faces=f.box_faces, implicit=f.implicit_viscous, build_up=f.build_up, rolling=f.rolling)
+                        box_faces=f.box_faces, implicit=f.implicit_viscous, build_up=f.build_up, rolling=f.rolling,
+                        thixotropy=f.thixotropy)
             if f.walls
             else None
         )
@@ -173,6 +175,9 @@ class Solver:
                 s.damping.zero_()
                 if m.features.spin:
                     s.damping_rot.zero_()
+        if m.features.thixotropy:
+            wp.launch(structure_mean_kernel, dim=n, inputs=[s.structure_sum, s.structure_count],
+                      outputs=[s.structure_mean], device=self.device)
         wp.launch(
             self._pair,
             dim=n,
@@ -180,9 +185,10 @@ class Solver:
                 m.outer_radius, m.aggregate_radius, m.mortar_thickness, m.inertia, m.world, m.materials,
                 m.materials_per_world, m.dt, s.neighbours, s.neighbour_count,
                 s.x, s.v, s.w, s.active, s.step,
-                s.hist_id, s.hist_eps, s.hist_stamp, s.hist_rest, s.hist_roll, s.energy,
+                s.hist_id, s.hist_eps, s.hist_stamp, s.hist_rest, s.hist_roll, s.hist_lambda, s.structure_mean,
+                s.energy,
             ],
-            outputs=[s.force, s.torque, s.overflow, s.damping, s.damping_rot],
+            outputs=[s.force, s.torque, s.overflow, s.damping, s.damping_rot, s.structure_sum, s.structure_count],
             device=self.device,
         )
         if self._wall is not None:
@@ -192,10 +198,10 @@ class Solver:
                 inputs=[
                     m.walls, m.walls_per_world, m.aggregate_radius, m.mortar_thickness, m.inertia, m.world,
                     m.materials, m.materials_per_world, m.dt, s.time, s.x, s.v, s.w, s.active, s.wall_hist,
-                    s.wall_rest, s.step, s.wall_roll, s.energy,
+                    s.wall_rest, s.step, s.wall_roll, s.wall_lambda, s.structure_mean, s.energy,
                     s.wall_near,
                 ],
-                outputs=[s.force, s.torque, s.damping, s.damping_rot],
+                outputs=[s.force, s.torque, s.damping, s.damping_rot, s.structure_sum, s.structure_count],
                 device=self.device,
             )
 
