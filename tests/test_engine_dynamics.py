@@ -203,3 +203,28 @@ def test_fixed_dt_above_stable_bound_is_refused():
         engine_config(material=MAT, solver={"dt": 1e-3})  # config validation refuses it
     b = bounds_for(engine_config(material=MAT))["bound"]
     engine_config(material=MAT, solver={"dt": 0.9 * b})  # below the bound: accepted
+
+
+def test_moving_wall_culling_misses_no_contact(monkeypatch):
+    """Moving walls are culled per particle within a margin, and the list is rebuilt before a
+    wall travels that far: a plate sweeping through resting particles (which alone would never
+    ask for a rebuild) meets every one of them exactly as without culling."""
+    import warpdfc.solver as solver_mod
+
+    r, h = 2e-3, 1.5e-3
+    # far apart from each other, and all beyond the first near-wall masks: nothing moves until the plate comes
+    x = np.array([[0.02 * k, 0.0, 0.007 + 0.0015 * k] for k in range(8)])
+
+    def run(margin_skins):
+        monkeypatch.setattr(solver_mod, "WALL_MARGIN_SKINS", margin_skins)
+        plate = _plane(point=(0, 0, 0), normal=(0, 0, 1), padding=1e-3, velocity=(0, 0, 0.5))
+        sim = _sim(make_setup(x, r, h, walls=[plate]), gravity=[0, 0, 0], dt=2e-7, check_dt=False)
+        sim.advance(200000)  # 0.04 s: the plate travels 20 mm, ~30 skins
+        return sim
+
+    culled, every = run(1.0), run(0.0)
+    assert culled.solver._wall_margin > 0 and every.solver._wall_margin == 0
+    assert culled.solver.rebuilds > 10  # rebuilt for the wall's travel, not for the particles
+    moved = culled.positions()[:, 2] - x[:, 2]
+    assert np.all(moved > 1e-3)  # every particle was met and pushed
+    np.testing.assert_array_equal(culled.positions(), every.positions())

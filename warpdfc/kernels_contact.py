@@ -362,7 +362,9 @@ MASK_BITS = wp.constant(30)
 def wall_cull_kernel(*, box_faces: int):
     """At each neighbour-list build, mark per particle the wall contacts it could touch before
     the next build: a fixed wall farther than its reach plus the skin cannot be reached until
-    the particle has moved half the skin (which triggers a build). Moving walls always count."""
+    the particle has moved half the skin (which triggers a build). A moving wall counts within
+    a further `wall_margin`: the solver rebuilds before any wall has travelled that far (with
+    `wall_margin` 0, moving walls always count)."""
 
     @wp.kernel(module="unique")
     def cull_walls(
@@ -371,6 +373,7 @@ def wall_cull_kernel(*, box_faces: int):
         outer_radius: wp.array(dtype=wp.float32),
         world: wp.array(dtype=wp.int32),
         skin: wp.float32,
+        wall_margin: wp.float32,
         time: wp.array(dtype=wp.float64),
         x: wp.array(dtype=wp.vec3d),
         wall_near: wp.array(dtype=wp.int32),
@@ -387,13 +390,18 @@ def wall_cull_kernel(*, box_faces: int):
                 if wall.kind == 3 and wall.inside == 1:
                     faces = 6
             moving = wp.length(wall.velocity) > 0.0
+            reach = R + wall.padding + skin
+            always = False
+            if moving:
+                reach = reach + wall_margin
+                always = wall_margin <= 0.0
             for face in range(faces):
                 bit = wall.slot + face
                 if bit >= MASK_BITS:
                     mask = mask | (1 << MASK_BITS)  # beyond the mask: evaluate every contact
                 else:
                     L, e_N, valid = wall_contact(wall, face, x[i], t)
-                    if moving or (valid and L < R + wall.padding + skin):
+                    if always or (valid and L < reach):
                         mask = mask | (1 << bit)
         wall_near[i] = mask
 

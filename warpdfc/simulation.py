@@ -171,12 +171,12 @@ class World:
     def set_wall_motion(self, index: int, position, velocity) -> None:
         """Put wall `index`'s origin at `position` (m) now and move it with `velocity` (m/s)."""
         spec = self.model.wall_specs[self.index][index]
-        was_moving = bool(np.any(spec.velocity))
         spec.velocity = np.asarray(velocity, float).copy()
         spec.origin = np.asarray(position, float) - spec.velocity * self.time
         upload_walls(self.model)
-        if was_moving != bool(np.any(spec.velocity)):
-            self.solver.request_rebuild()  # the near-wall masks treat fixed and moving walls apart
+        # the near-wall masks hold for the walls' motion since the last build: a wall that jumps
+        # or changes speed needs new ones
+        self.solver.request_rebuild()
 
     def wall_position(self, index: int) -> np.ndarray:
         """Where wall `index`'s origin is now, m."""

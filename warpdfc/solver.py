@@ -24,6 +24,9 @@ SKIN_FRACTION = 0.1
 #: (a quarter skin) and a stale list (half a skin) a particle must cover a quarter skin within
 #: one chunk: with typical 1e-6 s steps and 7 mm particles that is > 15 m/s, beyond the guard.
 CHUNK = 10
+#: How far (in skins) a moving wall may travel between list builds; within it the near-wall
+#: masks keep a moving wall's contacts, beyond it the solver rebuilds.
+WALL_MARGIN_SKINS = 1.0
 
 
 def grid_dims(extent: np.ndarray, cell: float, n_particles: int) -> tuple[int, int, int]:
@@ -82,6 +85,9 @@ class Solver:
         self._rebuild_now = False
 
         self.rebuilds = 0
+        self._steps_since_build = 0
+        self._wall_margin = 0.0
+        self._fastest_wall = 0.0  # m/s, at the last build (wall motion changes request a build)
         self.min_neighbours = int(min_neighbours)
         self.version = 0  # bumped whenever the device state changes: host copies are then stale
         self._fit_neighbour_list()
@@ -100,15 +106,39 @@ class Solver:
             device=self.device,
         )
         if self._cull is not None:
+            self._fastest_wall = self._wall_speed()
+            self._wall_margin = self._moving_wall_margin()
             wp.launch(
                 self._cull,
                 dim=m.n_particles,
-                inputs=[m.walls, m.walls_per_world, m.outer_radius, m.world, self.skin, s.time, s.x],
+                inputs=[m.walls, m.walls_per_world, m.outer_radius, m.world, self.skin, self._wall_margin, s.time,
+                        s.x],
                 outputs=[s.wall_near],
                 device=self.device,
             )
         s.rebuild.zero_()
         self.rebuilds += 1
+        self._steps_since_build = 0
+
+    def _wall_speed(self) -> float:
+        """The fastest wall's speed over all worlds, m/s (host-side specs)."""
+        return max((float(np.linalg.norm(w.velocity)) for specs in self.model.wall_specs for w in specs),
+                   default=0.0)
+
+    def _moving_wall_margin(self) -> float:
+        """The extra reach (m) at which moving walls are kept in the near-wall masks; 0 (keep
+        every moving wall's contacts) when a wall would cover half of it within one chunk."""
+        margin = WALL_MARGIN_SKINS * self.skin
+        if self._fastest_wall * CHUNK * self.model.dt > 0.5 * margin:
+            return 0.0
+        return margin
+
+    def _walls_outran_masks(self) -> bool:
+        """A moving wall has covered half its margin since the last build (so a rebuild now
+        comes before it covers the whole margin, at most one chunk later)."""
+        if self._wall_margin <= 0.0:
+            return False
+        return self._fastest_wall * self._steps_since_build * self.model.dt > 0.5 * self._wall_margin
 
     def _fit_neighbour_list(self) -> None:
         """Build the list once and give it room for twice the densest neighbourhood found, so
@@ -221,11 +251,12 @@ class Solver:
         between chunks when a particle asked for it (one small device-to-host read a chunk)."""
         self.version += 1
         while n_steps > 0:
-            if self._rebuild_now or self.state.rebuild.numpy()[0]:
+            if self._rebuild_now or self._walls_outran_masks() or self.state.rebuild.numpy()[0]:
                 self._build_neighbours()
                 self._rebuild_now = False
             k = min(n_steps, CHUNK)
             self._replay(k)
+            self._steps_since_build += k
             n_steps -= k
 
     def _replay(self, k: int) -> None:
