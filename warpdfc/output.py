@@ -423,15 +423,7 @@ SUMMARY_LAST = ("error_vs_finest", "observed_order", "error", "wall_time")
 
 
 def _cell(value) -> str:
-    """A swept value for the table: numbers as %.4g, anything else (an integrator's name) as is."""
-    try:
-        return f"{float(value):.4g}"
-    except (TypeError, ValueError):
-        return str(value)
-
-
-def _cell(value) -> str:
-    """A table cell: numbers to 4 significant digits, anything else as text."""
+    """A table cell: numbers to 4 significant digits, anything else (an integrator's name) as text."""
     try:
         return f"{float(value):.4g}"
     except (TypeError, ValueError):
