@@ -49,3 +49,40 @@ def test_a_failing_world_does_not_stop_the_others():
     assert isinstance(second, CaseFailure)
     assert not isinstance(first, CaseFailure), first
     assert np.isfinite(first.fields["x"]).all()
+
+
+def test_print_worlds_with_their_own_events_equal_their_cases_run_alone():
+    """The print scene inserts particles and moves its nozzle and piston from the host at
+    events; with two nozzle speeds the worlds have events at different steps. Every world's
+    snapshots, series and metrics equal its case run alone (the writes and wall uploads of one
+    world reach only its rows)."""
+    from warpdfc.config import validate_config
+    from warpdfc.simulation import Simulation
+
+    def case(nozzle_speed, tau0):
+        return validate_config({
+            "name": "print-batch", "seed": 1,
+            "material": {"density": 2300, "aggregate_radius": 0.0015, "mortar_thickness": 0.001, "E_Nm": 5.0e5,
+                         "tau0": tau0, "eta_inf": 5},
+            "scene": {"kind": "print", "nozzle_diameter": 0.016, "nozzle_speed": nozzle_speed, "extrusion_speed": 0.4,
+                      "layer_height": 0.008, "layers": 1, "path_length": 0.034, "stations": 1},
+            "solver": {"duration": 0.09}, "output": {"interval": 0.015, "fields": ["x"]},
+        })
+
+    configs = [case(0.4, 300.0), case(0.5, 200.0)]
+    batch = Simulation(configs, device="cpu")
+    results = batch.run_all()
+    times = [set(w.setup.events) for w in batch.worlds]
+    assert times[0] != times[1]  # events at different steps in the two worlds
+    for cfg, got in zip(configs, results):
+        alone = Simulation({**cfg, "solver": {**cfg["solver"], "dt": batch.dt, "check_dt": False}}, device="cpu").run()
+        assert got.steps == alone.steps
+        np.testing.assert_allclose(got.fields["x"], alone.fields["x"], rtol=0, atol=1e-9)
+        assert got.series.keys() == alone.series.keys()
+        for k in got.series:
+            np.testing.assert_allclose(got.series[k].value, alone.series[k].value, rtol=1e-6, atol=1e-12, err_msg=k)
+        for k in got.metrics:
+            np.testing.assert_allclose(got.metrics[k].value, alone.metrics[k].value, rtol=1e-6, atol=1e-12, err_msg=k)
+    assert results[0].series["active_particles"].value[-1] > results[0].series["active_particles"].value[0]
+    # the worlds differ (the comparison above compares something)
+    assert results[0].metrics["strand_width"].value != results[1].metrics["strand_width"].value

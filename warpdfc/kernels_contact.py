@@ -92,6 +92,15 @@ def neighbour_kernel(*, grouped: bool, insertion: bool, half: bool):
         if count > capacity:
             wp.atomic_max(overflow, world[i], count)
             count = capacity
+        # ascending index: the forces are summed in an order that does not depend on the grid
+        # or on when the list was built, so a world of a batch steps exactly as its case alone
+        for a in range(1, count):
+            key = neighbours[a, i]
+            b = a - 1
+            while b >= 0 and neighbours[b, i] > key:
+                neighbours[b + 1, i] = neighbours[b, i]
+                b -= 1
+            neighbours[b + 1, i] = key
         neighbour_count[i] = count
 
     return build_neighbours

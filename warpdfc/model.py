@@ -388,16 +388,18 @@ def resize_history(model: Model, state: State, slots: int) -> None:
         setattr(state, name, arr)
 
 
-def upload_walls(model: Model) -> None:
-    """Copy the host-side wall specs (after a scene changed a wall's motion) to the device."""
-    rows = []
-    for specs in model.wall_specs:
+def upload_walls(model: Model, worlds=None) -> None:
+    """Copy the host-side wall specs of `worlds` (world indices; None: all) to the device, after
+    a scene changed a wall's motion; the rows of the other worlds stay as they are."""
+    if model.walls_per_world == 0:
+        return
+    rows = model.walls.numpy()
+    for k in range(model.n_worlds) if worlds is None else worlds:
         slot = 0
-        for j, spec in enumerate(specs):
-            rows.append(spec.to_struct(material_index=j + 1, slot=slot))
+        for j, spec in enumerate(model.wall_specs[k]):
+            rows[k * model.walls_per_world + j] = spec.to_struct(material_index=j + 1, slot=slot).numpy_value()
             slot += spec.n_contacts
-    if rows:
-        model.walls.assign(wp.array(rows, dtype=Wall, device="cpu"))
+    model.walls.assign(rows)
 
 
 __all__ = ["Features", "Model", "State", "build", "history_arrays", "resize_history", "upload_walls", "BOX_FACES",

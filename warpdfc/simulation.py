@@ -12,6 +12,7 @@ from typing import Callable, Optional
 import numpy as np
 import warp as wp
 
+from . import kernels_reduce as kr
 from . import scenes
 from .errors import CaseFailure
 from .model import build as build_model, upload_walls
@@ -126,19 +127,13 @@ class World:
 
     def energies(self) -> dict:
         """Kinetic, gravitational (relative to the origin along g), stored elastic, dissipated
-        and wall-supplied energy over the active particles, J."""
-        act = self.active_mask()
-        m = self.masses()[act]
-        v = self.velocities()[act]
-        ek = 0.5 * float(np.sum(m * np.sum(v * v, 1)))
-        if self.model.features.spin:
-            w = self.spins()[act]
-            ek += 0.5 * float(np.sum(self.model.inertia_np[self.particles][act] * np.sum(w * w, 1)))
-        eg = -float(np.sum(m * (self.positions()[act] @ self._gravity)))
-        out = {"kinetic": ek, "gravitational": eg}
+        and wall-supplied energy over the active particles, J (summed on the device for all
+        worlds at once: `Simulation.world_table`)."""
+        row = self.sim.world_table()[self.index]
+        out = {"kinetic": float(row[kr.KINETIC]), "gravitational": float(row[kr.GRAVITATIONAL])}
         if self.model.features.energy:
-            e = self.sim.host("energy")[self.particles]
-            out.update(dissipated=float(e[:, 0].sum()), stored=float(e[:, 1].sum()), supplied=float(e[:, 2].sum()))
+            out.update(dissipated=float(row[kr.DISSIPATED]), stored=float(row[kr.STORED]),
+                       supplied=float(row[kr.SUPPLIED]))
         return out
 
     def energy_residual(self) -> tuple[float, float]:
@@ -173,7 +168,7 @@ class World:
         spec = self.model.wall_specs[self.index][index]
         spec.velocity = np.asarray(velocity, float).copy()
         spec.origin = np.asarray(position, float) - spec.velocity * self.time
-        upload_walls(self.model)
+        self.sim.walls_changed(self.index)
         # the near-wall masks hold for the walls' motion since the last build: a wall that jumps
         # or changes speed needs new ones
         self.solver.request_rebuild()
@@ -185,29 +180,28 @@ class World:
     # -- guard ----------------------------------------------------------------------------
     def check(self) -> None:
         """Stop the case (CaseFailure) on NaN/Inf, runaway speed, lost particles, or a
-        neighbour list or history that overflowed; cheap enough for every few thousand steps."""
+        neighbour list or history that overflowed; reads this world's row of the device-side
+        table (`Simulation.world_table`), so checking every world costs one copy."""
         step = self.steps
-        act = self.active_mask()
-        x = self.positions()[act]
-        v = self.velocities()[act]
-        if not (np.isfinite(x).all() and np.isfinite(v).all()):
+        row = self.sim.world_table()[self.index]
+        if row[kr.NONFINITE] > 0:
             raise CaseFailure("NaN or Inf in positions or velocities: the step is unstable; lower solver.dt or solver.safety", step)
-        speed = np.sqrt((v * v).sum(1)).max(initial=0.0)
+        speed = float(row[kr.MAX_SPEED])
         if speed > RUNAWAY_SPEED:
             raise CaseFailure(f"runaway velocity {speed:.3g} m/s > {RUNAWAY_SPEED} m/s: unstable step or overlaps", step)
-        lo, hi = self.setup.bounds
-        out = ((x < lo) | (x > hi)).any(1)
-        if out.any():
-            raise CaseFailure(f"{int(out.sum())} particle(s) left the domain {np.round(lo, 4).tolist()}..{np.round(hi, 4).tolist()} m", step)
-        if self.solver.list_went_stale(self.index):
+        if row[kr.OUTSIDE] > 0:
+            lo, hi = self.setup.bounds
+            raise CaseFailure(f"{int(row[kr.OUTSIDE])} particle(s) left the domain {np.round(lo, 4).tolist()}.."
+                              f"{np.round(hi, 4).tolist()} m", step)
+        if row[kr.STALE]:
             raise CaseFailure("particles moved more than half the neighbour skin within one chunk of "
                               f"{CHUNK} steps (faster than {self.solver.skin / 4 / (CHUNK * self.dt):.3g} m/s); "
                               "lower solver.dt", step)
-        if self.solver.neighbour_overflow(self.index):
+        if row[kr.NEIGHBOUR_OVERFLOW]:
             raise CaseFailure(
-                f"a particle had {self.solver.neighbour_overflow(self.index)} neighbours, more than the "
+                f"a particle had {int(row[kr.NEIGHBOUR_OVERFLOW])} neighbours, more than the "
                 f"{self.state.neighbours.shape[0]} its list holds (the packing compacted far beyond its start)", step)
-        if self.model.features.history and self.solver.history_overflow(self.index):
+        if self.model.features.history and row[kr.HISTORY_OVERFLOW]:
             raise CaseFailure(
                 f"a particle had more {'contacts' if self.model.features.all_contacts else 'hard contacts'} "
                 f"than its {self.state.hist_id.shape[0]} history slots; raise solver.history_slots", step)
@@ -349,6 +343,24 @@ class Simulation:
         for k, (c, s) in enumerate(zip(configs, setups)):
             self.worlds.append(World(self, k, c, s, slice(start, start + s.n_particles)))
             start += s.n_particles
+        self._walls_dirty: set = set()
+        self._pending: dict = {}  # state array -> [(rows, values)] written by the host, not yet sent
+        # what the per-world table needs beyond the state, in float64 as the host had it
+        w64 = lambda a: wp.array(np.ascontiguousarray(a, np.float64), dtype=wp.vec3d, device=device)  # noqa: E731
+        self._table_inputs = dict(
+            mass=wp.array(self.model.mass_np, dtype=wp.float64, device=device),
+            inertia=wp.array(self.model.inertia_np, dtype=wp.float64, device=device),
+            gravity=w64([w._gravity for w in self.worlds]),
+            lo=w64([np.broadcast_to(np.asarray(w.setup.bounds[0], float), 3) for w in self.worlds]),
+            hi=w64([np.broadcast_to(np.asarray(w.setup.bounds[1], float), 3) for w in self.worlds]),
+        )
+        self._table = wp.zeros((len(self.worlds), kr.COLUMNS), dtype=wp.float64, device=device)
+        f = self.model.features
+        self._sums = kr.world_sums_kernel(spin=f.spin, insertion=f.insertion, energy=f.energy)
+        #: host seconds per phase of `run_all` (advance: launching the steps, including the
+        #: device syncs of the list-rebuild flag; table: guard and energy sums; check, snapshot,
+        #: events: the host work that follows), for benchmarks
+        self.timings = dict.fromkeys(("advance", "table", "check", "snapshot", "events"), 0.0)
 
     # -- shared host access ---------------------------------------------------------------
     @property
@@ -359,24 +371,84 @@ class Simulation:
     def steps(self) -> int:
         return self.solver.steps
 
+    def _cache(self) -> dict:
+        """Host copies of this chunk of steps (emptied whenever the solver steps)."""
+        if self._host_cache.get("_epoch") != self.solver.version:
+            self._host_cache = {"_epoch": self.solver.version}
+        return self._host_cache
+
     def host(self, name: str) -> np.ndarray:
         """A host copy of state array `name`, made once per chunk of steps for all worlds."""
-        epoch = self.solver.version
-        if self._host_cache.get("_epoch") != epoch:
-            self._host_cache = {"_epoch": epoch}
-        if name not in self._host_cache:
-            self._host_cache[name] = getattr(self.state, name).numpy()
-        return self._host_cache[name]
+        cache = self._cache()
+        if name not in cache:
+            if name in self._pending:
+                self._flush_writes()
+            cache[name] = getattr(self.state, name).numpy()
+        return cache[name]
+
+    def world_table(self) -> np.ndarray:
+        """Per-world energies, counts, largest speed and solver flags, (W, COLUMNS) float64
+        (columns in `warpdfc.kernels_reduce`): two launches over all particles and one copy,
+        made once per chunk of steps (or after a host write)."""
+        cache = self._cache()
+        if "_table" not in cache:
+            t0 = _time.perf_counter()
+            self._flush_writes()
+            m, s, a = self.model, self.state, self._table_inputs
+            self._table.zero_()
+            wp.launch(self._sums, dim=m.n_particles, device=self.device,
+                      inputs=[s.x, s.v, s.w, s.active, m.world, a["mass"], a["inertia"], a["gravity"], a["lo"], a["hi"],
+                              s.energy, self._table])
+            wp.launch(kr.world_flags_kernel, dim=m.n_worlds, device=self.device,
+                      inputs=[s.stale, s.neighbour_overflow, s.overflow, self._table])
+            cache["_table"] = self._table.numpy()
+            self.timings["table"] += _time.perf_counter() - t0
+        return cache["_table"]
 
     def write(self, name: str, index, values) -> None:
-        """Set ``state.<name>[index] = values`` on the device (between chunks of steps)."""
-        a = self.host(name).copy()
-        a[index] = values
-        getattr(self.state, name).assign(a)
-        self._host_cache.pop(name, None)
+        """Set ``state.<name>[index] = values`` (between chunks of steps). A host copy made this
+        chunk is updated at once; the device gets the writes of all worlds together, only the
+        rows written, in one launch per array before the next step or device-side sum."""
+        arr = getattr(self.state, name)
+        idx = np.arange(arr.shape[0])[index] if isinstance(index, slice) else np.asarray(index, np.int64).ravel()
+        if len(idx) == 0:
+            return
+        length = wp.types.type_size(arr.dtype)
+        scalar = wp.dtype_to_numpy(getattr(arr.dtype, "_wp_scalar_type_", arr.dtype))
+        vals = np.ascontiguousarray(np.broadcast_to(values, (len(idx),) + ((length,) if length > 1 else ())), scalar)
+        self._pending.setdefault(name, []).append((idx, vals))
+        cache = self._cache()
+        if name in cache:
+            cache[name][idx] = vals
+        cache.pop("_table", None)
+
+    def _flush_writes(self) -> None:
+        for name, parts in self._pending.items():
+            idx = np.concatenate([p[0] for p in parts])
+            vals = np.concatenate([p[1] for p in parts])
+            if len(parts) > 1:  # a row written twice keeps its last value (no race in the scatter)
+                _, last = np.unique(idx[::-1], return_index=True)
+                keep = len(idx) - 1 - last
+                idx, vals = idx[keep], vals[keep]
+            arr = getattr(self.state, name)
+            wp.launch(kr.scatter_kernel, dim=len(idx), device=self.device,
+                      inputs=[wp.array(idx.astype(np.int32), dtype=wp.int32, device=self.device),
+                              wp.array(vals, dtype=arr.dtype, device=self.device), arr])
+        self._pending = {}
+
+    def walls_changed(self, world: int) -> None:
+        """World `world` changed a wall's motion on the host: upload its walls (with every
+        other world's changes) once, before the next step."""
+        self._walls_dirty.add(world)
 
     def advance(self, n_steps: int) -> None:
+        self._flush_writes()
+        if self._walls_dirty:
+            upload_walls(self.model, sorted(self._walls_dirty))
+            self._walls_dirty.clear()
+        t0 = _time.perf_counter()
         self.solver.advance(n_steps)
+        self.timings["advance"] += _time.perf_counter() - t0
 
     def __getattr__(self, name):  # a single-world simulation speaks for its world
         worlds = self.__dict__.get("worlds")
@@ -406,6 +478,7 @@ class Simulation:
         self.solver.request_rebuild()
 
     def _check_all(self) -> None:
+        t0 = _time.perf_counter()
         for world in self.worlds:
             if world.failure is None:
                 try:
@@ -414,6 +487,7 @@ class Simulation:
                     if len(self.worlds) == 1:
                         raise
                     self._retire(world, failure)
+        self.timings["check"] += _time.perf_counter() - t0
 
     # -- run ------------------------------------------------------------------------------
     def run_all(self, progress: Optional[Callable[[float, int], None]] = None) -> list:
@@ -429,13 +503,27 @@ class Simulation:
                     events.setdefault(int(math.ceil(t / dt - 1e-9)), []).append(world)
         start = _time.perf_counter()
         live = lambda: [w for w in self.worlds if w.failure is None]  # noqa: E731
+        timings = self.timings
+
+        def each(phase, worlds, method, *args):
+            t0 = _time.perf_counter()
+            for world in worlds:
+                if world.failure is None:
+                    try:
+                        method(world, *args)
+                    except CaseFailure as failure:  # a scene stopped its case
+                        if len(self.worlds) == 1:
+                            raise
+                        self._retire(world, failure)
+            timings[phase] += _time.perf_counter() - t0
+
+        on_event = lambda world, t: world.setup.on_event(world, t)  # noqa: E731
+        snapshots = set(snapshot_steps[1:])
         with wp.ScopedDevice(self.device):
             step = 0
-            for world in events.get(0, []):
-                world.setup.on_event(world, 0.0)
-            for world in self.worlds:
-                world.snapshot()
-            stops = sorted(set(snapshot_steps[1:] + list(events) + [total]))
+            each("events", events.get(0, []), on_event, 0.0)
+            each("snapshot", self.worlds, World.snapshot)
+            stops = sorted(snapshots | set(events) | {total})
             for stop in stops:
                 while step < stop and live():
                     n = min(stop - step, GUARD_STEPS)
@@ -448,12 +536,9 @@ class Simulation:
                 if not live():
                     break
                 self._check_all()
-                for world in events.get(stop, []):
-                    if world.failure is None:
-                        world.setup.on_event(world, stop * dt)
-                if stop in snapshot_steps[1:]:
-                    for world in live():
-                        world.snapshot()
+                each("events", events.get(stop, []), on_event, stop * dt)
+                if stop in snapshots:
+                    each("snapshot", self.worlds, World.snapshot)
             wp.synchronize_device(self.device)
         wall = (_time.perf_counter() - start) / len(self.worlds)
         return [w.failure if w.failure is not None else w.result(wall) for w in self.worlds]

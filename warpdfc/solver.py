@@ -90,6 +90,7 @@ class Solver:
         self._fastest_wall = 0.0  # m/s, at the last build (wall motion changes request a build)
         self.min_neighbours = int(min_neighbours)
         self.version = 0  # bumped whenever the device state changes: host copies are then stale
+        self._clock_at, self._clock_value = None, (0, 0.0)
         self._fit_neighbour_list()
         if self._kick is not None:
             self._forces()  # velocity Verlet starts from the forces of the initial state
@@ -282,13 +283,20 @@ class Solver:
         self._graphs = {}
 
     # -- host views -----------------------------------------------------------------------
+    def _clock(self) -> tuple[int, float]:
+        """(steps, time) from the device, read once per `version`."""
+        if self._clock_at != self.version:
+            self._clock_value = (int(self.state.step.numpy()[0]), float(self.state.time.numpy()[0]))
+            self._clock_at = self.version
+        return self._clock_value
+
     @property
     def steps(self) -> int:
-        return int(self.state.step.numpy()[0])
+        return self._clock()[0]
 
     @property
     def time(self) -> float:
-        return float(self.state.time.numpy()[0])
+        return self._clock()[1]
 
     def history_overflow(self, world: int = 0) -> int:
         """Hard contacts of `world` that found no free history slot (0: none)."""
