@@ -56,6 +56,27 @@ def test_run_default_out_dir_and_exit_0(tmp_path, capsys):
     assert capsys.readouterr().err == ""
 
 
+def test_a_cpu_sweep_uses_every_usable_core_by_default(tmp_path, monkeypatch):
+    """Without --workers, the local executor runs a CPU sweep on one process per usable core
+    (at most one per case); on a GPU, with --workers, or with --executor batch, as asked or 1."""
+    monkeypatch.setattr(os, "sched_getaffinity", lambda pid: {0, 1, 2, 3}, raising=False)
+    assert runner.usable_cores() == 4
+    assert [runner.default_workers("local", "cpu", n) for n in (1, 3, 9)] == [1, 3, 4]
+    assert runner.default_workers("local", "cuda:0", 9) == runner.default_workers("batch", "cpu", 9) == 1
+    config = write_config(tmp_path, grid={"material.tau0": [10.0, 20.0, 30.0]})
+    pools = []
+    real_pool = runner.ProcessPoolExecutor
+    monkeypatch.setattr(runner, "ProcessPoolExecutor", lambda **kw: pools.append(kw["max_workers"]) or real_pool(**kw))
+    runs = [([], 3, [3]), (["--workers", "1"], 1, []), (["--device", "cuda:1"], 1, []), (["--executor", "batch"], 1, [])]
+    for k, (args, workers, pool) in enumerate(runs):
+        out = tmp_path / f"o{k}"
+        pools.clear()
+        assert main("run", config, "--out", out, "--quiet", *args) == 0
+        manifest = yaml.safe_load((out / "manifest.yaml").read_text())
+        assert manifest["workers"] == workers and pools == pool, (args, manifest["workers"], pools)
+        assert [c["status"] for c in manifest["cases"]] == ["ok"] * 3
+
+
 def test_run_exit_1_when_a_case_fails(tmp_path, capsys):
     config = write_config(tmp_path, grid={"material.tau0": [50.0, FAIL_TAU0, BUG_TAU0]})
     assert main("run", config, "--out", tmp_path / "o", "--quiet") == 1

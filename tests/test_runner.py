@@ -410,7 +410,9 @@ def test_sigkill_mid_sweep_then_resume_equals_an_uninterrupted_run(tmp_path, mon
     script.write_text(KILLED_RUN.format(tests=str(Path(__file__).parent)))
     out = tmp_path / "killed"
     env = dict(os.environ, WARPDFC_FAKE_DELAY="1.0")
-    proc = subprocess.Popen([sys.executable, str(script), "run", str(config), "--out", str(out), "--quiet"],
+    # one process: a pool's workers would outlive the SIGKILL of their parent
+    proc = subprocess.Popen([sys.executable, str(script), "run", str(config), "--out", str(out), "--quiet",
+                             "--workers", "1"],
                             env=env, stderr=subprocess.PIPE)
     try:
         deadline = time.monotonic() + 60

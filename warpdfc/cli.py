@@ -42,7 +42,8 @@ def _parser() -> Parser:
                      help="local (one case at a time, or --workers processes), batch (cases sharing a launch "
                           "as one multi-world simulation) or dask (a Dask cluster: docs/dask.md)")
     run.add_argument("--workers", type=int, default=None, metavar="N",
-                     help="local: cases run at once, one process each (default 1); dask: LocalCluster workers "
+                     help="local: cases run at once, one process each (default: on the CPU one per usable core, "
+                          "at most one per case; on a GPU 1); dask: LocalCluster workers "
                           "(default one per GPU, or per CPU core), or with --scheduler the workers to wait for")
     run.add_argument("--scheduler", metavar="ADDRESS",
                      help="dask: address (tcp://HOST:8786) or scheduler file of a running cluster")
@@ -96,6 +97,8 @@ def _run(args) -> int:
     cfg, cases = _load(args)
     out = args.out if args.out is not None else f"results/{cfg['name']}"
     if args.dry_run:
+        if args.workers is None:
+            workers = runner.default_workers(args.executor, str(cfg["device"]), len(cases))
         plan = runner.prepare(cfg, cases, out, device=str(cfg.get("device")), resume=args.resume,
                               executor=args.executor, workers=workers, scheduler=args.scheduler)
         print(case_table(cases))
@@ -110,6 +113,8 @@ def _run(args) -> int:
         device, workers = cluster.device, cluster.workers
     else:
         device = runner.resolve_device(cfg["device"])
+        if args.workers is None:  # all cores for a CPU sweep
+            workers = runner.default_workers(args.executor, device, len(cases))
     return runner.run_sweep(cfg, cases, out, device=device, resume=args.resume, executor=args.executor,
                             workers=workers, scheduler=args.scheduler, quiet=args.quiet)
 

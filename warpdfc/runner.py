@@ -21,6 +21,7 @@ import datetime
 import importlib.metadata
 import importlib.util
 import multiprocessing
+import os
 import platform
 import subprocess
 import time
@@ -156,6 +157,23 @@ def local(jobs, *, engine, workers, scheduler, progress):
             yield job, summary
     finally:
         pool.shutdown(wait=True, cancel_futures=True)
+
+
+def usable_cores() -> int:
+    """CPU cores this process may run on (its affinity set where the OS tells it)."""
+    try:
+        return len(os.sched_getaffinity(0)) or 1
+    except (AttributeError, OSError):  # not Linux
+        return os.cpu_count() or 1
+
+
+def default_workers(executor: str, device: str, n_cases: int) -> int:
+    """``--workers`` when not given: for the ``local`` executor on the CPU, one process per
+    usable core (at most one per case), since Warp runs a CPU case on one thread; on a GPU, and
+    for the other executors, 1 (``dask`` decides its own, `executors_dask.plan_cluster`)."""
+    if executor == "local" and device == "cpu":
+        return max(1, min(usable_cores(), n_cases))
+    return 1
 
 
 def batch_key(job: Job) -> tuple:
