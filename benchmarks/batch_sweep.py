@@ -1,11 +1,21 @@
 """Many small cases on one device: case by case against one multi-world launch.
 
-    python benchmarks/batch_sweep.py [--device cuda:0] [--cases 64] [--particles 5000]
-                                     [--scene bed|print] [--duration 0.002]
+    python benchmarks/batch_sweep.py [--device cuda:0] [--scene bed|print] [--worlds 1,8,64]
+                                     [--alone 8] [--particles 5000] [--duration 0.004]
 
-Each case is the same scene with its own yield stress (tau0 from 20 to 500 Pa). Both ways run
-the whole cases (set-up, steps, snapshots) with the same time step; the script prints the wall
-time of each, the speed-up, and how far the batched worlds are from the cases run alone."""
+The sweep is one scene with its own yield stress per case (tau0 from 200 to 500 Pa), all with
+the same time step (the smallest of the cases'), so a world of a batch takes the same steps as
+its case alone. For each number of worlds W the first W cases run as one `Simulation` (set-up,
+steps, snapshots, guard checks, scene events: the whole `run_all`); then the first `--alone`
+cases run one after another, each as its own `Simulation`, and their mean wall time stands for
+every case. Printed: wall time and throughput per W, the host time per phase of the largest
+batch, the speed-up of the largest batch over case by case, and how far its worlds are from the
+same cases run alone.
+
+Scenes: ``bed`` (a dense bed of `--particles` spheres, snapshots every duration/4) or ``print``
+(one strand of two layers, by default a 40 mm nozzle over an 81 mm path at 0.5 m/s: about 4,900
+particles inserted in batches from the nozzle, 10 snapshots; `--particles` and `--duration` are
+ignored)."""
 from __future__ import annotations
 
 import argparse
@@ -16,58 +26,109 @@ import warp as wp
 
 from warpdfc.config import validate_config
 from warpdfc.simulation import Simulation
+from warpdfc.timestep import choose_dt
+from warpdfc import scenes
 
 
-def configs(scene: str, n_cases: int, particles: int, duration: float) -> list:
+def configs(scene: str, n_cases: int, particles: int, duration: float, nozzle: float = 0.04) -> list:
     out = []
-    for tau0 in np.linspace(20.0, 500.0, n_cases):
-        sc = {"kind": "bed", "particles": particles} if scene == "bed" else {"kind": "print"}
-        out.append(validate_config({
-            "name": "batch-bench", "material": {"tau0": float(tau0)}, "scene": sc,
-            "solver": {"duration": duration}, "output": {"interval": duration, "fields": ["x"]},
-        }))
-    return out
+    for tau0 in np.linspace(200.0, 500.0, n_cases):
+        if scene == "bed":
+            raw = {"name": "batch-bench", "material": {"tau0": float(tau0)},
+                   "scene": {"kind": "bed", "particles": particles},
+                   "solver": {"duration": duration}, "output": {"interval": duration / 4, "fields": ["x"]}}
+        else:
+            length, speed, layers = 2 * nozzle + 0.001, 0.5, 2
+            t_print = layers * length / speed + (layers - 1) * 0.5 * nozzle / speed
+            raw = {"name": "batch-bench", "seed": 1,
+                   "material": {"density": 2300, "aggregate_radius": 0.0015, "mortar_thickness": 0.001, "E_Nm": 5e5,
+                                "tau0": float(tau0), "eta_inf": 5},
+                   "scene": {"kind": "print", "nozzle_diameter": nozzle, "nozzle_speed": speed, "extrusion_speed": speed,
+                             "layer_height": 0.5 * nozzle, "layers": layers, "path_length": length, "stations": 2},
+                   "solver": {"duration": round(t_print + 0.01, 4)},
+                   "output": {"interval": round(t_print + 0.01, 4) / 10, "fields": ["x"]}}
+        out.append(validate_config(raw))
+    # one time step for all: the smallest of the cases'
+    dt = min(choose_dt(c, **scenes.step_traits(c)) for c in out)
+    return [{**c, "solver": {**c["solver"], "dt": dt, "check_dt": False}} for c in out]
+
+
+def warm_up(cfgs: list, device: str) -> None:
+    """Compile every kernel the timed runs use (single- and multi-world variants) by a few
+    steps, a table, an event and a snapshot of a one- and a two-world simulation."""
+    for group in (cfgs[:1], cfgs[:2]):
+        sim = Simulation(group, device=device)
+        with wp.ScopedDevice(device):
+            for world in sim.worlds:
+                if world.setup.on_event is not None:
+                    world.setup.on_event(world, 0.0)
+                world.snapshot()
+            sim.advance(20)
+            sim.world_table()
+            wp.synchronize_device(device)
+
+
+def run_batch(cfgs: list, device: str) -> tuple[list, float, dict, Simulation]:
+    t0 = time.perf_counter()
+    sim = Simulation(cfgs, device=device)
+    setup = time.perf_counter() - t0
+    results = sim.run_all()
+    wp.synchronize_device(device)
+    wall = time.perf_counter() - t0
+    return results, wall, dict(setup=setup, **sim.timings), sim
 
 
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--device", default="cuda:0")
-    ap.add_argument("--cases", type=int, default=64)
-    ap.add_argument("--particles", type=int, default=5000)
     ap.add_argument("--scene", default="bed", choices=["bed", "print"])
-    ap.add_argument("--duration", type=float, default=0.002)
-    ap.add_argument("--alone", type=int, default=0, help="run only this many cases alone and scale (0: all)")
+    ap.add_argument("--worlds", default="1,8,64", help="numbers of worlds to batch (comma-separated)")
+    ap.add_argument("--alone", type=int, default=8, help="cases run alone (their mean stands for every case)")
+    ap.add_argument("--particles", type=int, default=5000, help="bed: particles per case")
+    ap.add_argument("--duration", type=float, default=0.004, help="bed: simulated time, s")
+    ap.add_argument("--nozzle", type=float, default=0.04, help="print: nozzle diameter, m (the path is twice it)")
     a = ap.parse_args()
     wp.config.log_level = 30
     wp.init()
-    cfgs = configs(a.scene, a.cases, a.particles, a.duration)
-    # warm-up: compile every kernel once so neither side pays compilation
-    Simulation(cfgs[:2], device=a.device).run_all()
-    Simulation(cfgs[0], device=a.device).run()
+    worlds = sorted({int(w) for w in a.worlds.split(",")})
+    n_max = max(worlds)
+    cfgs = configs(a.scene, max(n_max, a.alone, 2), a.particles, a.duration, a.nozzle)
+    print(f"device={a.device} ({wp.get_device(a.device).name}) scene={a.scene} dt={cfgs[0]['solver']['dt']:.4g} s",
+          flush=True)
+    warm_up(cfgs, a.device)
 
-    t0 = time.perf_counter()
-    batch = Simulation(cfgs, device=a.device)
-    batched = batch.run_all()
-    wp.synchronize_device(a.device)
-    t_batch = time.perf_counter() - t0
-    dt = batch.dt
+    rows, largest = [], None
+    for w in worlds:
+        results, wall, timings, sim = run_batch(cfgs[:w], a.device)
+        bad = [r for r in results if isinstance(r, Exception)]
+        n = sim.model.n_particles
+        rate = n * sim.total_steps / wall
+        rows.append((w, n, sim.total_steps, wall, rate, len(bad)))
+        print(f"batch worlds={w} particles={n} steps={sim.total_steps} wall={wall:.3f} s "
+              f"particle_steps_per_s={rate:.3e} failed={len(bad)} "
+              + " ".join(f"{k}={v:.3f}" for k, v in timings.items()), flush=True)
+        if w == n_max:
+            largest = (results, wall, timings)
+        del sim
 
-    n_alone = a.alone or a.cases
     t0 = time.perf_counter()
     alone = []
-    for c in cfgs[:n_alone]:
-        c = {**c, "solver": {**c["solver"], "dt": dt, "check_dt": False}}
+    for c in cfgs[:a.alone]:
         alone.append(Simulation(c, device=a.device).run())
     wp.synchronize_device(a.device)
-    t_alone = (time.perf_counter() - t0) * a.cases / n_alone
-    diff = max(float(np.nanmax(np.abs(b.fields["x"] - s.fields["x"]))) for b, s in zip(batched, alone))
-    steps = batched[0].steps
-    print(f"device={a.device} scene={a.scene} cases={a.cases} particles/case={batched[0].n_particles} steps={steps}")
-    print(f"case by case: {t_alone:.2f} s{' (scaled from %d cases)' % n_alone if n_alone < a.cases else ''}")
-    print(f"batched:      {t_batch:.2f} s")
-    print(f"speed-up:     {t_alone / t_batch:.1f}x   max |x_batch - x_alone| = {diff:.2e} m")
-    total = a.cases * batched[0].n_particles * steps
-    print(f"batched particle_steps_per_s={total / t_batch:.3e}")
+    per_case = (time.perf_counter() - t0) / a.alone
+    results, t_batch, timings = largest
+    diff = max(float(np.nanmax(np.abs(b.fields["x"] - s.fields["x"]))) for b, s in zip(results, alone))
+    steps = alone[0].steps
+    n_case = np.mean([r.n_particles for r in alone])
+    print(f"alone cases={a.alone} mean wall={per_case:.3f} s per case "
+          f"particle_steps_per_s={n_case * steps / per_case:.3e}")
+    print(f"case by case, {n_max} cases: {per_case * n_max:.2f} s (mean of {a.alone} run alone, times {n_max})")
+    print(f"batched, {n_max} worlds:     {t_batch:.2f} s")
+    print(f"speed-up: {per_case * n_max / t_batch:.1f}x   max |x_batch - x_alone| over {a.alone} cases = {diff:.2e} m")
+    print("worlds particles steps wall_s particle_steps_per_s speedup_vs_alone failed")
+    for w, n, s, wall, rate, bad in rows:
+        print(f"{w} {n} {s} {wall:.3f} {rate:.3e} {per_case * w / wall:.2f} {bad}")
 
 
 if __name__ == "__main__":

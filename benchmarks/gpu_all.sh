@@ -1,14 +1,35 @@
 #!/usr/bin/env bash
-# Every GPU figure of docs/performance.md in one go (on a host with Warp importable).
+# Every GPU figure of docs/performance.md in one go, on a host with Warp importable (about 6 min
+# on an H100 with an empty kernel cache). The CPU reference for the agreement check comes from
+# a host whose Warp compiles CPU kernels:
+#   python benchmarks/gpu_check.py --write-reference benchmarks/ref_cpu.npz
 #   bash benchmarks/gpu_all.sh OUTDIR
+# Each part has its own time limit, so that one that hangs leaves the others' results.
 set -u
 out=${1:-.}
+mkdir -p "$out"
 export PYTHONUNBUFFERED=1
-nvidia-smi --query-gpu=name,memory.total,clocks.max.sm,clocks.max.mem --format=csv | tee "$out/gpu.txt"
-python3 benchmarks/gpu_check.py --reference benchmarks/ref_cpu.npz --sizes 1e4,1e5,1e6,4e6 --steps 200 2>&1 \
-  | grep -v "^Module" | tee "$out/scaling.txt"
-python3 -m warpdfc bench --device cuda --particles 1000000 --steps 500 2>&1 | grep -v "^Module" | tee "$out/bench1m.txt"
-for w in 1 8 64; do
-  python3 benchmarks/batch_sweep.py --device cuda:0 --cases $w --particles 5000 --duration 0.002 --alone $(( w < 16 ? w : 16 )) 2>&1 \
-    | grep -v "^Module" | tee "$out/batch$w.txt"
-done
+py=${PYTHON:-python3}
+quiet() { grep -v "^Module\|^Warp CUDA"; }
+nvidia-smi --query-gpu=name,memory.total,clocks.max.sm,clocks.max.mem,driver_version --format=csv | tee "$out/gpu.txt"
+ref=benchmarks/ref_cpu.npz
+timeout 150 $py benchmarks/gpu_check.py ${ref:+--reference $ref} --sizes 1e3,1e4,1e5,1e6,3e6,1e7 --steps 200 2>&1 \
+  | quiet | tee "$out/scaling.txt"
+if $py -c "import xarray, netCDF4" 2>/dev/null; then
+  timeout 60 $py -m warpdfc bench --device cuda --particles 1000000 --steps 500 2>&1 | quiet | tee "$out/bench1m.txt"
+else  # the same function `warpdfc bench` calls, without the CLI's netCDF imports
+  timeout 60 $py -c "from warpdfc.simulation import bench; print(f'particle_steps_per_s={bench(\"cuda\", 1000000, 500):.6g}')" \
+    2>&1 | quiet | tee "$out/bench1m.txt"
+fi
+timeout 100 $py benchmarks/batch_sweep.py --device cuda:0 --scene bed --worlds 1,4,16,64,256 --alone 8 \
+  --particles 5000 --duration 0.004 2>&1 | quiet | tee "$out/batch_bed.txt"
+timeout 170 $py benchmarks/batch_sweep.py --device cuda:0 --scene print --worlds 1,8,64 --alone 4 2>&1 \
+  | quiet | tee "$out/batch_print.txt"
+timeout 40 $py benchmarks/gpu_bandwidth.py --particles 1000000 2>&1 | quiet | tee "$out/bandwidth.txt"
+if command -v ncu >/dev/null; then
+  timeout 120 ncu --clock-control none --kernel-name regex:'pair_forces|wall_forces|integrate|build_neighbours' \
+    --launch-count 8 --csv \
+    --metrics gpu__time_duration.sum,dram__bytes_read.sum,dram__bytes_write.sum,lts__t_bytes.sum,sm__throughput.avg.pct_of_peak_sustained_elapsed,dram__throughput.avg.pct_of_peak_sustained_elapsed,sm__warps_active.avg.pct_of_peak_sustained_active \
+    $py benchmarks/gpu_bandwidth.py --profile > "$out/ncu.csv" 2> "$out/ncu.err"
+  tail -5 "$out/ncu.err"
+fi
