@@ -114,18 +114,22 @@ def main():
     t0 = time.perf_counter()
     alone = []
     for c in cfgs[:a.alone]:
-        alone.append(Simulation(c, device=a.device).run())
+        alone.append(Simulation(c, device=a.device).run_all()[0])
     wp.synchronize_device(a.device)
     per_case = (time.perf_counter() - t0) / a.alone
     results, t_batch, timings = largest
-    diff = max(float(np.nanmax(np.abs(b.fields["x"] - s.fields["x"]))) for b, s in zip(results, alone))
-    steps = alone[0].steps
-    n_case = np.mean([r.n_particles for r in alone])
+    pairs = [(b, s) for b, s in zip(results, alone) if not isinstance(b, Exception) and not isinstance(s, Exception)]
+    same_fate = all(isinstance(b, Exception) == isinstance(s, Exception) for b, s in zip(results, alone))
+    diff = max([float(np.nanmax(np.abs(b.fields["x"] - s.fields["x"]))) for b, s in pairs] or [float("nan")])
+    print(f"alone: {sum(isinstance(s, Exception) for s in alone)} of {a.alone} failed; "
+          f"batched worlds failed as their cases alone: {same_fate}")
+    steps = cfgs[0]["solver"]["duration"] / cfgs[0]["solver"]["dt"]
+    n_case = np.mean([r.n_particles for r in alone if not isinstance(r, Exception)] or [float("nan")])
     print(f"alone cases={a.alone} mean wall={per_case:.3f} s per case "
           f"particle_steps_per_s={n_case * steps / per_case:.3e}")
     print(f"case by case, {n_max} cases: {per_case * n_max:.2f} s (mean of {a.alone} run alone, times {n_max})")
     print(f"batched, {n_max} worlds:     {t_batch:.2f} s")
-    print(f"speed-up: {per_case * n_max / t_batch:.1f}x   max |x_batch - x_alone| over {a.alone} cases = {diff:.2e} m")
+    print(f"speed-up: {per_case * n_max / t_batch:.1f}x   max |x_batch - x_alone| over {len(pairs)} cases = {diff:.2e} m")
     print("worlds particles steps wall_s particle_steps_per_s speedup_vs_alone failed")
     for w, n, s, wall, rate, bad in rows:
         print(f"{w} {n} {s} {wall:.3f} {rate:.3e} {per_case * w / wall:.2f} {bad}")
