@@ -28,7 +28,7 @@ timeout 170 $py benchmarks/batch_sweep.py --device cuda:0 --scene print --worlds
 timeout 40 $py benchmarks/gpu_bandwidth.py --particles 1000000 2>&1 | quiet | tee "$out/bandwidth.txt"
 if command -v ncu >/dev/null; then
   timeout 120 ncu --clock-control none --kernel-name regex:'pair_forces|wall_forces|integrate|build_neighbours' \
-    --launch-count 8 --csv \
+    --launch-skip 58 --launch-count 14 --csv \
     --metrics gpu__time_duration.sum,dram__bytes_read.sum,dram__bytes_write.sum,lts__t_bytes.sum,sm__throughput.avg.pct_of_peak_sustained_elapsed,dram__throughput.avg.pct_of_peak_sustained_elapsed,sm__warps_active.avg.pct_of_peak_sustained_active \
     $py benchmarks/gpu_bandwidth.py --profile > "$out/ncu.csv" 2> "$out/ncu.err"
   tail -5 "$out/ncu.err"

@@ -76,14 +76,15 @@ def main():
     dev = a.device
     sim = Simulation(bench_config(a.particles), device=dev)
     with wp.ScopedDevice(dev):
-        sim.advance(20)
-        wp.synchronize_device(dev)
-        if a.profile:
+        if a.profile:  # eager launches: a list build, then whole steps
             sim.solver.use_graph = False
-            sim.solver.compute_forces()  # one list build, then steps
+            sim.advance(20)
+            sim.solver.compute_forces()
             sim.advance(3)
             wp.synchronize_device(dev)
             return
+        sim.advance(20)
+        wp.synchronize_device(dev)
         times = []
         for _ in range(5):
             t0 = time.perf_counter()
