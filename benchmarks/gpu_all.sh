@@ -13,21 +13,21 @@ py=${PYTHON:-python3}
 quiet() { grep -v "^Module\|^Warp CUDA"; }
 nvidia-smi --query-gpu=name,memory.total,clocks.max.sm,clocks.max.mem,driver_version --format=csv | tee "$out/gpu.txt"
 ref=benchmarks/ref_cpu.npz
-timeout 150 $py benchmarks/gpu_check.py ${ref:+--reference $ref} --sizes 1e3,1e4,1e5,1e6,3e6,1e7 --steps 200 2>&1 \
+timeout 140 $py benchmarks/gpu_check.py ${ref:+--reference $ref} --sizes 1e3,1e4,1e5,1e6,3e6,1e7 --steps 200 2>&1 \
   | quiet | tee "$out/scaling.txt"
 if $py -c "import xarray, netCDF4" 2>/dev/null; then
-  timeout 60 $py -m warpdfc bench --device cuda --particles 1000000 --steps 500 2>&1 | quiet | tee "$out/bench1m.txt"
+  timeout 50 $py -m warpdfc bench --device cuda --particles 1000000 --steps 500 2>&1 | quiet | tee "$out/bench1m.txt"
 else  # the same function `warpdfc bench` calls, without the CLI's netCDF imports
-  timeout 60 $py -c "from warpdfc.simulation import bench; print(f'particle_steps_per_s={bench(\"cuda\", 1000000, 500):.6g}')" \
+  timeout 50 $py -c "from warpdfc.simulation import bench; print(f'particle_steps_per_s={bench(\"cuda\", 1000000, 500):.6g}')" \
     2>&1 | quiet | tee "$out/bench1m.txt"
 fi
-timeout 100 $py benchmarks/batch_sweep.py --device cuda:0 --scene bed --worlds 1,4,16,64,256 --alone 8 \
+timeout 90 $py benchmarks/batch_sweep.py --device cuda:0 --scene bed --worlds 1,4,16,64,256 --alone 8 \
   --particles 5000 --duration 0.004 2>&1 | quiet | tee "$out/batch_bed.txt"
-timeout 170 $py benchmarks/batch_sweep.py --device cuda:0 --scene print --worlds 1,8,64 --alone 4 2>&1 \
+timeout 150 $py benchmarks/batch_sweep.py --device cuda:0 --scene print --worlds 1,8,64 --alone 4 2>&1 \
   | quiet | tee "$out/batch_print.txt"
-timeout 40 $py benchmarks/gpu_bandwidth.py --particles 1000000 2>&1 | quiet | tee "$out/bandwidth.txt"
+timeout 35 $py benchmarks/gpu_bandwidth.py --particles 1000000 2>&1 | quiet | tee "$out/bandwidth.txt"
 if command -v ncu >/dev/null; then
-  timeout 120 ncu --clock-control none --kernel-name regex:'pair_forces|wall_forces|integrate|build_neighbours' \
+  timeout 90 ncu --clock-control none --kernel-name regex:'pair_forces|wall_forces|integrate|build_neighbours' \
     --launch-skip 58 --launch-count 14 --csv \
     --metrics gpu__time_duration.sum,dram__bytes_read.sum,dram__bytes_write.sum,lts__t_bytes.sum,sm__throughput.avg.pct_of_peak_sustained_elapsed,dram__throughput.avg.pct_of_peak_sustained_elapsed,sm__warps_active.avg.pct_of_peak_sustained_active \
     $py benchmarks/gpu_bandwidth.py --profile > "$out/ncu.csv" 2> "$out/ncu.err"
