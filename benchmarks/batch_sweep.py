@@ -105,7 +105,7 @@ def main():
         rate = n * sim.total_steps / wall
         rows.append((w, n, sim.total_steps, wall, rate, len(bad)))
         print(f"batch worlds={w} particles={n} steps={sim.total_steps} wall={wall:.3f} s "
-              f"particle_steps_per_s={rate:.3e} failed={len(bad)} "
+              f"particle_steps_per_s={rate:.3e} failed={len(bad)} list_rebuilds={sim.solver.rebuilds} "
               + " ".join(f"{k}={v:.3f}" for k, v in timings.items()), flush=True)
         if w == n_max:
             largest = (results, wall, timings)

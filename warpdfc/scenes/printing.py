@@ -45,6 +45,7 @@ Metrics: see `PrintScene.finish`. Error estimate: the mass-conservation residual
 """
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -144,6 +145,13 @@ def batch_patterns(rho_max: float, a: float) -> tuple[list[np.ndarray], float]:
             best_d2, best = d2, B
     s_z = math.sqrt(max(a * a - best_d2, (0.5 * a) ** 2))
     return [A, best], s_z
+
+
+@functools.lru_cache(maxsize=64)
+def _batch_patterns_cached(rho_max: float, a: float) -> tuple[list[np.ndarray], float]:
+    """`batch_patterns`, searched once per geometry: the cases of a sweep that share the nozzle
+    and the particle size share it (the search is most of a print scene's set-up)."""
+    return batch_patterns(rho_max, a)
 
 
 def _sphere_below(u: np.ndarray, R: np.ndarray) -> np.ndarray:
@@ -326,7 +334,8 @@ def make_batches(g: Geometry, cfg: dict, rng: np.random.Generator) -> Batches:
     ``R^3 / <R^3>`` with unequal radii, as the masses are), so that the column leaves the nozzle
     as densely packed as it was inserted and moves at the mean speed ``extrusion_speed``."""
     mat = cfg["material"]
-    patterns, s_z = batch_patterns(g.rho_max, g.a)
+    patterns, s_z = _batch_patterns_cached(g.rho_max, g.a)
+    patterns = [p.copy() for p in patterns]
     # prefill: the bore full, batches stacked from half a spacing above the tip
     plane0 = g.t + 0.5 * s_z
     n_pre = max(2, int(math.ceil(COLUMN_DIAMETERS * g.D / s_z)))
