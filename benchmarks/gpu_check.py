@@ -76,7 +76,8 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--sizes", default="1e4,1e5,1e6")
     ap.add_argument("--cpu-sizes", default="")
-    ap.add_argument("--steps", type=int, default=200, help="steps per timed block on CUDA (the CPU takes a tenth)")
+    ap.add_argument("--steps", type=int, default=200, help="steps per timed block on CUDA (on the CPU, blocks of "
+                    "about 2e6 particle-steps, at least 10 steps)")
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--no-check", action="store_true", help="skip the CPU-CUDA agreement check")
     ap.add_argument("--write-reference", help="write the CPU positions to this .npz and stop")
@@ -95,8 +96,8 @@ def main():
         print(f"cpu-vs-cuda max |dx| after 2000 steps of a 2000-particle bed: {dx:.3e} m", flush=True)
     rows = []
     for n in [int(float(s)) for s in a.cpu_sizes.split(",") if s]:
-        steps = max(10, a.steps // 10)
-        rows.append(("cpu", n, *throughput("cpu", n, steps, 3), steps))
+        steps = max(10, 2_000_000 // n)  # blocks of about 2e6 particle-steps (half a second on a core)
+        rows.append(("cpu", n, *throughput("cpu", n, steps, a.repeats), steps))
     for n in [int(float(s)) for s in a.sizes.split(",") if s]:
         rows.append(("cuda:0", n, *throughput("cuda:0", n, a.steps, a.repeats), a.steps))
     print("device N particle_steps_per_s bytes_per_particle steps_per_block")
