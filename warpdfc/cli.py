@@ -39,7 +39,7 @@ def _parser() -> Parser:
     run.add_argument("--resume", action="store_true", help="keep the finished cases of an earlier run into DIR")
     run.add_argument("--dry-run", action="store_true", help="print the case table, run and write nothing")
     run.add_argument("--executor", default="local",
-                     help="local (one case at a time, or --workers processes), batch (cases sharing a launch "
+                     help="local (cases on this host, --workers at a time), batch (cases sharing a launch "
                           "as one multi-world simulation) or dask (a Dask cluster: docs/dask.md)")
     run.add_argument("--workers", type=int, default=None, metavar="N",
                      help="local: cases run at once, one process each (default: on the CPU one per usable core, "
