@@ -19,12 +19,14 @@ from test_runner import BUG_TAU0, FAIL_TAU0, GRID, fake_run_case, write_config
 from warpdfc import cli, runner
 
 REAL_RESOLVE_DEVICE = runner.resolve_device  # before the fixture replaces it
+REAL_USABLE_CORES = runner.usable_cores
 
 
 @pytest.fixture(autouse=True)
 def fake_engine(monkeypatch, tmp_path):
     monkeypatch.setattr(runner, "run_case", fake_run_case)
     monkeypatch.setattr(runner, "resolve_device", lambda name: "cpu" if name in ("auto", "cpu") else name)
+    monkeypatch.setattr(runner, "usable_cores", lambda: 1)  # one process unless a test asks for more
     monkeypatch.chdir(tmp_path)  # the default results/<name> lands here
 
 
@@ -59,6 +61,7 @@ def test_run_default_out_dir_and_exit_0(tmp_path, capsys):
 def test_a_cpu_sweep_uses_every_usable_core_by_default(tmp_path, monkeypatch):
     """Without --workers, the local executor runs a CPU sweep on one process per usable core
     (at most one per case); on a GPU, with --workers, or with --executor batch, as asked or 1."""
+    monkeypatch.setattr(runner, "usable_cores", REAL_USABLE_CORES)
     monkeypatch.setattr(os, "sched_getaffinity", lambda pid: {0, 1, 2, 3}, raising=False)
     assert runner.usable_cores() == 4
     assert [runner.default_workers("local", "cpu", n) for n in (1, 3, 9)] == [1, 3, 4]
