@@ -257,3 +257,31 @@ def test_wall_law_matches_numpy_reference(wall_name):
         np.testing.assert_allclose(F[i], expF, rtol=0, atol=3e-4 * scale, err_msg=f"particle {i} {regimes}")
         np.testing.assert_allclose(M[i], expM, rtol=0, atol=3e-4 * max(np.linalg.norm(expM), scale * 1e-3),
                                    err_msg=f"particle {i} {regimes}")
+
+
+def test_log_ratio_matches_float64_log():
+    """`law.log_ratio` (the pair and wall strains ln(L / L0)) against float64 NumPy, over the
+    series range [1/2, 2], the library fallback beyond it and near L = L0 (where the relative
+    error of ln(a / b) computed from a float32 quotient would be of order 1)."""
+    import warp as wp
+
+    from warpdfc.law import log_ratio
+
+    @wp.kernel
+    def eval_log_ratio(a: wp.array(dtype=wp.float32), b: wp.array(dtype=wp.float32),
+                       out: wp.array(dtype=wp.float32)):
+        i = wp.tid()
+        out[i] = log_ratio(a[i], b[i])
+
+    rng = np.random.default_rng(7)
+    n = 40000
+    b = rng.uniform(1e-3, 1e-2, n).astype(np.float32)
+    ratio = np.concatenate([rng.uniform(0.5, 2.0, n // 4), rng.uniform(0.02, 0.5, n // 4),
+                            rng.uniform(2.0, 3.0, n // 4), 1.0 + rng.uniform(-1e-3, 1e-3, n // 4)])
+    a = (b * ratio).astype(np.float32)
+    out = wp.zeros(n, dtype=wp.float32, device="cpu")
+    wp.launch(eval_log_ratio, n, inputs=[wp.array(a, device="cpu"), wp.array(b, device="cpu")], outputs=[out],
+              device="cpu")
+    exact = np.log(a.astype(np.float64) / b.astype(np.float64))
+    err = np.abs(out.numpy().astype(np.float64) - exact)
+    assert np.all(err <= 4 * np.finfo(np.float32).eps * np.maximum(np.abs(exact), 1e-30) + 1e-12), err.max()

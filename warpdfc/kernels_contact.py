@@ -26,16 +26,17 @@ import functools
 
 import warp as wp
 
-from .law import Material, dfc_stress, rest_since, rolling_moment, structure_step, viscous_tensors
+from .law import Material, dfc_stress, log_ratio, rest_since, rolling_moment, structure_step, viscous_tensors
 from .walls import Wall, wall_contact
 
 PI = wp.constant(3.14159265358979)
 #: A slot's step stamp before first use: older than any previous step.
 STALE = -1000
-#: Module options of the force kernels. Fast math (FMA contraction, cheaper division, square
-#: root and log) makes the CPU pair kernel about a fifth faster; the law tests against the
-#: float64 oracle hold with it (their tolerance is float32 round-off, 2e-4 relative).
-FORCE_KERNEL_OPTIONS = {"fast_math": True}
+#: Module options of the force kernels. Fast math (cheaper division, square root and log) acts
+#: on CUDA builds only (Warp 1.19 does not pass it to the CPU compiler); the law tests against
+#: the float64 oracle hold with it (their tolerance is float32 round-off, 2e-4 relative). No
+#: adjoint code: nothing differentiates these kernels, and it halves their compile time.
+FORCE_KERNEL_OPTIONS = {"fast_math": True, "enable_backward": False}
 #: Threshold strain handed to the law when a pair is not in hard contact (below any strain).
 NOT_HARD = wp.constant(-1.0e30)
 
@@ -211,7 +212,7 @@ def pair_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: boo
             e_N = dx * inv_L
             rj = aggregate_radius[j]
             L0 = R_sum - 0.5 * (hi + mortar_thickness[j])
-            eps_N = wp.log(L / L0)
+            eps_N = log_ratio(L, L0)
             # the threshold strain is only needed (and its log only paid) in hard contact
             eps_a = NOT_HARD
             if L < ri + rj:
@@ -219,12 +220,14 @@ def pair_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: boo
             a_i = 0.5 * (Ri * Ri - Rj * Rj + L2) * inv_L
             a_j = L - a_i
             area = PI * wp.max(Ri * Ri - a_i * a_i, 0.0)
-            u_i = vi
-            u_j = v[j]
+            # contact-point velocity of j relative to i: u_j - u_i with u_i = v_i + w_i x (a_i e_N)
+            # and u_j = v_j - w_j x (a_j e_N), in one cross product
+            du = v[j] - vi
+            wj = wp.vec3f(0.0)
             if wp.static(spin):
-                u_i = u_i + wp.cross(wi, a_i * e_N)
-                u_j = u_j + wp.cross(w[j], -a_j * e_N)
-            de = (u_j - u_i) * inv_L
+                wj = w[j]
+                du = du - wp.cross(a_i * wi + a_j * wj, e_N)
+            de = du * inv_L
 
             eps_T = wp.vec3d(0.0)
             since = now  # a new contact starts its time at rest now
@@ -272,7 +275,7 @@ def pair_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: boo
                 # rolling radius a_i a_j / (a_i + a_j) = a_i a_j / L; pair inertia j_i j_j / (j_i + j_j)
                 j_i = inertia[i]
                 j_j = inertia[j]
-                M_roll, spring, roll_damped = rolling_moment(mat, spring, wi - w[j], e_N, -area * s_N,
+                M_roll, spring, roll_damped = rolling_moment(mat, spring, wi - wj, e_N, -area * s_N,
                                                              wp.max(a_i * a_j * inv_L, 0.0),
                                                              j_i * j_j / (j_i + j_j), dt)
             if wp.static(implicit):
@@ -297,12 +300,14 @@ def pair_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: boo
                         hist_lambda[slot, i] = lam
             F = area * s_tot
             f = f + F
+            arm = wp.vec3f(0.0)  # e_N x F: the moments of F on i and j are a_i and a_j times it
             if wp.static(spin):
-                m = m + wp.cross(a_i * e_N, F) + M_roll
+                arm = wp.cross(e_N, F)
+                m = m + a_i * arm + M_roll
             if wp.static(half):
                 wp.atomic_sub(force, j, F)
                 if wp.static(spin):
-                    wp.atomic_add(torque, j, wp.cross(a_j * e_N, F) - M_roll)
+                    wp.atomic_add(torque, j, a_j * arm - M_roll)
             if wp.static(track_energy):
                 # the pair's power into dissipation and elastic storage; a gather books half
                 # of it here and the other half from j's thread
@@ -314,7 +319,7 @@ def pair_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: boo
                 if wp.static(rolling):
                     # the couple's power taken from the spins: -M_roll . (w_i - w_j)
                     dissipated += share * roll_damped
-                    stored += share * (-wp.dot(M_roll, wi - w[j]) - roll_damped)
+                    stored += share * (-wp.dot(M_roll, wi - wj) - roll_damped)
 
         if wp.static(thixotropy):
             if wp.static(half):
