@@ -13,8 +13,10 @@ rolling-resistance spring). A slot not used in the previous step is free. Withou
 static friction or rolling resistance only hard contacts take a slot; with any of them, every
 contact does (`all_contacts`).
 
-Per-particle tables (neighbour list, history slots) are stored slot-major, ``[slot, particle]``,
-so that neighbouring threads read neighbouring addresses (coalesced on GPUs, streaming on CPUs).
+Per-particle tables (neighbour list, history slots) are indexed ``[slot, particle]``; on GPUs they
+are stored slot-major, so that neighbouring threads read neighbouring addresses (coalesced), on
+the CPU particle-major, so that the one thread that walks a particle's slots reads one or two
+cache lines (`warpdfc.model.slot_table`).
 
 Kernels are specialised at compile time (`wp.static`) for the features a scene needs, so a scene
 without history or spin compiles and launches none of that code. `pair_kernel` and `wall_kernel`
@@ -109,7 +111,8 @@ def neighbour_kernel(*, grouped: bool, insertion: bool, half: bool):
 
 @functools.cache
 def pair_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: bool, half: bool, implicit: bool,
-                all_contacts: bool = False, build_up: bool = False, rolling: bool = False, thixotropy: bool = False):
+                all_contacts: bool = False, build_up: bool = False, rolling: bool = False, thixotropy: bool = False,
+                walls: bool = False, box_faces: int = 1):
     """The particle-pair force kernel for one combination of features (over the Verlet list).
 
     `all_contacts`: every contact keeps a history slot (for static friction, build-up and
@@ -125,7 +128,16 @@ def pair_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: boo
     (the GPU choice) it is a pure gather. The caller zeroes `force`/`torque` first for `half`.
 
     With `implicit`, each particle also sums the linearised viscous resistance of its contacts
-    (`damping`, `damping_rot`), which the integrator treats implicitly."""
+    (`damping`, `damping_rot`), which the integrator treats implicitly.
+
+    With `walls` (the CPU choice) each particle also adds its wall contacts (`wall_contacts_func`),
+    and `wall_kernel` is not launched: a near-wall particle's data are then read once, in
+    order, rather than again by a second kernel that visits the near-wall particles scattered
+    through memory."""
+    if walls:
+        wall_contacts = wall_contacts_func(history=history, spin=spin, track_energy=track_energy,
+                                           box_faces=box_faces, implicit=implicit, build_up=build_up,
+                                           rolling=rolling, thixotropy=thixotropy)
 
     @wp.kernel(module="unique", module_options=FORCE_KERNEL_OPTIONS)
     def pair_forces(
@@ -164,6 +176,15 @@ def pair_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: boo
         damping_rot: wp.array(dtype=wp.mat33f),
         structure_sum: wp.array(dtype=wp.float32),
         structure_count: wp.array(dtype=wp.int32),
+        # walls (read only with `walls`)
+        wall_rows: wp.array(dtype=Wall),
+        walls_per_world: wp.int32,
+        time: wp.array(dtype=wp.float64),
+        wall_hist: wp.array2d(dtype=wp.vec3d),
+        wall_rest: wp.array2d(dtype=wp.int32),
+        wall_roll: wp.array2d(dtype=wp.vec3d),
+        wall_lambda: wp.array2d(dtype=wp.float64),
+        wall_near: wp.array(dtype=wp.int32),
     ):
         i = wp.tid()
         f = wp.vec3f(0.0)
@@ -328,6 +349,20 @@ def pair_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: boo
             else:
                 structure_sum[i] = lam_sum
                 structure_count[i] = lam_count
+        supplied = float(0.0)
+        if wp.static(walls):
+            near = wall_near[i]
+            if near != 0:
+                f_w, m_w, D_w, K_w, dissipated_w, stored_w, supplied = wall_contacts(
+                    i, near, wall_rows, walls_per_world, world[i], ri, hi, inertia, materials, materials_per_world,
+                    dt, time[0], xi, vi, wi, wall_hist, wall_rest, step, wall_roll, wall_lambda, structure_mean,
+                    structure_sum, structure_count)
+                f = f + f_w
+                m = m + m_w
+                D = D + D_w
+                K = K + K_w
+                dissipated += dissipated_w
+                stored += stored_w
         if wp.static(half):
             wp.atomic_add(force, i, f)
             if wp.static(spin):
@@ -346,7 +381,8 @@ def pair_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: boo
                     damping_rot[i] = K
         if wp.static(track_energy):
             e = energy[i]
-            energy[i] = wp.vec3d(e[0] + wp.float64(dissipated * dt), e[1] + wp.float64(stored * dt), e[2])
+            energy[i] = wp.vec3d(e[0] + wp.float64(dissipated * dt), e[1] + wp.float64(stored * dt),
+                                 e[2] + wp.float64(supplied * dt))
 
     return pair_forces
 
@@ -423,64 +459,47 @@ def wall_cull_kernel(*, box_faces: int):
 
 
 @functools.cache
-def wall_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: bool, box_faces: int, implicit: bool,
-                build_up: bool = False, rolling: bool = False, thixotropy: bool = False):
-    """The particle-wall force kernel; adds to the forces the pair kernel wrote.
+def wall_contacts_func(*, history: bool, spin: bool, track_energy: bool, box_faces: int, implicit: bool,
+                       build_up: bool, rolling: bool, thixotropy: bool):
+    """The wall contacts of one particle, as a function shared by `wall_kernel` and, on the CPU,
+    `pair_kernel` (which then evaluates a particle's walls while its data are in cache).
 
-    `box_faces` is the most contacts one wall can give (6 with an inside box, else 1). Each
-    wall contact has its own history slot (tangential strain; time at rest with `build_up`;
-    rolling spring with `rolling`; structural parameter with `thixotropy`, -1 when there is no
-    contact: a new one takes the particle's mean), reset when the particle leaves the wall."""
+    Returns (force, moment, D, K, dissipated, stored, supplied): the sums over the particle's
+    wall contacts of the force (N) and moment (N m) on it, the linearised viscous resistance
+    (with `implicit`) and the powers (W) into dissipation and elastic storage and supplied by
+    moving walls (with `track_energy`). With `thixotropy` it adds each contact's structural
+    parameter to `structure_sum`/`structure_count`. Kept out of line: inlined into the pair
+    kernel it crowds the registers of the pair loop (on the CPU the step is then slower)."""
 
-    @wp.kernel(module="unique", module_options=FORCE_KERNEL_OPTIONS)
-    def wall_forces(
+    @wp.func(name=f"wall_contacts_h{int(history)}s{int(spin)}e{int(track_energy)}b{box_faces}i{int(implicit)}"
+                  f"u{int(build_up)}r{int(rolling)}t{int(thixotropy)}", inline=False)
+    def wall_contacts(
+        i: wp.int32,
+        near: wp.int32,
         walls: wp.array(dtype=Wall),
         walls_per_world: wp.int32,
-        aggregate_radius: wp.array(dtype=wp.float32),
-        mortar_thickness: wp.array(dtype=wp.float32),
+        wid: wp.int32,
+        r: wp.float32,
+        h: wp.float32,
         inertia: wp.array(dtype=wp.float32),
-        world: wp.array(dtype=wp.int32),
         materials: wp.array(dtype=Material),
         materials_per_world: wp.int32,
         dt: wp.float32,
-        time: wp.array(dtype=wp.float64),
-        x: wp.array(dtype=wp.vec3d),
-        v: wp.array(dtype=wp.vec3f),
-        w: wp.array(dtype=wp.vec3f),
-        active: wp.array(dtype=wp.int32),
+        t: wp.float64,
+        xi: wp.vec3d,
+        vi: wp.vec3f,
+        wi: wp.vec3f,
         wall_hist: wp.array2d(dtype=wp.vec3d),
         wall_rest: wp.array2d(dtype=wp.int32),
         step: wp.array(dtype=wp.int32),
         wall_roll: wp.array2d(dtype=wp.vec3d),
         wall_lambda: wp.array2d(dtype=wp.float64),
         structure_mean: wp.array(dtype=wp.float32),
-        energy: wp.array(dtype=wp.vec3d),
-        wall_near: wp.array(dtype=wp.int32),
-        force: wp.array(dtype=wp.vec3f),
-        torque: wp.array(dtype=wp.vec3f),
-        damping: wp.array(dtype=wp.mat33f),
-        damping_rot: wp.array(dtype=wp.mat33f),
         structure_sum: wp.array(dtype=wp.float32),
         structure_count: wp.array(dtype=wp.int32),
     ):
-        i = wp.tid()
-        if wp.static(insertion):
-            if active[i] == 0:
-                return
-        near = wall_near[i]
-        if near == 0:
-            return  # no wall within reach until the next neighbour-list build
         every = (near & (1 << MASK_BITS)) != 0
-        wid = world[i]
-        r = aggregate_radius[i]
-        h = mortar_thickness[i]
         R = r + h
-        xi = x[i]
-        vi = v[i]
-        wi = wp.vec3f(0.0)
-        if wp.static(spin):
-            wi = w[i]
-        t = time[0]
         f = wp.vec3f(0.0)
         m = wp.vec3f(0.0)
         D = wp.mat33f(0.0)
@@ -504,7 +523,7 @@ def wall_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: boo
                     # a centre past the core surface still gets a finite (hard) strain
                     L = wp.max(L, 0.05 * r)
                     L0 = r + 0.5 * h + p
-                    eps_N = wp.log(L / L0)
+                    eps_N = log_ratio(L, L0)
                     eps_a = NOT_HARD
                     if L < r:
                         eps_a = wp.log(r / L0)
@@ -586,6 +605,69 @@ def wall_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: boo
                         old_roll = wall_roll[hs, i]
                         if wp.length_sq(old_roll) != wp.float64(0.0):
                             wall_roll[hs, i] = wp.vec3d(0.0)
+        return f, m, D, K, dissipated, stored, supplied
+
+    return wall_contacts
+
+
+@functools.cache
+def wall_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: bool, box_faces: int, implicit: bool,
+                build_up: bool = False, rolling: bool = False, thixotropy: bool = False):
+    """The particle-wall force kernel; adds to the forces the pair kernel wrote (the CUDA path:
+    on the CPU the pair kernel evaluates the walls itself, see `pair_kernel`).
+
+    `box_faces` is the most contacts one wall can give (6 with an inside box, else 1). Each
+    wall contact has its own history slot (tangential strain; time at rest with `build_up`;
+    rolling spring with `rolling`; structural parameter with `thixotropy`, -1 when there is no
+    contact: a new one takes the particle's mean), reset when the particle leaves the wall."""
+    wall_contacts = wall_contacts_func(history=history, spin=spin, track_energy=track_energy, box_faces=box_faces,
+                                       implicit=implicit, build_up=build_up, rolling=rolling, thixotropy=thixotropy)
+
+    @wp.kernel(module="unique", module_options=FORCE_KERNEL_OPTIONS)
+    def wall_forces(
+        walls: wp.array(dtype=Wall),
+        walls_per_world: wp.int32,
+        aggregate_radius: wp.array(dtype=wp.float32),
+        mortar_thickness: wp.array(dtype=wp.float32),
+        inertia: wp.array(dtype=wp.float32),
+        world: wp.array(dtype=wp.int32),
+        materials: wp.array(dtype=Material),
+        materials_per_world: wp.int32,
+        dt: wp.float32,
+        time: wp.array(dtype=wp.float64),
+        x: wp.array(dtype=wp.vec3d),
+        v: wp.array(dtype=wp.vec3f),
+        w: wp.array(dtype=wp.vec3f),
+        active: wp.array(dtype=wp.int32),
+        wall_hist: wp.array2d(dtype=wp.vec3d),
+        wall_rest: wp.array2d(dtype=wp.int32),
+        step: wp.array(dtype=wp.int32),
+        wall_roll: wp.array2d(dtype=wp.vec3d),
+        wall_lambda: wp.array2d(dtype=wp.float64),
+        structure_mean: wp.array(dtype=wp.float32),
+        energy: wp.array(dtype=wp.vec3d),
+        wall_near: wp.array(dtype=wp.int32),
+        force: wp.array(dtype=wp.vec3f),
+        torque: wp.array(dtype=wp.vec3f),
+        damping: wp.array(dtype=wp.mat33f),
+        damping_rot: wp.array(dtype=wp.mat33f),
+        structure_sum: wp.array(dtype=wp.float32),
+        structure_count: wp.array(dtype=wp.int32),
+    ):
+        i = wp.tid()
+        if wp.static(insertion):
+            if active[i] == 0:
+                return
+        near = wall_near[i]
+        if near == 0:
+            return  # no wall within reach until the next neighbour-list build
+        wi = wp.vec3f(0.0)
+        if wp.static(spin):
+            wi = w[i]
+        f, m, D, K, dissipated, stored, supplied = wall_contacts(
+            i, near, walls, walls_per_world, world[i], aggregate_radius[i], mortar_thickness[i], inertia, materials,
+            materials_per_world, dt, time[0], x[i], v[i], wi, wall_hist, wall_rest, step, wall_roll, wall_lambda,
+            structure_mean, structure_sum, structure_count)
         force[i] = force[i] + f
         if wp.static(spin):
             torque[i] = torque[i] + m

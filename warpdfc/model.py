@@ -166,7 +166,7 @@ class State:
         energy: per particle (dissipated, stored elastic, supplied by moving walls), J, vec3d.
         step: (1,) int32 steps taken. time: (1,) float64 simulated time, s.
         overflow: (W,) int32, per world, hard contacts that found no free history slot.
-        neighbours: Verlet list, (M, N) int32 (slot-major); neighbour_count: (N,) int32; x_ref: positions at
+        neighbours: Verlet list, (M, N) int32 (see `slot_table`); neighbour_count: (N,) int32; x_ref: positions at
             the last list build, m, (N,) vec3d; rebuild: (1,) int32 flag, rebuild wanted; stale: (W,) int32, 1 where a world's list went stale;
             neighbour_overflow: (W,) int32, per world the largest count that did not fit M (0: none).
         wall_near: per particle, a bit per wall contact it may touch before the next list build,
@@ -215,6 +215,17 @@ class State:
 
 def _empty(dtype, device, ndim=1):
     return wp.zeros((0,) * ndim, dtype=dtype, device=device)
+
+
+def slot_table(slots: int, n: int, dtype, device, fill=0) -> wp.array:
+    """A per-particle table of `slots` entries (neighbour list, history slots), shape
+    ``(slots, n)`` and indexed ``[slot, particle]`` by the kernels. On CUDA it is slot-major, so
+    that neighbouring threads read neighbouring addresses; on the CPU, where one thread walks
+    the slots of its particle, it is a transposed view of an ``(n, slots)`` array, so that a
+    particle's slots share cache lines instead of lying ``n`` entries apart."""
+    if wp.get_device(device).is_cuda:
+        return wp.full((slots, n), fill, dtype=dtype, device=device)
+    return wp.full((n, slots), fill, dtype=dtype, device=device).transpose()
 
 
 def wall_material(mortar: dict, overrides: dict) -> dict:
@@ -321,16 +332,16 @@ def build(
         if f.insertion
         else _empty(wp.int32, device),
         **history_arrays(f, pair_slots, n, device),
-        wall_hist=wp.zeros((max(wall_slots, 1), n), dtype=wp.vec3d, device=device)
+        wall_hist=slot_table(max(wall_slots, 1), n, wp.vec3d, device, wp.vec3d(0.0))
         if (f.history and f.walls)
         else _empty(wp.vec3d, device, 2),
-        wall_rest=wp.zeros((max(wall_slots, 1), n), dtype=wp.int32, device=device)
+        wall_rest=slot_table(max(wall_slots, 1), n, wp.int32, device)
         if (f.build_up and f.walls)
         else _empty(wp.int32, device, 2),
-        wall_roll=wp.zeros((max(wall_slots, 1), n), dtype=wp.vec3d, device=device)
+        wall_roll=slot_table(max(wall_slots, 1), n, wp.vec3d, device, wp.vec3d(0.0))
         if (f.rolling and f.walls)
         else _empty(wp.vec3d, device, 2),
-        wall_lambda=wp.full((max(wall_slots, 1), n), -1.0, dtype=wp.float64, device=device)
+        wall_lambda=slot_table(max(wall_slots, 1), n, wp.float64, device, -1.0)
         if (f.thixotropy and f.walls)
         else _empty(wp.float64, device, 2),
         structure_mean=arr(np.concatenate([np.full(s.n_particles, float(_thixotropy(materials[k])["lambda0"]))
@@ -343,7 +354,7 @@ def build(
         step=wp.zeros(1, dtype=wp.int32, device=device),
         time=wp.zeros(1, dtype=wp.float64, device=device),
         overflow=wp.zeros(n_worlds, dtype=wp.int32, device=device),
-        neighbours=wp.zeros((neighbour_slots, n), dtype=wp.int32, device=device),
+        neighbours=slot_table(neighbour_slots, n, wp.int32, device),
         neighbour_count=wp.zeros(n, dtype=wp.int32, device=device),
         x_ref=wp.zeros(n, dtype=wp.vec3d, device=device),
         rebuild=wp.ones(1, dtype=wp.int32, device=device),
@@ -365,7 +376,7 @@ def history_arrays(f: Features, slots: int, n: int, device) -> dict:
     def table(dtype, fill, used):
         if not used:
             return _empty(dtype, device, 2)
-        return wp.full((slots, n), fill, dtype=dtype, device=device)
+        return slot_table(slots, n, dtype, device, fill)
 
     return {
         "hist_id": table(wp.int32, -1, f.history),

@@ -12,7 +12,7 @@ import warp as wp
 
 from .kernels_contact import neighbour_kernel, pair_kernel, structure_mean_kernel, wall_cull_kernel, wall_kernel
 from .kernels_integrate import integrate_kernel, verlet_kick_kernel
-from .model import Model, State, resize_history
+from .model import Model, State, resize_history, slot_table
 
 #: Largest number of hash-grid cells per axis (the grid wraps beyond ``dims * cell``).
 MAX_GRID_DIM = 128
@@ -61,16 +61,18 @@ class Solver:
         # each pair once (with atomics) on the CPU, where threads run in turn; a gather on GPUs
         self.half_list = not wp.get_device(self.device).is_cuda
         self._neighbours = neighbour_kernel(grouped=f.grouped, insertion=f.insertion, half=self.half_list)
+        # on the CPU the pair kernel also evaluates the walls (one pass over the particles)
+        walls_in_pair = f.walls and self.half_list
         self._pair = pair_kernel(
             history=f.history, spin=f.spin, insertion=f.insertion, track_energy=f.energy, half=self.half_list,
             implicit=f.implicit_viscous, all_contacts=f.all_contacts, build_up=f.build_up, rolling=f.rolling,
-            thixotropy=f.thixotropy,
+            thixotropy=f.thixotropy, walls=walls_in_pair, box_faces=f.box_faces,
         )
         self._wall = (
             wall_kernel(history=f.history, spin=f.spin, insertion=f.insertion, track_energy=f.energy,
                         box_faces=f.box_faces, implicit=f.implicit_viscous, build_up=f.build_up, rolling=f.rolling,
                         thixotropy=f.thixotropy)
-            if f.walls
+            if f.walls and not walls_in_pair
             else None
         )
         self._cull = wall_cull_kernel(box_faces=f.box_faces) if f.walls else None
@@ -149,7 +151,7 @@ class Solver:
         need = max(int(s.neighbour_overflow.numpy().max()), int(s.neighbour_count.numpy().max(initial=0)))
         capacity = max(16, 2 * need, self.min_neighbours)
         if capacity != s.neighbours.shape[0]:
-            s.neighbours = wp.zeros((capacity, self.model.n_particles), dtype=wp.int32, device=self.device)
+            s.neighbours = slot_table(capacity, self.model.n_particles, wp.int32, self.device)
             s.neighbour_overflow.zero_()
             self._build_neighbours()
         if self.model.history_follows_list and s.hist_id.shape[0] != capacity:
@@ -219,7 +221,9 @@ class Solver:
                 s.hist_id, s.hist_eps, s.hist_stamp, s.hist_rest, s.hist_roll, s.hist_lambda, s.structure_mean,
                 s.energy,
             ],
-            outputs=[s.force, s.torque, s.overflow, s.damping, s.damping_rot, s.structure_sum, s.structure_count],
+            outputs=[s.force, s.torque, s.overflow, s.damping, s.damping_rot, s.structure_sum, s.structure_count,
+                     m.walls, m.walls_per_world, s.time, s.wall_hist, s.wall_rest, s.wall_roll, s.wall_lambda,
+                     s.wall_near],
             device=self.device,
         )
         if self._wall is not None:

@@ -268,14 +268,12 @@ def wall_contact(wall: Wall, face: wp.int32, x: wp.vec3d, t: wp.float64):
     else:  # axis-aligned box
         h = wall.half
         if wall.inside == 1:
-            axis_index = face / 2
-            sign = float(1.0)
-            if face % 2 == 0:
-                sign = -1.0
-            # face 2k: the -k face, face 2k+1: the +k face
-            L = h[axis_index] - sign * d[axis_index]
-            e_N = wp.vec3f(0.0)
-            e_N[axis_index] = sign
+            # face 2k: the -k face, face 2k+1: the +k face; selects rather than a vector indexed
+            # by a run-time axis, which the CPU compiler keeps in memory (a store-forwarding stall)
+            sign = wp.where((face & 1) == 0, -1.0, 1.0)
+            ax = face >> 1
+            L = wp.where(ax == 0, h[0] - sign * d[0], wp.where(ax == 1, h[1] - sign * d[1], h[2] - sign * d[2]))
+            e_N = wp.vec3f(wp.where(ax == 0, sign, 0.0), wp.where(ax == 1, sign, 0.0), wp.where(ax == 2, sign, 0.0))
             if wall.open_top == 1 and face == 5:
                 valid = False
         else:
