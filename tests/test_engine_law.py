@@ -259,19 +259,27 @@ def test_wall_law_matches_numpy_reference(wall_name):
                                    err_msg=f"particle {i} {regimes}")
 
 
-def test_log_ratio_matches_float64_log():
-    """`law.log_ratio` (the pair and wall strains ln(L / L0)) against float64 NumPy, over the
-    series range [1/2, 2], the library fallback beyond it and near L = L0 (where the relative
-    error of ln(a / b) computed from a float32 quotient would be of order 1)."""
+@pytest.mark.parametrize("squared", [False, True])
+def test_log_ratio_matches_float64_log(squared):
+    """`law.log_ratio` (ln(a / b)) and `law.half_log_ratio` (ln(sqrt(a / b)), the pair strain
+    from L^2) against float64 NumPy, over the series range [1/2, 2], the library fallback beyond
+    it and near a = b (where the relative error of ln(a / b) computed from a float32 quotient
+    would be of order 1)."""
     import warp as wp
 
-    from warpdfc.law import log_ratio
+    from warpdfc.law import half_log_ratio, log_ratio
 
     @wp.kernel
     def eval_log_ratio(a: wp.array(dtype=wp.float32), b: wp.array(dtype=wp.float32),
                        out: wp.array(dtype=wp.float32)):
         i = wp.tid()
         out[i] = log_ratio(a[i], b[i])
+
+    @wp.kernel
+    def eval_half_log_ratio(a: wp.array(dtype=wp.float32), b: wp.array(dtype=wp.float32),
+                            out: wp.array(dtype=wp.float32)):
+        i = wp.tid()
+        out[i] = half_log_ratio(a[i], b[i])
 
     rng = np.random.default_rng(7)
     n = 40000
@@ -280,8 +288,8 @@ def test_log_ratio_matches_float64_log():
                             rng.uniform(2.0, 3.0, n // 4), 1.0 + rng.uniform(-1e-3, 1e-3, n // 4)])
     a = (b * ratio).astype(np.float32)
     out = wp.zeros(n, dtype=wp.float32, device="cpu")
-    wp.launch(eval_log_ratio, n, inputs=[wp.array(a, device="cpu"), wp.array(b, device="cpu")], outputs=[out],
-              device="cpu")
-    exact = np.log(a.astype(np.float64) / b.astype(np.float64))
+    wp.launch(eval_half_log_ratio if squared else eval_log_ratio, n,
+              inputs=[wp.array(a, device="cpu"), wp.array(b, device="cpu")], outputs=[out], device="cpu")
+    exact = np.log(a.astype(np.float64) / b.astype(np.float64)) * (0.5 if squared else 1.0)
     err = np.abs(out.numpy().astype(np.float64) - exact)
     assert np.all(err <= 4 * np.finfo(np.float32).eps * np.maximum(np.abs(exact), 1e-30) + 1e-12), err.max()

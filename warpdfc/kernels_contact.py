@@ -28,7 +28,8 @@ import functools
 
 import warp as wp
 
-from .law import Material, dfc_stress, log_ratio, rest_since, rolling_moment, structure_step, viscous_tensors
+from .law import (Material, dfc_stress, half_log_ratio, log_ratio, rest_since, rolling_moment, structure_step,
+                  viscous_tensors)
 from .walls import Wall, wall_contact
 
 PI = wp.constant(3.14159265358979)
@@ -233,7 +234,7 @@ def pair_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: boo
             e_N = dx * inv_L
             rj = aggregate_radius[j]
             L0 = R_sum - 0.5 * (hi + mortar_thickness[j])
-            eps_N = log_ratio(L, L0)
+            eps_N = half_log_ratio(L2, L0 * L0)  # from L^2: need not wait for the square root
             # the threshold strain is only needed (and its log only paid) in hard contact
             eps_a = NOT_HARD
             if L < ri + rj:

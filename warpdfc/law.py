@@ -99,16 +99,9 @@ def make_material(params: dict) -> Material:
 
 
 @wp.func
-def log_ratio(a: wp.float32, b: wp.float32) -> wp.float32:
-    """``ln(a / b)`` for a, b > 0, to float32 round-off, without a library call where
-    ``a / b`` lies in [1/2, 2] (every pair contact but the deepest; pairs never exceed 2):
-    ``2 atanh(s)`` with ``s = (a - b) / (a + b)``, ``|s| <= 1/3``, by its Taylor series to
-    ``s^13`` (the first term left out is below 1.5e-8 relative). Near ``a = b`` it keeps the
-    relative accuracy of ``a - b``, which ``log(a / b)`` loses to the rounding of the quotient.
-    On the CPU the pair kernel is about 4 % faster with it than with ``wp.log``."""
-    s = (a - b) / (a + b)
-    if wp.abs(s) > 0.33333334:
-        return wp.log(a / b)
+def _atanh_series(s: wp.float32) -> wp.float32:
+    """``atanh(s)`` for ``|s| <= 1/3`` to float32 round-off: its Taylor series to ``s^13`` (the
+    first term left out is below 1.5e-8 relative)."""
     s2 = s * s
     p = 1.0 / 13.0
     p = p * s2 + 1.0 / 11.0
@@ -117,7 +110,30 @@ def log_ratio(a: wp.float32, b: wp.float32) -> wp.float32:
     p = p * s2 + 1.0 / 5.0
     p = p * s2 + 1.0 / 3.0
     p = p * s2 + 1.0
-    return 2.0 * s * p
+    return s * p
+
+
+@wp.func
+def log_ratio(a: wp.float32, b: wp.float32) -> wp.float32:
+    """``ln(a / b)`` for a, b > 0, to float32 round-off, without a library call where
+    ``a / b`` lies in [1/2, 2]: ``2 atanh(s)``, ``s = (a - b) / (a + b)``. Near ``a = b`` it
+    keeps the relative accuracy of ``a - b``, which ``log(a / b)`` loses to the rounding of the
+    quotient. On the CPU the pair kernel is faster with it than with ``wp.log`` (a library call
+    in the contact loop makes the compiler save registers around it)."""
+    s = (a - b) / (a + b)
+    if wp.abs(s) > 0.33333334:
+        return wp.log(a / b)
+    return 2.0 * _atanh_series(s)
+
+
+@wp.func
+def half_log_ratio(a2: wp.float32, b2: wp.float32) -> wp.float32:
+    """``ln(sqrt(a2 / b2))`` like `log_ratio`, series where ``a2 / b2`` lies in [1/2, 2]: the
+    normal strain ``ln(L / L0)`` from ``L^2``, so that it need not wait for the square root."""
+    s = (a2 - b2) / (a2 + b2)
+    if wp.abs(s) > 0.33333334:
+        return 0.5 * wp.log(a2 / b2)
+    return _atanh_series(s)
 
 
 @wp.func
