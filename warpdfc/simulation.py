@@ -195,7 +195,8 @@ class World:
                               f"{np.round(hi, 4).tolist()} m", step)
         if row[kr.STALE]:
             raise CaseFailure("particles moved more than half the neighbour skin within one chunk of "
-                              f"{CHUNK} steps (faster than {self.solver.skin / 4 / (CHUNK * self.dt):.3g} m/s); "
+                              f"{self.solver.chunk} steps (faster than "
+                              f"{self.solver.skin / 4 / (self.solver.chunk * self.dt):.3g} m/s); "
                               "lower solver.dt", step)
         if row[kr.NEIGHBOUR_OVERFLOW]:
             raise CaseFailure(

@@ -16,17 +16,27 @@ from .model import Model, State, resize_history, slot_table
 
 #: Largest number of hash-grid cells per axis (the grid wraps beyond ``dims * cell``).
 MAX_GRID_DIM = 128
-#: Verlet skin as a fraction of the largest outer diameter. A particle that has moved a quarter
-#: of it asks for a rebuild; the list stays exact until one has moved half of it. Larger skins
-#: rebuild less often but check more candidates a step.
+#: Verlet skin as a fraction of the largest outer diameter (CUDA; the CPU's is `CPU_SKIN_FRACTION`).
+#: A particle that has moved a quarter of it asks for a rebuild; the list stays exact until one
+#: has moved half of it. Larger skins rebuild less often but check more candidates a step.
 SKIN_FRACTION = 0.1
-#: Steps per graph replay; the rebuild flag is read between chunks. Between a rebuild request
-#: (a quarter skin) and a stale list (half a skin) a particle must cover a quarter skin within
-#: one chunk: with typical 1e-6 s steps and 7 mm particles that is > 15 m/s, beyond the guard.
+#: Steps per graph replay (CUDA; the CPU's is `CPU_CHUNK`); the rebuild flag is read between
+#: chunks. Between a rebuild request (a quarter skin) and a stale list (half a skin) a particle
+#: must cover a quarter skin within one chunk: with typical 1e-6 s steps and 7 mm particles that
+#: is > 15 m/s, beyond the guard. The limits (`warpdfc.limits`) use SKIN_FRACTION / CHUNK, the
+#: speed at which a particle covers a quarter skin in a chunk, which both devices share.
 CHUNK = 10
 #: How far (in skins) a moving wall may travel between list builds; within it the near-wall
 #: masks keep a moving wall's contacts, beyond it the solver rebuilds.
 WALL_MARGIN_SKINS = 1.0
+#: The CPU's skin and chunk: half of CUDA's each, so the same speed covers a quarter skin in a
+#: chunk (same limits, same guard). On the dense bench bed a CPU step is then 12 % cheaper (3.1
+#: instead of 4.9 list entries a particle) and a list rebuild 45 % cheaper, so that the twice as
+#: many rebuilds of a flowing scene cost no more than before (the 300-particle print and slump
+#: scenes took the same CPU time with either; docs/performance.md). Not measured on CUDA, where
+#: a shorter chunk also means twice the host synchronisations (batched small cases).
+CPU_SKIN_FRACTION = 0.05
+CPU_CHUNK = 5
 
 
 def grid_dims(extent: np.ndarray, cell: float, n_particles: int) -> tuple[int, int, int]:
@@ -53,7 +63,9 @@ class Solver:
         self.model, self.state = model, state
         f = model.features
         self.device = model.device
-        self.skin = SKIN_FRACTION * 2.0 * model.max_outer_radius
+        on_cpu = not wp.get_device(self.device).is_cuda
+        self.chunk = CPU_CHUNK if on_cpu else CHUNK
+        self.skin = (CPU_SKIN_FRACTION if on_cpu else SKIN_FRACTION) * 2.0 * model.max_outer_radius
         self.cell = 2.0 * model.max_outer_radius + self.skin
         dims = grid_dims(np.asarray(extent, float), self.cell, model.n_particles)
         self.grid = wp.HashGrid(*dims, device=self.device, dtype=wp.float64)
@@ -132,7 +144,7 @@ class Solver:
         """The extra reach (m) at which moving walls are kept in the near-wall masks; 0 (keep
         every moving wall's contacts) when a wall would cover half of it within one chunk."""
         margin = WALL_MARGIN_SKINS * self.skin
-        if self._fastest_wall * CHUNK * self.model.dt > 0.5 * margin:
+        if self._fastest_wall * self.chunk * self.model.dt > 0.5 * margin:
             return 0.0
         return margin
 
@@ -252,14 +264,14 @@ class Solver:
         )
 
     def advance(self, n_steps: int) -> None:
-        """Take `n_steps` steps: graph replays of `CHUNK` steps, the neighbour list rebuilt
+        """Take `n_steps` steps: graph replays of `chunk` steps, the neighbour list rebuilt
         between chunks when a particle asked for it (one small device-to-host read a chunk)."""
         self.version += 1
         while n_steps > 0:
             if self._rebuild_now or self._walls_outran_masks() or self.state.rebuild.numpy()[0]:
                 self._build_neighbours()
                 self._rebuild_now = False
-            k = min(n_steps, CHUNK)
+            k = min(n_steps, self.chunk)
             self._replay(k)
             self._steps_since_build += k
             n_steps -= k
