@@ -71,7 +71,7 @@ def main():
             contacts += int(np.sum(L < R[i] + R[j]))
             hard += int(np.sum(L < r[i] + r[j]))
         n = a.particles
-        near = int(np.count_nonzero(s.wall_near.numpy())) if sol._wall is not None else 0
+        near = int(np.count_nonzero(s.wall_near.numpy())) if s.wall_near.shape[0] else 0
         print(f"list entries/particle {pairs / n:.2f}  contacts/particle {contacts / n:.2f}  "
               f"hard contacts/particle {hard / n:.3f}  (half list: each pair once)  "
               f"particles near a wall {near}")
