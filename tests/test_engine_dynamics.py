@@ -169,6 +169,24 @@ def test_float64_positions_do_not_freeze_slow_creep_far_from_origin():
     assert np.float32(1.0) + np.float32(1e-9) == np.float32(1.0)
 
 
+def test_speed_look_ahead_keeps_a_small_skin_fresh(monkeypatch):
+    """The settling particle of test_convergence at its coarsest step (1.25e-4 s, up to 0.25 m/s)
+    with the CPU's smaller skin and chunk (forced for one particle): asking for a rebuild when a
+    particle's speed would take it past half the skin within two chunks keeps the list fresh;
+    with the quarter-skin trigger alone the list goes stale and the guard stops the case."""
+    import test_convergence as tc
+
+    import warpdfc.solver as solver
+    from warpdfc.errors import CaseFailure
+
+    monkeypatch.setattr(solver, "CPU_SMALL_SKIN_PARTICLES", 1)
+    result = tc._settle(1.25e-4, "symplectic_euler", "explicit", 0.04, 1e-3)
+    assert result.steps == 320
+    monkeypatch.setattr(solver, "LOOK_AHEAD_CHUNKS", 0.0)
+    with pytest.raises(CaseFailure, match="neighbour skin"):
+        tc._settle(1.25e-4, "symplectic_euler", "explicit", 0.04, 1e-3)
+
+
 def test_history_slot_overflow_stops_the_case_with_a_clear_reason():
     from warpdfc.errors import CaseFailure
 

@@ -112,8 +112,7 @@ def test_refusals_are_one_error_line_through_the_cli(capsys):
 
 
 @pytest.mark.parametrize("name,failure", [
-    # thrown apart at > 50 m/s; with 5-step chunks the stale-list guard (> 24 m/s) can trip first
-    ("overlap_aggregate_deep.yaml", "runaway|left the domain|NaN|neighbour skin"),
+    ("overlap_aggregate_deep.yaml", "runaway|left the domain|NaN"),       # thrown apart at > 50 m/s
     ("e_nm_1e7_e_na_1e6_eta_0.1.yaml", "NaN|runaway|neighbour skin"),    # soft-contact bound exceeded
     ("overlap_slight_e_na_1e11.yaml", "runaway|left the domain|NaN"),     # 5 % of r, but E_Na = 1e11 Pa
 ])

@@ -5,8 +5,10 @@ positions in float64 (a creeping particle moves 1e-9 m a step, below float32 spa
 and, when orientation is tracked, the incremental rotation ``dalpha = dt w(t+dt)`` applied to a
 unit quaternion. Thread 0 also advances the step counter and the simulated time, which live on
 the device so that a captured graph replays them. A particle that has moved a quarter of the
-neighbour skin asks for a list rebuild (done between chunks of steps); one that has moved half
-of it marks the list as possibly stale, which the run-time guard reports.
+neighbour skin asks for a list rebuild (done between chunks of steps), and so does one whose
+speed would take it past half the skin within two chunks (`horizon_sq`), so that the list does
+not go stale within the chunk that runs before the rebuild; one that has moved half the skin
+marks the list as possibly stale, which the run-time guard reports.
 """
 from __future__ import annotations
 
@@ -50,6 +52,7 @@ def integrate_kernel(*, spin: bool, orientation: bool, insertion: bool, verlet: 
         x_ref: wp.array(dtype=wp.vec3d),
         trigger_sq: wp.float64,
         stale_sq: wp.float64,
+        horizon_sq: wp.float64,
         rebuild: wp.array(dtype=wp.int32),
         stale: wp.array(dtype=wp.int32),
         v_half: wp.array(dtype=wp.vec3f),
@@ -82,7 +85,10 @@ def integrate_kernel(*, spin: bool, orientation: bool, insertion: bool, verlet: 
         x[i] = x_new
         moved = x_new - x_ref[i]
         moved_sq = wp.dot(moved, moved)
-        if moved_sq > trigger_sq:
+        # the distance covered by the end of the next chunk, |moved| + |v| horizon, bounded by
+        # sqrt(2 (moved^2 + (|v| horizon)^2)) (no square root)
+        ahead_sq = wp.float64(wp.dot(v_new, v_new)) * horizon_sq
+        if moved_sq > trigger_sq or wp.float64(2.0) * (moved_sq + ahead_sq) > stale_sq:
             rebuild[0] = 1  # rebuild the neighbour list at the next chunk boundary
             if moved_sq > stale_sq:
                 stale[world[i]] = 1  # past half the skin: the list may have missed a contact

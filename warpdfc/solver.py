@@ -16,27 +16,36 @@ from .model import Model, State, resize_history, slot_table
 
 #: Largest number of hash-grid cells per axis (the grid wraps beyond ``dims * cell``).
 MAX_GRID_DIM = 128
-#: Verlet skin as a fraction of the largest outer diameter (CUDA; the CPU's is `CPU_SKIN_FRACTION`).
-#: A particle that has moved a quarter of it asks for a rebuild; the list stays exact until one
+#: Verlet skin as a fraction of the largest outer diameter (but see `CPU_SKIN_FRACTION`). A
+#: particle that has moved a quarter of it asks for a rebuild (and one that its speed would take
+#: past half of it within two chunks, see `kernels_integrate`); the list stays exact until one
 #: has moved half of it. Larger skins rebuild less often but check more candidates a step.
 SKIN_FRACTION = 0.1
-#: Steps per graph replay (CUDA; the CPU's is `CPU_CHUNK`); the rebuild flag is read between
-#: chunks. Between a rebuild request (a quarter skin) and a stale list (half a skin) a particle
-#: must cover a quarter skin within one chunk: with typical 1e-6 s steps and 7 mm particles that
-#: is > 15 m/s, beyond the guard. The limits (`warpdfc.limits`) use SKIN_FRACTION / CHUNK, the
-#: speed at which a particle covers a quarter skin in a chunk, which both devices share.
+#: Steps per graph replay (but see `CPU_CHUNK`); the rebuild flag is read between chunks. Between
+#: a rebuild request (a quarter skin) and a stale list (half a skin) a particle must cover a
+#: quarter skin within one chunk: with typical 1e-6 s steps and 7 mm particles that is > 15 m/s,
+#: beyond the guard. The limits (`warpdfc.limits`) use SKIN_FRACTION / CHUNK, the speed at which
+#: a particle covers a quarter skin in a chunk, which the CPU's smaller skin and chunk share.
 CHUNK = 10
 #: How far (in skins) a moving wall may travel between list builds; within it the near-wall
 #: masks keep a moving wall's contacts, beyond it the solver rebuilds.
 WALL_MARGIN_SKINS = 1.0
-#: The CPU's skin and chunk: half of CUDA's each, so the same speed covers a quarter skin in a
-#: chunk (same limits, same guard). On the dense bench bed a CPU step is then 12 % cheaper (3.1
-#: instead of 4.9 list entries a particle) and a list rebuild 45 % cheaper, so that the twice as
-#: many rebuilds of a flowing scene cost no more than before (the 300-particle print and slump
-#: scenes took the same CPU time with either; docs/performance.md). Not measured on CUDA, where
-#: a shorter chunk also means twice the host synchronisations (batched small cases).
+#: On the CPU, from `CPU_SMALL_SKIN_PARTICLES` particles on: half the skin and half the chunk
+#: (the same speed covers a quarter skin in a chunk: same limits, same guard). On the dense bench
+#: bed the step is then 12 % cheaper (3.1 instead of 4.9 list entries a particle) and a rebuild
+#: 47 % cheaper. A flowing scene rebuilds twice as often and reads the flag twice as often, fixed
+#: host costs that small scenes notice: the 266-particle print and 297-particle slump took 3 %
+#: and 8 % more CPU time with the smaller skin, the 6,341-particle slump the same, the 32,000-
+#: particle bench 12 % less (docs/performance.md, benchmarks/cpu_scene_time.py). Not measured on
+#: CUDA, where a shorter chunk also doubles the host synchronisations of batched small cases.
 CPU_SKIN_FRACTION = 0.05
 CPU_CHUNK = 5
+CPU_SMALL_SKIN_PARTICLES = 5000
+#: A particle asks for a rebuild when its speed would take it past half the skin within this
+#: many chunks (besides at a quarter skin): the rebuild then comes a chunk before the list could
+#: go stale. With the CPU's smaller skin and a coarse step (a settling particle at 1.25e-4 s,
+#: tests/test_engine_dynamics.py) the quarter-skin trigger alone let the list go stale.
+LOOK_AHEAD_CHUNKS = 2.0
 
 
 def grid_dims(extent: np.ndarray, cell: float, n_particles: int) -> tuple[int, int, int]:
@@ -63,9 +72,9 @@ class Solver:
         self.model, self.state = model, state
         f = model.features
         self.device = model.device
-        on_cpu = not wp.get_device(self.device).is_cuda
-        self.chunk = CPU_CHUNK if on_cpu else CHUNK
-        self.skin = (CPU_SKIN_FRACTION if on_cpu else SKIN_FRACTION) * 2.0 * model.max_outer_radius
+        small_skin = not wp.get_device(self.device).is_cuda and model.n_particles >= CPU_SMALL_SKIN_PARTICLES
+        self.chunk = CPU_CHUNK if small_skin else CHUNK
+        self.skin = (CPU_SKIN_FRACTION if small_skin else SKIN_FRACTION) * 2.0 * model.max_outer_radius
         self.cell = 2.0 * model.max_outer_radius + self.skin
         dims = grid_dims(np.asarray(extent, float), self.cell, model.n_particles)
         self.grid = wp.HashGrid(*dims, device=self.device, dtype=wp.float64)
@@ -259,6 +268,7 @@ class Solver:
             dim=m.n_particles,
             inputs=[m.inv_mass, m.inv_inertia, m.world, m.gravity, m.dt, s.force, s.torque, s.active],
             outputs=[s.x, s.v, s.w, s.q, s.step, s.time, s.x_ref, (0.25 * self.skin) ** 2, (0.5 * self.skin) ** 2,
+                     (LOOK_AHEAD_CHUNKS * self.chunk * m.dt) ** 2,
                      s.rebuild, s.stale, s.v_half, s.w_half, m.mass, m.inertia, s.damping, s.damping_rot],
             device=self.device,
         )
