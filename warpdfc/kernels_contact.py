@@ -138,7 +138,7 @@ def pair_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: boo
     if walls:
         wall_contacts = wall_contacts_func(history=history, spin=spin, track_energy=track_energy,
                                            box_faces=box_faces, implicit=implicit, build_up=build_up,
-                                           rolling=rolling, thixotropy=thixotropy)
+                                           rolling=rolling, thixotropy=thixotropy, out_of_line=True)
 
     @wp.kernel(module="unique", module_options=FORCE_KERNEL_OPTIONS)
     def pair_forces(
@@ -461,7 +461,7 @@ def wall_cull_kernel(*, box_faces: int):
 
 @functools.cache
 def wall_contacts_func(*, history: bool, spin: bool, track_energy: bool, box_faces: int, implicit: bool,
-                       build_up: bool, rolling: bool, thixotropy: bool):
+                       build_up: bool, rolling: bool, thixotropy: bool, out_of_line: bool):
     """The wall contacts of one particle, as a function shared by `wall_kernel` and, on the CPU,
     `pair_kernel` (which then evaluates a particle's walls while its data are in cache).
 
@@ -469,11 +469,13 @@ def wall_contacts_func(*, history: bool, spin: bool, track_energy: bool, box_fac
     wall contacts of the force (N) and moment (N m) on it, the linearised viscous resistance
     (with `implicit`) and the powers (W) into dissipation and elastic storage and supplied by
     moving walls (with `track_energy`). With `thixotropy` it adds each contact's structural
-    parameter to `structure_sum`/`structure_count`. Kept out of line: inlined into the pair
-    kernel it crowds the registers of the pair loop (on the CPU the step is then slower)."""
+    parameter to `structure_sum`/`structure_count`. `out_of_line` (for the CPU pair kernel): not
+    inlined, where inlined it crowds the registers of the pair loop and the step is slower; the
+    wall kernel leaves the choice to the compiler."""
 
     @wp.func(name=f"wall_contacts_h{int(history)}s{int(spin)}e{int(track_energy)}b{box_faces}i{int(implicit)}"
-                  f"u{int(build_up)}r{int(rolling)}t{int(thixotropy)}", inline=False)
+                  f"u{int(build_up)}r{int(rolling)}t{int(thixotropy)}o{int(out_of_line)}",
+             inline=False if out_of_line else None)
     def wall_contacts(
         i: wp.int32,
         near: wp.int32,
@@ -622,7 +624,8 @@ def wall_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: boo
     rolling spring with `rolling`; structural parameter with `thixotropy`, -1 when there is no
     contact: a new one takes the particle's mean), reset when the particle leaves the wall."""
     wall_contacts = wall_contacts_func(history=history, spin=spin, track_energy=track_energy, box_faces=box_faces,
-                                       implicit=implicit, build_up=build_up, rolling=rolling, thixotropy=thixotropy)
+                                       implicit=implicit, build_up=build_up, rolling=rolling, thixotropy=thixotropy,
+                                       out_of_line=False)
 
     @wp.kernel(module="unique", module_options=FORCE_KERNEL_OPTIONS)
     def wall_forces(
