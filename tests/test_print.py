@@ -216,7 +216,9 @@ def run(**scene):
 def test_deposited_volume_follows_the_flux():
     """Volume of concrete out of the nozzle vs the flux times time: within 3 % at the end of
     extrusion (the case's error), and the deposition rate over the second half of the pass
-    within 3 % of the flux."""
+    within 5 % of the flux. The 5 % is the round-off scatter of that rate in this 266-particle
+    strand: 13 runs differing only in float32 round-off (neighbour skin and chunk length) gave
+    0.958 to 1.008 times the flux (docs/performance.md, CPU section)."""
     cfg, res = run()
     g = geometry(cfg)
     assert res.error < 0.03
@@ -224,7 +226,7 @@ def test_deposited_volume_follows_the_flux():
     dep, ext = res.series["deposited_volume_t"].value, res.series["extruded_volume_t"].value
     half = np.argmin(np.abs(t - 0.5 * g.T_ext))
     rate = (dep[-1] - dep[half]) / (t[-1] - t[half])
-    assert rate == pytest.approx(g.Q, rel=0.03)
+    assert rate == pytest.approx(g.Q, rel=0.05)
     assert ext[-1] == pytest.approx(g.Q * g.T_ext) == res.metrics["extruded_volume"].value
 
 
