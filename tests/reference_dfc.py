@@ -80,6 +80,7 @@ class Material:
     n: float = 1.0             # Herschel-Bulkley exponent (1 = Bingham)
     mu_a: Optional[float] = None  # Coulomb cap on |s_T| / |s_N| in hard contact; None = no cap
     A_thix: float = 0.0        # structural build-up rate [Pa/s]
+    rest_rate: Optional[float] = None  # rate above which t_rest restarts [1/s]; None: gdot0
     static_friction: Optional[dict] = None  # {"mu": ..., "k_t": [Pa]} or None
     rolling: Optional[dict] = None  # {"k": [N m/rad], "damping_ratio": ..., "mu": ...} or None
     thixotropy: Optional[dict] = None  # {"T": [s], "m": ..., "beta_f": ..., "lambda0": ...} or None
@@ -136,7 +137,8 @@ def strengths(mat: Material, t_rest: float, lam: float = 0.0) -> tuple[float, Op
 
 def next_rest_time(mat: Material, t_rest: float, gdot: float, dt: float, lam: float = 0.0) -> float:
     tau0, _ = strengths(mat, t_rest, lam)
-    return 0.0 if gdot > tau0 / (mat.kappa0 * mat.eta_inf) else float(t_rest) + dt
+    threshold = max(tau0 / (mat.kappa0 * mat.eta_inf), mat.rest_rate or 0.0)
+    return 0.0 if gdot > threshold else float(t_rest) + dt
 
 
 def next_structure(mat: Material, lam: float, gdot: float, dt: float) -> float:

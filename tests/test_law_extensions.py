@@ -16,6 +16,7 @@ BASE = dict(E_Nm=5e4, E_Na=1e8, alpha_a=0.25, beta=0.5, kappa0=100, sigma_t=800.
             n=1.0, mu_a=0.4)
 EXTENDED = {
     "build-up": dict(BASE, A_thix=5.0),
+    "build-up-rate": dict(BASE, A_thix=5.0, rest_rate=0.3),
     "friction": dict(BASE, static_friction={"mu": 0.5, "k_t": 2e5}),
     "rolling": dict(BASE, rolling={"k": 2e-4, "damping_ratio": 0.3, "mu": 0.2}),
     "thixotropy": dict(BASE, thixotropy={"T": 20.0, "m": 1.0, "beta_f": 0.5, "lambda0": 0.2}),
@@ -65,7 +66,8 @@ def _near_threshold(res, mat, t_rest, lam=0.0):
     """True where float32 could flip a branch: the rate at the yield rate, a cap just reached."""
     tau0, _ = ref.strengths(mat, t_rest, lam)
     gdot0 = tau0 / (mat.kappa0 * mat.eta_inf)
-    return abs(res["gdot"] - gdot0) < 0.02 * gdot0
+    near = [abs(res["gdot"] - g) < 0.02 * g for g in (gdot0, mat.rest_rate) if g]
+    return any(near)
 
 
 @pytest.mark.parametrize("name", list(EXTENDED))

@@ -299,6 +299,10 @@ MATERIAL: dict[str, Spec] = {
                   doc="yield stress and tensile strength of a contact grow by A_thix * t_rest, "
                       "t_rest its time at rest (reset while the contact flows: rate above "
                       "(tau0 + A_thix t_rest) / eta0)"),
+    "rest_rate": num(None, "s-1", "strain rate that resets a contact's time at rest", gt=0,
+                     null="the contact's regularisation rate (tau0 + A_thix t_rest) / eta0",
+                     doc="a contact shearing faster than this (and than its regularisation "
+                         "rate) counts as flowing: its time at rest, and the build-up, restart"),
     "static_friction": group({
         "mu": num(REQUIRED, "1", "static friction coefficient", gt=0),
         "k_t": num(REQUIRED, "Pa", "static friction tangential modulus", gt=0),
@@ -322,7 +326,7 @@ MATERIAL: dict[str, Spec] = {
             "tensile strength scaled by 1 + lambda; a new contact inherits its particles' mean"),
 }
 
-WALL_MATERIAL_KEYS = ("E_Nm", "E_Na", "alpha_a", "sigma_t", "tau0", "eta_inf", "n", "A_thix",
+WALL_MATERIAL_KEYS = ("E_Nm", "E_Na", "alpha_a", "sigma_t", "tau0", "eta_inf", "n", "A_thix", "rest_rate",
                       "static_friction", "rolling", "thixotropy")
 
 # --- walls ----------------------------------------------------------------------------------

@@ -32,6 +32,8 @@ class Material:
         mu_a: Coulomb cap on hard-contact shear, 1 (`NO_CAP` when none).
         A_thix: structural build-up rate, Pa/s: a contact at rest for ``t_rest`` has yield stress
             ``tau0 + A_thix t_rest`` and tensile strength ``sigma_t + A_thix t_rest`` (0: none).
+        rest_rate: strain rate above which a contact counts as flowing and its time at rest
+            restarts, 1/s; 0: its regularisation rate ``(tau0 + A_thix t_rest) / eta0``.
         k_t: static-friction modulus of soft (mortar) compression, Pa: tangential stress per
             unit tangential strain (0: no static friction). mu_s: its Coulomb cap, 1.
         k_roll: rolling-resistance spring, N m/rad (0: none). xi_roll: its damping ratio, 1.
@@ -55,6 +57,7 @@ class Material:
     sigma_t: wp.float32
     mu_a: wp.float32
     A_thix: wp.float32
+    rest_rate: wp.float32
     k_t: wp.float32
     mu_s: wp.float32
     k_roll: wp.float32
@@ -81,6 +84,7 @@ def make_material(params: dict) -> Material:
     m.sigma_t = NO_CAP if params.get("sigma_t") is None else float(params["sigma_t"])
     m.mu_a = NO_CAP if params.get("mu_a") is None else float(params["mu_a"])
     m.A_thix = float(params.get("A_thix") or 0.0)
+    m.rest_rate = float(params.get("rest_rate") or 0.0)
     friction = params.get("static_friction")
     m.k_t = 0.0 if friction is None else float(friction["k_t"])
     m.mu_s = 0.0 if friction is None else float(friction["mu"])
@@ -209,8 +213,8 @@ def dfc_stress(
         static friction), ``s_v . de`` in Pa/s (viscous power per contact area per unit length,
         never negative), the viscosity used, Pa s (for the implicit treatment of the viscous
         stress), and whether the contact flows: its equivalent rate is above the regularisation
-        rate ``(tau0 + build_up) / eta0``, so its viscous stress exceeds its current yield stress
-        (this resets the time at rest), the elastic normal stress s_N, Pa (negative in
+        rate ``(tau0 + build_up) / eta0``, so its viscous stress exceeds its current yield stress,
+        and above ``rest_rate`` (this resets the time at rest), the elastic normal stress s_N, Pa (negative in
         compression), and the equivalent strain rate, 1/s.
     """
     deps_N = wp.dot(de, e_N)
@@ -238,7 +242,7 @@ def dfc_stress(
     elif mat.k_t > 0.0 and eps_N < 0.0:  # static friction: a tangential spring in soft compression
         s_T, eps_T_new = tangential_spring(eps_T, e_N, de_T, dt, mat.k_t, mat.mu_s * wp.abs(s_N))
     dissipation = wp.dot(s_v, de)
-    return s_N * e_N + s_T + s_v, eps_T_new, dissipation, eta, gdot > gdot0, s_N, gdot
+    return s_N * e_N + s_T + s_v, eps_T_new, dissipation, eta, gdot > wp.max(gdot0, mat.rest_rate), s_N, gdot
 
 
 @wp.func
