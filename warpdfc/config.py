@@ -455,6 +455,13 @@ SCENES: dict[str, dict[str, Spec]] = {
         "substrate_padding": num(None, "m", "substrate padding", ge=0,
                                  null="the mortar thickness"),
         "nozzle_padding": num(None, "m", "nozzle padding", ge=0, null="the mortar thickness"),
+        "deposition": choice("nozzle", ("nozzle", "block"), "how layers are laid",
+                             "nozzle: extruded through the moving nozzle; block: each layer placed at "
+                             "rest as a ready-made block of the strand's section every cycle_time"),
+        "cycle_time": num(None, "s", "layer cycle time", gt=0,
+                          null="(path_length + layer_height) / nozzle_speed",
+                          doc="time between the starts of successive layers; only with deposition: "
+                              "block"),
     },
     "slump": {
         "cone": choice("mini", ("mini", "abrams"), "slump cone",

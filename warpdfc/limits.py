@@ -333,7 +333,7 @@ def imposed_speeds(cfg: dict, data) -> list[tuple[str, float, float]]:
         if v > 0:
             out.append((f"scene.walls[{k}].velocity", v, r + 0.5 * h + p))
     wall_L0 = r + 1.5 * h
-    if sc["kind"] == "print":
+    if sc["kind"] == "print" and sc.get("deposition", "nozzle") == "nozzle":  # a block print imposes none
         out.append(("scene.nozzle_speed", float(sc["nozzle_speed"]), wall_L0))
         out.append(("scene.extrusion_speed", float(sc["extrusion_speed"]), wall_L0))
     elif sc["kind"] == "slump":

@@ -80,6 +80,11 @@ COLLAPSE_HEIGHT = 0.5
 COLLAPSE_WIDTH = 2.0
 #: A station is a gap (the strand is torn) when its area is below this fraction of the expected.
 TORN_AREA = 0.1
+#: A multi-layer print has failed once the bottom layer's top has dropped by more than this
+#: fraction of the layer height since it was laid ...
+FAIL_BOTTOM = 0.25
+#: ... or the top of the highest layer laid is this many layer heights below its nominal height.
+FAIL_WALL = 0.5
 #: Smallest number of particles a batch pattern must have (else the nozzle is too narrow).
 MIN_BATCH = 3
 #: Wall index of the substrate, the nozzle bore and the piston in `SceneSetup.walls`.
@@ -226,6 +231,9 @@ class Geometry:
     T_rise: float
     T_ext: float
     T_lift: float
+    deposition: str = "nozzle"
+    T_cycle: float = 0.0
+    T_print: float = 0.0
 
     @property
     def Re_max(self) -> float:
@@ -255,9 +263,19 @@ def geometry(cfg: dict) -> Geometry:
     st = D + (np.arange(n_st) + 0.5) * slab
     T_pass = Lp / V
     T_rise = t / V
+    deposition = sc.get("deposition", "nozzle")
+    # cycle time: from the start of one layer to the start of the next
+    T_cycle = T_pass + T_rise if sc.get("cycle_time") is None else float(sc["cycle_time"])
+    if deposition == "nozzle":
+        T_ext = layers * T_pass + (layers - 1) * T_rise
+        T_print = T_ext
+    else:  # block k lands at k T_cycle; the last one rests one cycle like the others
+        T_ext = (layers - 1) * T_cycle
+        T_print = layers * T_cycle
     return Geometry(D=D, V=V, U=U, t=t, layers=layers, Lp=Lp, p_s=p_s, p_n=p_n, r_min=r_min, r_max=r_max,
                     h=h, a=a, Q=Q, A_th=A_th, W_st=W_st, stations=st, slab=slab, T_pass=T_pass,
-                    T_rise=T_rise, T_ext=layers * T_pass + (layers - 1) * T_rise, T_lift=D / V)
+                    T_rise=T_rise, T_ext=T_ext, T_lift=D / V, deposition=deposition, T_cycle=T_cycle,
+                    T_print=T_print)
 
 
 def plan(g: Geometry) -> Plan:
@@ -280,6 +298,43 @@ def plan(g: Geometry) -> Plan:
     return Plan(segs)
 
 
+def clearance_lift(sim, new: np.ndarray, r_new: np.ndarray, gap: float, reach: float) -> float:
+    """How far up (m, >= 0) particles about to be inserted at `new` (aggregate radii `r_new`)
+    must go so that none comes closer to an active particle (aggregate radius r) than
+    ``r_new + r + gap``; active particles lower than `reach` below the lowest new one are left
+    out."""
+    r = sim.setup.aggregate_radius
+    act = sim.active_mask()
+    x = sim.positions()
+    near = np.flatnonzero(act & (x[:, 2] > new[:, 2].min() - reach))
+    if not len(near):
+        return 0.0
+    d = new[:, None, :2] - x[None, near, :2]
+    L_min = r_new[:, None] + r[None, near] + gap
+    d2 = np.sum(d * d, axis=2)
+    close = d2 < L_min ** 2
+    if not close.any():
+        return 0.0
+    need = x[None, near, 2] + np.sqrt(np.maximum(L_min ** 2 - d2, 0.0)) - new[:, None, 2]
+    return max(0.0, float(np.max(np.where(close, need, -np.inf))))
+
+
+def failed(bottom_loss: float, wall_loss: float, t: float) -> bool:
+    """The failure criterion of a multi-layer print (docs/buildability.md): the bottom layer has
+    lost more than `FAIL_BOTTOM` of the layer height `t`, or the wall's top is more than
+    `FAIL_WALL` layer heights below its nominal height (losses in m; NaN: not yet laid)."""
+    return bool(bottom_loss > FAIL_BOTTOM * t or wall_loss > FAIL_WALL * t)
+
+
+def roussel_layers(tau0: float, A_thix: float, rho: float, grav: float, t: float, t_c: float) -> float:
+    """Roussel's (2018) number of layers at failure of a wall of layers of height `t` laid every
+    `t_c` seconds: the bottom layer yields when the weight on it, ``rho g n t``, reaches
+    ``sqrt(3) (tau0 + A_thix n t_c)``: ``n_max = sqrt(3) tau0 / (rho g t - sqrt(3) A_thix t_c)``
+    (inf where the strength grows faster than the load)."""
+    den = rho * grav * t - math.sqrt(3.0) * A_thix * t_c
+    return math.sqrt(3.0) * tau0 / den if den > 0 else math.inf
+
+
 # ----------------------------------------------------------------------------- checks
 
 
@@ -290,19 +345,34 @@ def check(cfg: dict) -> None:
         raise InputError("scene.layer_height", g.t,
                          f"must be >= the effective diameter of the largest particle 2 (r + h/2) = {2 * Re:.4g} m "
                          "(a layer is at least one particle thick)")
-    if g.rho_max <= 0 or len(np.concatenate(ring_pattern(g.rho_max, g.a))) < MIN_BATCH:
-        raise InputError("scene.nozzle_diameter", g.D,
-                         f"must hold at least {MIN_BATCH} particles across (largest effective diameter "
-                         f"{2 * Re:.4g} m): use a wider nozzle or smaller particles")
+    sc = cfg["scene"]
+    if g.deposition == "nozzle":
+        if sc.get("cycle_time") is not None:
+            raise InputError("scene.cycle_time", sc["cycle_time"],
+                             "must be null with scene.deposition: nozzle (a nozzle print's cycle time is "
+                             "(path_length + layer_height) / nozzle_speed); set a cycle time with "
+                             "scene.deposition: block")
+        if g.rho_max <= 0 or len(np.concatenate(ring_pattern(g.rho_max, g.a))) < MIN_BATCH:
+            raise InputError("scene.nozzle_diameter", g.D,
+                             f"must hold at least {MIN_BATCH} particles across (largest effective diameter "
+                             f"{2 * Re:.4g} m): use a wider nozzle or smaller particles")
+    else:
+        width = g.A_th / g.t
+        if len(block_planes(g.Lp, width, g.t, Re, g.a)[0]) == 0:
+            raise InputError("scene.nozzle_diameter", g.D,
+                             f"too small for scene.deposition: block: the block of the strand's area "
+                             f"(pi D^2/4) U/V over layer_height, {width:.4g} m wide, must hold a row of particles "
+                             f"in each plane of its lattice (effective diameter {2 * Re:.4g} m); use a wider "
+                             "nozzle, a lower layer or smaller particles")
     if g.Lp <= 2.0 * g.D:
         raise InputError("scene.path_length", g.Lp,
                          f"must be > 2 nozzle diameters = {2 * g.D:.4g} m (stations leave out one diameter "
                          "at each end of a pass)")
     dur = float(cfg["solver"]["duration"])
-    if dur < g.T_ext * (1 - 1e-9):
-        raise InputError("solver.duration", dur,
-                         f"must be >= the print time {g.T_ext:.6g} s (layers * path_length / nozzle_speed "
-                         "+ the rises between layers) for this print")
+    if dur < g.T_print * (1 - 1e-9):
+        what = ("layers * path_length / nozzle_speed + the rises between layers" if g.deposition == "nozzle"
+                else "layers * cycle time: the last block rests one cycle like the others")
+        raise InputError("solver.duration", dur, f"must be >= the print time {g.T_print:.6g} s ({what}) for this print")
 
 
 # ----------------------------------------------------------------------------- build
@@ -381,6 +451,91 @@ def make_batches(g: Geometry, cfg: dict, rng: np.random.Generator) -> Batches:
         speeds=np.array(speeds),
         cycle_start=np.array(starts), s_z=s_z, rho_s=rho_s,
     )
+
+
+def block_planes(Lp: float, W: float, t: float, Re: float, a: float, k: int = 0) -> list[np.ndarray]:
+    """Centres of the ready-made strand block of layer `k` for `deposition: block`, plane by
+    plane ((n, 3) arrays; z above the layer's base ``k t``); empty planes when the block is too
+    small to hold a row.
+
+    The wall is one close packing of triangular planes stacked ABC (as in fcc), plane J at
+    ``Re + J dz``: every layer holds ``n_z`` planes, so that the wall is ``t`` per layer, with
+    ``n_z`` the fewest planes that make ``dz = t / n_z <= a sqrt(2/3)`` (the fcc spacing), and the
+    in-plane spacing ``s = sqrt(3 (a^2 - dz^2)) >= a`` keeps the neighbours of adjacent planes at
+    the zero-stress distance `a` (``s^2/3 + dz^2 = a^2``) and none closer. A layer's planes, and
+    the next layer's first one, are thus at rest on one another. Every plane holds the same
+    ``nx`` by ``ny`` points (rows along x), the most whose effective spheres (radius `Re`) lie
+    within ``[0, Lp] x [-W/2, W/2]`` for all three stacking positions, centred."""
+    nz = max(1, int(math.ceil(t / (a * math.sqrt(2.0 / 3.0)) - 1e-9)))
+    dz = t / nz
+    s = math.sqrt(3.0 * (a * a - dz * dz)) if dz < a else a
+    row = s * math.sqrt(3.0) / 2.0
+    # the three stacking positions, the x shift taken modulo s (a lattice translation)
+    shifts = np.array([[(0.5 * q * s) % s, q * s / (2.0 * math.sqrt(3.0))] for q in range(3)])
+    span_x, span_y = Lp - 2.0 * Re - 0.5 * s - np.ptp(shifts[:, 0]), W - 2.0 * Re - np.ptp(shifts[:, 1])
+    nx = int(math.floor(span_x / s + 1e-9)) + 1 if span_x >= 0 else 0
+    ny = int(math.floor(span_y / row + 1e-9)) + 1 if span_y >= 0 else 0
+    x0 = 0.5 * (Lp - (nx - 1) * s - 0.5 * s) - 0.5 * (shifts[:, 0].min() + shifts[:, 0].max())
+    y0 = -0.5 * (ny - 1) * row - 0.5 * (shifts[:, 1].min() + shifts[:, 1].max())
+    i, m = (q.ravel() for q in np.meshgrid(np.arange(nx), np.arange(ny), indexing="ij"))
+    planes = []
+    for j in range(nz):
+        sx, sy = shifts[(k * nz + j) % 3]
+        px = x0 + sx + i * s + (m % 2) * 0.5 * s
+        py = y0 + sy + m * row
+        planes.append(np.column_stack([px, py, np.full(len(px), Re + j * dz)]))
+    return planes
+
+
+def separate(x: np.ndarray, L_min: float, sweeps: int = 50) -> np.ndarray:
+    """Push apart the pairs of points `x` (n, 3) closer than `L_min` (each by half the deficit,
+    along the line joining them, a few sweeps) so that a jittered block starts at rest."""
+    x = x.copy()
+    for _ in range(sweeps):
+        d = x[:, None] - x[None]
+        L = np.sqrt(np.sum(d * d, axis=2)) + np.eye(len(x)) * L_min
+        deficit = np.where(L < L_min * (1 - 1e-9), L_min - L, 0.0)
+        if not deficit.any():
+            break
+        x += 0.5 * np.sum(deficit[..., None] * d / L[..., None], axis=1)
+    return x
+
+
+@dataclass
+class Blocks:
+    """The particles of `deposition: block`, layer by layer: centres relative to the layer's
+    base (x along the path, y across, z above the base), radii, volumes represented."""
+
+    x_rel: np.ndarray  # (N, 3), m
+    layer: np.ndarray  # (N,) layer of each particle
+    r: np.ndarray
+    volume: np.ndarray  # V_p per particle, m^3
+    rho_s: float
+    width: float  # block width A / t, m
+
+
+def make_blocks(g: Geometry, cfg: dict, rng: np.random.Generator) -> Blocks:
+    """One block per layer: the lattice of `block_planes` with seeded in-plane jitter of
+    `JITTER` a (then pushed apart to at least the zero-stress distance, `separate`: at rest),
+    aggregate radii from ``material.aggregate_radius``. A particle stands for its share of the
+    strand's volume ``A L_p`` (``A = (pi D^2/4) U/V``, times ``R^3/<R^3>`` with unequal radii),
+    and the particle density is rescaled so that a block weighs ``rho_c A L_p``: the stress under
+    n layers is ``rho_c g n t``, as in Roussel's criterion."""
+    W = g.A_th / g.t
+    blocks = []
+    for k in range(g.layers):
+        pts = np.concatenate(block_planes(g.Lp, W, g.t, g.Re_max, g.a, k))
+        pts[:, :2] += JITTER * g.a * rng.uniform(-1.0, 1.0, (len(pts), 2))
+        blocks.append(separate(pts, g.a))
+    n_b = len(blocks[0])  # every block holds the same number of particles
+    mat = cfg["material"]
+    r = sample_radii(mat["aggregate_radius"], n_b * g.layers, rng)
+    R3 = (r + g.h) ** 3
+    layer = np.repeat(np.arange(g.layers), n_b)
+    V_mean = g.A_th * g.Lp / n_b  # the mean volume of concrete a particle stands for
+    vol = V_mean * R3 / np.mean(R3)
+    rho_s = float(mat["density"]) * V_mean / ((4.0 / 3.0) * math.pi * float(np.mean(R3)))
+    return Blocks(x_rel=np.concatenate(blocks), layer=layer, r=r, volume=vol, rho_s=rho_s, width=W)
 
 
 @dataclass
@@ -462,20 +617,163 @@ def sections(x: np.ndarray, Re: np.ndarray, vol: np.ndarray, layer: np.ndarray, 
 NEIGHBOUR_CAPACITY = 48
 
 
-class PrintScene:
+class Layers:
+    """What both depositions share: layer tags, sections at the stations, the strand metrics and
+    the buildability record (bottom-layer height loss, wall height loss, failure). A subclass
+    sets ``g``, ``Re``, ``vol``, ``layer`` and says when layers are laid (`ready`, `layers_on`);
+    it records a layer's tops at the stations in ``tops_done`` once it is laid (`record_tops`)."""
+
+    def _init_layers(self, cfg: dict, g: Geometry, r: np.ndarray, volume: np.ndarray) -> None:
+        self.cfg, self.g = cfg, g
+        self.h = g.h
+        self.n = len(r)
+        self.Re = r + 0.5 * g.h
+        self.R = r + g.h
+        self.vol = volume
+        self.layer = np.full(self.n, -1, int)  # layer that deposited each particle (-1: not yet)
+        self.tops_done = {}  # layer -> per-station tops of that layer when it was laid
+        self.laid_at = {}  # layer -> time it was laid, s
+        self.loss_t, self.loss = [], []  # bottom-layer height loss history (s, m)
+        self.failure = None  # (time s, layers on the substrate) of the first failure
+        self.top_rel = g.t  # nominal top of a layer above its base k t, m (the tip height for a nozzle)
+
+    def layers_on(self, t: float) -> int:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def ready(self, t: float) -> list[tuple[int, int]]:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def tag(self, sim) -> None:
+        """Give new particles their layer (the block deposition tags them when it places them)."""
+
+    def record_tops(self, sim, k: int, t: float) -> None:
+        sec = self.sections(sim, layers=[k])
+        self.tops_done[k] = np.array([sec[(k, s)].top for s in range(len(self.g.stations))])
+        self.laid_at[k] = t
+
+    def sections(self, sim, layers=None) -> dict:
+        act = sim.active_mask() & (self.layer >= 0)
+        x = sim.positions()
+        return sections(x[act], self.Re[act], self.vol[act], self.layer[act], self.g, layers)
+
+    def summary(self, sim, pairs) -> dict:
+        g = self.g
+        sec = self.sections(sim)
+        rows = [sec[p] for p in pairs]
+        if not rows:
+            nan = float("nan")
+            return dict(width=nan, height=nan, area=nan, top0=nan, collapsed=nan, torn=nan, stack=nan)
+        width = np.array([r.width for r in rows])
+        height = np.array([r.height for r in rows])
+        area = np.array([r.area for r in rows])
+        tops0 = [sec[p].top for p in pairs if p[0] == 0]
+        top_layer = max(p[0] for p in pairs)
+        stack = [sec[p].top for p in pairs if p[0] == top_layer]
+        torn = bool(np.any(area < TORN_AREA * g.A_th))
+        collapsed = bool(np.any(height < COLLAPSE_HEIGHT * g.t) or np.any(width > COLLAPSE_WIDTH * g.W_st))
+        return dict(width=float(width.mean()), height=float(height.mean()), area=float(area.mean() / g.A_th),
+                    top0=float(np.mean(tops0)) if tops0 else float("nan"), collapsed=float(collapsed),
+                    torn=float(torn), stack=float(np.mean(stack)))
+
+    # -- buildability -----------------------------------------------------------------------
+    def losses(self, sim) -> tuple[float, float]:
+        """(bottom, wall) height losses now, m, means over the stations: the drop of the first
+        layer's top since it was laid, and the nominal top ``k t + top_rel`` of the highest layer
+        laid (k) minus its top. NaN before the first layer is laid."""
+        if not self.tops_done:
+            return float("nan"), float("nan")
+        k = max(self.tops_done)
+        sec = self.sections(sim, layers=sorted({0, k}))
+        n_st = len(self.g.stations)
+        top0 = np.array([sec[(0, s)].top for s in range(n_st)])
+        topk = np.array([sec[(k, s)].top for s in range(n_st)])
+        return float(np.mean(self.tops_done[0] - top0)), float(k * self.g.t + self.top_rel - np.mean(topk))
+
+    def watch(self, sim) -> tuple[float, float]:
+        """Update the buildability record at time ``sim.time``: the bottom-layer loss history and
+        the first failure (`failed`); returns the losses (`losses`)."""
+        bottom, wall = self.losses(sim)
+        t = sim.time
+        if math.isfinite(bottom):
+            self.loss_t.append(t)
+            self.loss.append(bottom)
+        if self.failure is None and failed(bottom, wall, self.g.t):
+            self.failure = (t, self.layers_on(t))
+        return bottom, wall
+
+    def layer_series(self, sim) -> dict:
+        """The time series of both depositions (see `measure`)."""
+        t = sim.time
+        s = self.summary(sim, self.ready(t))
+        bottom, wall = self.watch(sim)
+        return {
+            "strand_width_t": (s["width"], "m", "strand width, mean over the stations passed so far"),
+            "strand_height_t": (s["height"], "m", "strand layer height, mean over the stations passed so far"),
+            "area_ratio_t": (s["area"], "1", "strand cross-section over (pi D^2/4) U/V, mean over the stations "
+                                           "passed so far"),
+            "bottom_layer_top": (s["top0"], "m", "top of the first layer, mean over the stations passed"),
+            "bottom_layer_loss_t": (bottom, "m", "height loss of the bottom layer: drop of its top since it was "
+                                                 "laid, mean over the stations (NaN before)"),
+            "wall_height_loss_t": (wall, "m", "nominal top of the highest layer laid (k t + the top of a layer "
+                                              "laid on the substrate) minus its top, mean over the stations (NaN "
+                                              "before the first layer is laid)"),
+            "layers_laid_t": (float(self.layers_on(t)), "1", "layers on the substrate (laid or being laid)"),
+        }
+
+    def layer_metrics(self, sim) -> dict:
+        """The final metrics of both depositions (see `finish`)."""
+        g = self.g
+        pairs = [(k, s) for k in range(g.layers) for s in range(len(g.stations))]
+        self.tag(sim)
+        s = self.summary(sim, pairs)
+        bottom, _ = self.watch(sim)
+        loss = bottom if math.isfinite(bottom) else 0.0  # the run ended before anything loaded it
+        n_fail, t_fail = (float("nan"), float("nan")) if self.failure is None else (self.failure[1], self.failure[0])
+        tc = np.asarray(self.loss_t)
+        last = tc >= tc[-1] - g.T_cycle * (1 - 1e-9) if len(tc) else tc
+        rate = float(np.polyfit(tc[last], np.asarray(self.loss)[last], 1)[0]) if int(np.sum(last)) >= 2 else float("nan")
+        mat = self.cfg["material"]
+        grav = float(np.linalg.norm(self.cfg["solver"]["gravity"]))
+        n_max = roussel_layers(float(mat["tau0"]), float(mat.get("A_thix", 0.0) or 0.0), float(mat["density"]), grav,
+                               g.t, g.T_cycle)
+        return {
+            "strand_width": Quantity(s["width"], "m", "strand width (extent of the effective spheres r + h/2 in y), "
+                                                     "mean over stations and layers"),
+            "strand_height": Quantity(s["height"], "m", "layer height of the strand (top minus the top of the layer "
+                                                       "below), mean over stations and layers"),
+            "area_ratio": Quantity(s["area"], "1", "strand cross-section (volume represented / slab thickness) over "
+                                                  "the mass-conservation area (pi D^2/4) U/V, mean over stations and layers"),
+            "stadium_width": Quantity(g.W_st, "m", "width of a stadium of the extruded area and the layer height, "
+                                                   "A/t + t (1 - pi/4)"),
+            "width_ratio": Quantity(s["width"] / g.W_st, "1", "strand width over the stadium width"),
+            "stack_height": Quantity(s["stack"], "m", "top of the last layer above the substrate, mean over stations"),
+            "height_loss": Quantity(loss, "m", "drop of the first layer's top between the time it was laid (the end of "
+                                               "its pass, or the block's landing) and the end of the run, mean over stations"),
+            "collapsed": Quantity(s["collapsed"], "1", f"1 if a layer at a station is lower than {COLLAPSE_HEIGHT:g} "
+                                                      f"layer heights or wider than {COLLAPSE_WIDTH:g} stadium widths"),
+            "torn": Quantity(s["torn"], "1", f"1 if a layer has a gap: a station with less than {TORN_AREA:g} of "
+                                             "the expected cross-section"),
+            "cycle_time": Quantity(g.T_cycle, "s", "layer cycle time: from the start of one layer to the start of the next"),
+            "layers_printed": Quantity(float(self.layers_on(sim.time)), "1", "layers on the substrate at the end of the run"),
+            "layers_at_failure": Quantity(float(n_fail), "1",
+                                          f"layers on the substrate when the wall first failed (bottom-layer height loss "
+                                          f"> {FAIL_BOTTOM:g} t or wall height loss > {FAIL_WALL:g} t); NaN: it stood"),
+            "failure_time": Quantity(float(t_fail), "s", "time of the first failure (NaN: the wall stood)"),
+            "bottom_layer_creep_rate": Quantity(rate, "m s-1", "rate of the bottom layer's height loss over the last "
+                                                               "cycle time of the run (least squares over the snapshots)"),
+            "roussel_layers": Quantity(n_max, "1", "Roussel's layers at failure n_max = sqrt(3) tau0 / (rho g t - "
+                                                   "sqrt(3) A_thix t_c) of the contact tau0 (inf: never fails)"),
+        }
+
+
+class PrintScene(Layers):
     """State of one print case on the host: the plan, the batches, layer tags, hooks."""
 
     def __init__(self, cfg: dict, rng: np.random.Generator):
-        self.cfg = cfg
-        g = self.g = geometry(cfg)
+        g = geometry(cfg)
         self.plan = plan(g)
         b = self.b = make_batches(g, cfg, rng)
-        self.h = g.h
-        self.n = len(b.r)
-        self.Re = b.r + 0.5 * g.h
-        self.R = b.r + g.h
-        self.vol = b.volume
-        self.layer = np.full(self.n, -1, int)  # layer that deposited each particle (-1: not yet)
+        self._init_layers(cfg, g, b.r, b.volume)
         self.next_batch = b.n_prefill  # index of the next batch to insert
         self.cycle = 0  # current piston cycle (0: the prefill cycle)
         self.c_piston = g.r_max + 0.5 * g.h + g.p_n  # zero-stress distance of a batch plane below the piston
@@ -486,8 +784,11 @@ class PrintScene:
         self.piston_frozen = None  # piston height above the tip once extrusion stopped
         self.V_dep_end = None  # deposited volume at the end of extrusion
         self.V_dep0 = None  # volume out of the nozzle at t = 0 (the start plug)
-        self.tops_done = {}  # layer -> per-station tops of that layer when its pass ended
         self.first_of = np.searchsorted(b.batch, np.arange(b.batch.max() + 2))
+
+    def layers_on(self, t: float) -> int:
+        """Passes begun by time t (the layer being printed counts)."""
+        return min(self.g.layers, sum(1 for s in self.plan.segments if s.kind == "pass" and s.t0 <= t))
 
     # -- kinematics ---------------------------------------------------------------------
     def piston_height(self, t: float) -> float:
@@ -507,9 +808,7 @@ class PrintScene:
     def walls(self) -> list[WallSpec]:
         g = self.g
         tip, vel, _ = self.plan.at(0.0)
-        sub = WallSpec(kind=WallKind.PLANE, origin=np.array([0.0, 0.0, -g.p_s]), axis=np.array([0.0, 0.0, 1.0]),
-                       padding=g.p_s, name="substrate",
-                       material={"tau0": SUBSTRATE_GRIP * float(self.cfg["material"]["tau0"])} if SUBSTRATE_GRIP != 1 else {})
+        sub = substrate(g, self.cfg)
         # the tube's core starts one padding above the tip, so that the material surface under
         # its rim (core minus padding) is at the tip height, as for the substrate and the bore
         bore = WallSpec(kind=WallKind.CYLINDER, origin=tip + np.array([0.0, 0.0, g.p_n]), axis=np.array([0.0, 0.0, 1.0]),
@@ -582,8 +881,7 @@ class PrintScene:
         if idx > 0:
             prev = self.plan.segments[idx - 1]
             if prev.kind == "pass" and prev.layer not in self.tops_done and now - prev.t1 < 2 * sim.dt + 1e-12:
-                sec = self.sections(sim, layers=[prev.layer])
-                self.tops_done[prev.layer] = np.array([sec[(prev.layer, s)].top for s in range(len(self.g.stations))])
+                self.record_tops(sim, prev.layer, now)
 
     def _insertion_height(self, sim, tip) -> float:
         """Piston height above the tip for the next batch: the top of the stroke, or higher where
@@ -593,19 +891,7 @@ class PrintScene:
         enough: a batch never lands in hard contact."""
         lo, hi = self.first_of[self.next_batch], self.first_of[self.next_batch + 1]
         new, _ = self.batch_positions(self.next_batch, tip, self.piston_top)
-        act = sim.active_mask()
-        x = sim.positions()
-        near = np.flatnonzero(act & (x[:, 2] > new[:, 2].min() - 2.0 * self.g.a))
-        lift = 0.0
-        if len(near):
-            d = new[:, None, :2] - x[None, near, :2]
-            L_min = self.b.r[lo:hi, None] + self.b.r[None, near] + 0.5 * self.g.h
-            d2 = np.sum(d * d, axis=2)
-            close = d2 < L_min ** 2
-            if close.any():
-                need = x[None, near, 2] + np.sqrt(np.maximum(L_min ** 2 - d2, 0.0)) - new[:, None, 2]
-                lift = max(0.0, float(np.max(np.where(close, need, -np.inf))))
-        height = self.piston_top + lift
+        height = self.piston_top + clearance_lift(sim, new, self.b.r[lo:hi], 0.5 * self.g.h, 2.0 * self.g.a)
         if height > self.bore_length - self.g.r_max - self.g.h:
             from ..errors import CaseFailure
 
@@ -614,11 +900,6 @@ class PrintScene:
                 f"({2 * self.b.s_z:.3g} m): the extrusion pressure is too high for the mortar stiffness "
                 "(raise material.E_Nm, or lower tau0 or eta_inf)", sim.steps)
         return height
-
-    def sections(self, sim, layers=None) -> dict:
-        act = sim.active_mask() & (self.layer >= 0)
-        x = sim.positions()
-        return sections(x[act], self.Re[act], self.vol[act], self.layer[act], self.g, layers)
 
     def ready(self, t: float) -> list[tuple[int, int]]:
         """(layer, station) pairs the nozzle has passed by at least one diameter."""
@@ -634,41 +915,29 @@ class PrintScene:
                     out.append((seg.layer, s))
         return out
 
-    def summary(self, sim, pairs) -> dict:
-        g = self.g
-        sec = self.sections(sim)
-        rows = [sec[p] for p in pairs]
-        if not rows:
-            nan = float("nan")
-            return dict(width=nan, height=nan, area=nan, top0=nan, collapsed=nan, torn=nan, stack=nan)
-        width = np.array([r.width for r in rows])
-        height = np.array([r.height for r in rows])
-        area = np.array([r.area for r in rows])
-        tops0 = [sec[p].top for p in pairs if p[0] == 0]
-        top_layer = max(p[0] for p in pairs)
-        stack = [sec[p].top for p in pairs if p[0] == top_layer]
-        torn = bool(np.any(area < TORN_AREA * g.A_th))
-        collapsed = bool(np.any(height < COLLAPSE_HEIGHT * g.t) or np.any(width > COLLAPSE_WIDTH * g.W_st))
-        return dict(width=float(width.mean()), height=float(height.mean()), area=float(area.mean() / g.A_th),
-                    top0=float(np.mean(tops0)) if tops0 else float("nan"), collapsed=float(collapsed),
-                    torn=float(torn), stack=float(np.mean(stack)))
-
     def measure(self, sim) -> dict:
         self.tag(sim)
         t = sim.time
-        s = self.summary(sim, self.ready(t))
         nozzle_outside = self._outside_count(sim)
         return {
             "deposited_volume_t": (self.deposited_volume(sim), "m3", "volume of concrete out of the nozzle since t = 0"),
             "extruded_volume_t": (self.extruded_volume(t), "m3", "flux times extrusion time, Q min(t, T)"),
-            "strand_width_t": (s["width"], "m", "strand width, mean over the stations passed so far"),
-            "strand_height_t": (s["height"], "m", "strand layer height, mean over the stations passed so far"),
-            "area_ratio_t": (s["area"], "1", "strand cross-section over (pi D^2/4) U/V, mean over the stations "
-                                           "passed so far"),
-            "bottom_layer_top": (s["top0"], "m", "top of the first layer, mean over the stations passed"),
+            **self.layer_series(sim),
             "nozzle_outside": (float(nozzle_outside), "1",
                                "particles outside the nozzle's tube within its height (material climbing the nozzle)"),
         }
+
+    def finish(self, sim):
+        g = self.g
+        metrics = self.layer_metrics(sim)
+        V_dep = self.V_dep_end if self.V_dep_end is not None else self.deposited_volume(sim)
+        T = min(sim.time, g.T_ext)
+        V_ext = g.Q * T
+        metrics["deposited_volume"] = Quantity(V_dep, "m3", "volume of concrete out of the nozzle at the end of extrusion")
+        metrics["extruded_volume"] = Quantity(V_ext, "m3", "extrusion flux times extrusion time")
+        err = abs(V_dep - V_ext) / V_ext if V_ext > 0 else float("nan")
+        return metrics, (err, "1", "mass-conservation residual |V_deposited - Q T| / (Q T) at the end of extrusion T "
+                                   "(startup, batch granularity and material held back in the nozzle)")
 
     def _outside_count(self, sim) -> int:
         act = sim.active_mask()
@@ -678,45 +947,90 @@ class PrintScene:
         s = x[:, 2] - tip[2]
         return int(np.sum((rho > 0.5 * self.g.D + self.g.p_n) & (s > 0) & (s < self.bore_length)))
 
+
+
+class BlockScene(Layers):
+    """`deposition: block`: no nozzle; layer k is placed at rest as a ready-made strand block
+    (`make_blocks`) at ``k cycle_time``, its base at its nominal height ``k t`` or on the top of
+    the stack under it where that is higher (no new particle closer than the zero-stress distance
+    to one already there). A printer's nozzle keeps to its nominal path, so a block laid on a
+    sagging wall falls the sag."""
+
+    def __init__(self, cfg: dict, rng: np.random.Generator):
+        g = geometry(cfg)
+        b = self.b = make_blocks(g, cfg, rng)
+        self._init_layers(cfg, g, b.r, b.volume)
+        self.first_of = np.searchsorted(b.layer, np.arange(g.layers + 1))
+        self.next_layer = 0  # index of the next block to place
+        self.top_rel = g.t + 2.0 * g.Re_max - g.t / len(block_planes(g.Lp, b.width, g.t, g.Re_max, g.a))
+
+    def layers_on(self, t: float) -> int:
+        return self.next_layer
+
+    def ready(self, t: float) -> list[tuple[int, int]]:
+        return [(k, s) for k in range(self.next_layer) for s in range(len(self.g.stations))]
+
+    def block_positions(self, sim, k: int) -> tuple[np.ndarray, slice]:
+        """Centres of block k: at its nominal base ``k t``, or raised just enough that no particle
+        is closer to one already there than the zero-stress distance ``r_i + r_j + h``."""
+        sl = slice(self.first_of[k], self.first_of[k + 1])
+        x = self.b.x_rel[sl] + np.array([0.0, 0.0, k * self.g.t])
+        x[:, 2] += clearance_lift(sim, x, self.b.r[sl], self.g.h, 2.0 * self.g.a)
+        return x, sl
+
+    def on_event(self, sim, t: float) -> None:
+        k, g = self.next_layer, self.g
+        if k >= g.layers or sim.time < k * g.T_cycle - 0.5 * sim.dt:
+            return
+        self.watch(sim)  # a failure under the k layers already there counts before block k loads them
+        x, sl = self.block_positions(sim, k)
+        sim.activate(np.arange(sl.start, sl.stop), x, np.zeros((sl.stop - sl.start, 3)))
+        self.layer[sl] = k
+        self.next_layer = k + 1
+        self.record_tops(sim, k, sim.time)
+
+    def walls(self) -> list[WallSpec]:
+        return [substrate(self.g, self.cfg)]
+
+    def measure(self, sim) -> dict:
+        return self.layer_series(sim)
+
     def finish(self, sim):
-        g = self.g
-        pairs = [(k, s) for k in range(g.layers) for s in range(len(g.stations))]
-        self.tag(sim)
-        s = self.summary(sim, pairs)
-        sec = self.sections(sim)
-        loss = 0.0  # the run ended with the first pass: nothing has loaded it yet
-        if 0 in self.tops_done:
-            now0 = np.array([sec[(0, st)].top for st in range(len(g.stations))])
-            loss = float(np.mean(self.tops_done[0] - now0))
-        V_dep = self.V_dep_end if self.V_dep_end is not None else self.deposited_volume(sim)
-        T = min(sim.time, g.T_ext)
-        V_ext = g.Q * T
-        metrics = {
-            "strand_width": Quantity(s["width"], "m", "strand width (extent of the effective spheres r + h/2 in y), "
-                                                     "mean over stations and layers"),
-            "strand_height": Quantity(s["height"], "m", "layer height of the strand (top minus the top of the layer "
-                                                       "below), mean over stations and layers"),
-            "area_ratio": Quantity(s["area"], "1", "strand cross-section (volume represented / slab thickness) over "
-                                                  "the mass-conservation area (pi D^2/4) U/V, mean over stations and layers"),
-            "stadium_width": Quantity(g.W_st, "m", "width of a stadium of the extruded area and the layer height, "
-                                                   "A/t + t (1 - pi/4)"),
-            "width_ratio": Quantity(s["width"] / g.W_st, "1", "strand width over the stadium width"),
-            "stack_height": Quantity(s["stack"], "m", "top of the last layer above the substrate, mean over stations"),
-            "height_loss": Quantity(loss, "m", "drop of the first layer's top between the end of its pass and the end "
-                                               "of the run, mean over stations"),
-            "collapsed": Quantity(s["collapsed"], "1", f"1 if a layer at a station is lower than {COLLAPSE_HEIGHT:g} "
-                                                      f"layer heights or wider than {COLLAPSE_WIDTH:g} stadium widths"),
-            "torn": Quantity(s["torn"], "1", f"1 if a layer has a gap: a station with less than {TORN_AREA:g} of "
-                                             "the expected cross-section"),
-            "deposited_volume": Quantity(V_dep, "m3", "volume of concrete out of the nozzle at the end of extrusion"),
-            "extruded_volume": Quantity(V_ext, "m3", "extrusion flux times extrusion time"),
-        }
-        err = abs(V_dep - V_ext) / V_ext if V_ext > 0 else float("nan")
-        return metrics, (err, "1", "mass-conservation residual |V_deposited - Q T| / (Q T) at the end of extrusion T "
-                                   "(startup, batch granularity and material held back in the nozzle)")
+        return self.layer_metrics(sim), (float("nan"), "1", "none: a block deposition places the strand's volume "
+                                                            "exactly (no extrusion to conserve)")
+
+
+def substrate(g: Geometry, cfg: dict) -> WallSpec:
+    """The rough substrate: a padded plane whose material surface is z = 0 (`SUBSTRATE_GRIP`)."""
+    return WallSpec(kind=WallKind.PLANE, origin=np.array([0.0, 0.0, -g.p_s]), axis=np.array([0.0, 0.0, 1.0]),
+                    padding=g.p_s, name="substrate",
+                    material={"tau0": SUBSTRATE_GRIP * float(cfg["material"]["tau0"])} if SUBSTRATE_GRIP != 1 else {})
+
+
+def build_blocks(cfg: dict, rng: np.random.Generator) -> SceneSetup:
+    scene = BlockScene(cfg, rng)
+    g, n = scene.g, scene.n
+    R_out = g.r_max + g.h
+    x = np.zeros((n, 3))  # parked on a line far below the substrate until placed
+    x[:, 0] = np.arange(n) * 2.5 * R_out
+    x[:, 2] = -1.0 - 10 * R_out
+    # room for a wall that spreads as it collapses: its whole volume one particle thick
+    margin = g.D + g.W_st + g.layers * g.A_th * g.Lp / (2.0 * g.Re_max * g.Lp)
+    bounds = (np.array([-margin, -margin, -(g.p_s + R_out)]), np.array([g.Lp + margin, margin, (g.layers + 2) * g.t + g.D]))
+    setup = SceneSetup(
+        x=x, aggregate_radius=scene.b.r.copy(), mortar_thickness=np.full(n, g.h), density=scene.b.rho_s,
+        v=np.zeros((n, 3)), active=np.zeros(n, bool), walls=scene.walls(),
+        needs=Needs(spin=SPIN, orientation=SPIN and "q" in cfg["output"]["fields"], hard_contacts=True, insertion=True),
+        bounds=bounds, events=[k * g.T_cycle for k in range(g.layers)], on_event=scene.on_event,
+        measure=scene.measure, finish=scene.finish, max_neighbours=NEIGHBOUR_CAPACITY,
+    )
+    setup.scene = scene  # for tests and scripts
+    return setup
 
 
 def build(cfg: dict, rng: np.random.Generator) -> SceneSetup:
+    if cfg["scene"].get("deposition", "nozzle") == "block":
+        return build_blocks(cfg, rng)
     scene = PrintScene(cfg, rng)
     g, b = scene.g, scene.b
     n = scene.n
