@@ -80,11 +80,12 @@ COLLAPSE_HEIGHT = 0.5
 COLLAPSE_WIDTH = 2.0
 #: A station is a gap (the strand is torn) when its area is below this fraction of the expected.
 TORN_AREA = 0.1
-#: A multi-layer print has failed once the bottom layer's top has dropped by more than this
-#: fraction of the layer height since it was laid ...
-FAIL_BOTTOM = 0.25
-#: ... or the top of the highest layer laid is this many layer heights below its nominal height.
-FAIL_WALL = 0.5
+#: A print has failed once the bottom layer's top has dropped by more than this fraction of the
+#: layer height since it was laid ...
+FAIL_BOTTOM = 0.04
+#: ... or the top of the highest layer laid is this many layer heights below its nominal top
+#: (docs/buildability.md: what standing and failing walls measured).
+FAIL_WALL = 0.25
 #: Smallest number of particles a batch pattern must have (else the nozzle is too narrow).
 MIN_BATCH = 3
 #: Wall index of the substrate, the nozzle bore and the piston in `SceneSetup.walls`.
@@ -298,11 +299,12 @@ def plan(g: Geometry) -> Plan:
     return Plan(segs)
 
 
-def clearance_lift(sim, new: np.ndarray, r_new: np.ndarray, gap: float, reach: float) -> float:
-    """How far up (m, >= 0) particles about to be inserted at `new` (aggregate radii `r_new`)
-    must go so that none comes closer to an active particle (aggregate radius r) than
-    ``r_new + r + gap``; active particles lower than `reach` below the lowest new one are left
-    out."""
+def clearance_lift(sim, new: np.ndarray, r_new: np.ndarray, gap: float, reach: float, lower: bool = False) -> float:
+    """How far up (m) particles about to be inserted at `new` (aggregate radii `r_new`) must go
+    so that none comes closer to an active particle (aggregate radius r) than ``r_new + r +
+    gap``, the closest pair then at that distance; >= 0 unless `lower`, which also brings them
+    down onto what is under them (a negative lift) when nothing is that close. Active particles
+    lower than `reach` below the lowest new one are left out; 0 when none is within reach."""
     r = sim.setup.aggregate_radius
     act = sim.active_mask()
     x = sim.positions()
@@ -316,7 +318,8 @@ def clearance_lift(sim, new: np.ndarray, r_new: np.ndarray, gap: float, reach: f
     if not close.any():
         return 0.0
     need = x[None, near, 2] + np.sqrt(np.maximum(L_min ** 2 - d2, 0.0)) - new[:, None, 2]
-    return max(0.0, float(np.max(np.where(close, need, -np.inf))))
+    lift = float(np.max(np.where(close, need, -np.inf)))
+    return lift if lower else max(0.0, lift)
 
 
 def failed(bottom_loss: float, wall_loss: float, t: float) -> bool:
@@ -358,7 +361,7 @@ def check(cfg: dict) -> None:
                              f"{2 * Re:.4g} m): use a wider nozzle or smaller particles")
     else:
         width = g.A_th / g.t
-        if len(block_planes(g.Lp, width, g.t, Re, g.a)[0]) == 0:
+        if len(block_planes(g.Lp, width, g.t, Re, g.a, 2.0 * (g.r_max + g.h))[0]) == 0:
             raise InputError("scene.nozzle_diameter", g.D,
                              f"too small for scene.deposition: block: the block of the strand's area "
                              f"(pi D^2/4) U/V over layer_height, {width:.4g} m wide, must hold a row of particles "
@@ -453,22 +456,28 @@ def make_batches(g: Geometry, cfg: dict, rng: np.random.Generator) -> Batches:
     )
 
 
-def block_planes(Lp: float, W: float, t: float, Re: float, a: float, k: int = 0) -> list[np.ndarray]:
+def block_planes(Lp: float, W: float, t: float, Re: float, a: float, reach: float, k: int = 0) -> list[np.ndarray]:
     """Centres of the ready-made strand block of layer `k` for `deposition: block`, plane by
     plane ((n, 3) arrays; z above the layer's base ``k t``); empty planes when the block is too
     small to hold a row.
 
-    The wall is one close packing of triangular planes stacked ABC (as in fcc), plane J at
-    ``Re + J dz``: every layer holds ``n_z`` planes, so that the wall is ``t`` per layer, with
-    ``n_z`` the fewest planes that make ``dz = t / n_z <= a sqrt(2/3)`` (the fcc spacing), and the
-    in-plane spacing ``s = sqrt(3 (a^2 - dz^2)) >= a`` keeps the neighbours of adjacent planes at
-    the zero-stress distance `a` (``s^2/3 + dz^2 = a^2``) and none closer. A layer's planes, and
-    the next layer's first one, are thus at rest on one another. Every plane holds the same
-    ``nx`` by ``ny`` points (rows along x), the most whose effective spheres (radius `Re`) lie
-    within ``[0, Lp] x [-W/2, W/2]`` for all three stacking positions, centred."""
-    nz = max(1, int(math.ceil(t / (a * math.sqrt(2.0 / 3.0)) - 1e-9)))
+    The wall is one packing of triangular planes stacked ABC (as in fcc), plane J at
+    ``Re + J dz``, at rest: every pair of particles is either at the zero-stress distance `a`
+    or out of reach of each other's mortar (`reach` = ``2 (r + h)``), so that no bridge starts
+    in tension or compression. Every layer holds ``n_z`` planes (the wall is ``t`` per layer),
+    ``n_z`` the fewest that make ``dz = t / n_z <= sqrt(a^2 - reach^2/3)``; the in-plane spacing
+    ``s = sqrt(3 (a^2 - dz^2)) >= reach`` then keeps the neighbours of adjacent planes at `a`
+    (``s^2/3 + dz^2 = a^2``) and those within a plane out of reach. Each particle is held by the
+    three below and the three above it only: like a disordered paste, and unlike a full fcc
+    packing (whose bonds make a rigid truss that stands on its elastic bridges whatever the
+    yield stress), the planes must shear to settle, and the yield stress holds them. Every
+    plane holds the same ``nx`` by ``ny`` points (rows along x), the most whose effective
+    spheres (radius `Re`) lie within ``[0, Lp] x [-W/2, W/2]`` for all three stacking positions,
+    centred."""
+    dz_max = math.sqrt(max(a * a - reach * reach / 3.0, 0.0))
+    nz = max(1, int(math.ceil(t / dz_max - 1e-9))) if dz_max > 0 else 1
     dz = t / nz
-    s = math.sqrt(3.0 * (a * a - dz * dz)) if dz < a else a
+    s = math.sqrt(3.0 * (a * a - dz * dz)) if dz < a else reach
     row = s * math.sqrt(3.0) / 2.0
     # the three stacking positions, the x shift taken modulo s (a lattice translation)
     shifts = np.array([[(0.5 * q * s) % s, q * s / (2.0 * math.sqrt(3.0))] for q in range(3)])
@@ -487,20 +496,6 @@ def block_planes(Lp: float, W: float, t: float, Re: float, a: float, k: int = 0)
     return planes
 
 
-def separate(x: np.ndarray, L_min: float, sweeps: int = 50) -> np.ndarray:
-    """Push apart the pairs of points `x` (n, 3) closer than `L_min` (each by half the deficit,
-    along the line joining them, a few sweeps) so that a jittered block starts at rest."""
-    x = x.copy()
-    for _ in range(sweeps):
-        d = x[:, None] - x[None]
-        L = np.sqrt(np.sum(d * d, axis=2)) + np.eye(len(x)) * L_min
-        deficit = np.where(L < L_min * (1 - 1e-9), L_min - L, 0.0)
-        if not deficit.any():
-            break
-        x += 0.5 * np.sum(deficit[..., None] * d / L[..., None], axis=1)
-    return x
-
-
 @dataclass
 class Blocks:
     """The particles of `deposition: block`, layer by layer: centres relative to the layer's
@@ -515,18 +510,16 @@ class Blocks:
 
 
 def make_blocks(g: Geometry, cfg: dict, rng: np.random.Generator) -> Blocks:
-    """One block per layer: the lattice of `block_planes` with seeded in-plane jitter of
-    `JITTER` a (then pushed apart to at least the zero-stress distance, `separate`: at rest),
-    aggregate radii from ``material.aggregate_radius``. A particle stands for its share of the
+    """One block per layer: the packing of `block_planes`, not jittered (a jittered pair
+    would start in tension or compression, and the tensile strength is reached at a strain of
+    ``sigma_t / E_Nm``, 0.5 % for the print configs), aggregate radii from
+    ``material.aggregate_radius``. A particle stands for its share of the
     strand's volume ``A L_p`` (``A = (pi D^2/4) U/V``, times ``R^3/<R^3>`` with unequal radii),
     and the particle density is rescaled so that a block weighs ``rho_c A L_p``: the stress under
     n layers is ``rho_c g n t``, as in Roussel's criterion."""
     W = g.A_th / g.t
-    blocks = []
-    for k in range(g.layers):
-        pts = np.concatenate(block_planes(g.Lp, W, g.t, g.Re_max, g.a, k))
-        pts[:, :2] += JITTER * g.a * rng.uniform(-1.0, 1.0, (len(pts), 2))
-        blocks.append(separate(pts, g.a))
+    blocks = [np.concatenate(block_planes(g.Lp, W, g.t, g.Re_max, g.a, 2.0 * (g.r_max + g.h), k))
+              for k in range(g.layers)]
     n_b = len(blocks[0])  # every block holds the same number of particles
     mat = cfg["material"]
     r = sample_radii(mat["aggregate_radius"], n_b * g.layers, rng)
@@ -635,7 +628,9 @@ class Layers:
         self.laid_at = {}  # layer -> time it was laid, s
         self.loss_t, self.loss = [], []  # bottom-layer height loss history (s, m)
         self.failure = None  # (time s, layers on the substrate) of the first failure
-        self.top_rel = g.t  # nominal top of a layer above its base k t, m (the tip height for a nozzle)
+        self.z_rel = 0.5 * g.t  # nominal mean height of a layer's particles above its base k t, m
+        self.followed = {}  # layer -> its particles within the stations' slabs when it was laid
+        self.z_laid = {}  # layer -> their mean height then, m
 
     def layers_on(self, t: float) -> int:  # pragma: no cover - abstract
         raise NotImplementedError
@@ -647,9 +642,18 @@ class Layers:
         """Give new particles their layer (the block deposition tags them when it places them)."""
 
     def record_tops(self, sim, k: int, t: float) -> None:
+        """Layer k has just been laid: its tops at the stations, and its particles over the
+        stations' slabs (centres within ``[D, L_p - D]``, give or take r + h/2) with their mean
+        height (the buildability record follows these)."""
         sec = self.sections(sim, layers=[k])
         self.tops_done[k] = np.array([sec[(k, s)].top for s in range(len(self.g.stations))])
         self.laid_at[k] = t
+        x = sim.positions()
+        g = self.g
+        middle = np.abs(x[:, 0] - 0.5 * g.Lp) < 0.5 * g.Lp - g.D + self.Re  # over the stations' slabs
+        idx = np.flatnonzero(sim.active_mask() & (self.layer == k) & middle)
+        self.followed[k] = idx
+        self.z_laid[k] = float(np.mean(x[idx, 2])) if len(idx) else float("nan")
 
     def sections(self, sim, layers=None) -> dict:
         act = sim.active_mask() & (self.layer >= 0)
@@ -677,17 +681,19 @@ class Layers:
 
     # -- buildability -----------------------------------------------------------------------
     def losses(self, sim) -> tuple[float, float]:
-        """(bottom, wall) height losses now, m, means over the stations: the drop of the first
-        layer's top since it was laid, and the nominal top ``k t + top_rel`` of the highest layer
-        laid (k) minus its top. NaN before the first layer is laid."""
-        if not self.tops_done:
+        """(bottom, wall) height losses now, m, from the mean height of the particles a layer had
+        over the stations' slabs when it was laid (a mean over tens of particles; the top of a
+        slumped layer is set by whichever particle was pushed highest, and hid a 0.5 mm slump in
+        one measured case): the bottom layer's loss is twice the drop of its mean height since it
+        was laid (a layer squashed by d lowers its mean by d/2); the wall's is the nominal mean
+        height ``k t + z_rel`` of the highest layer laid (k) minus its mean height (a layer laid
+        on a wall that sank d sits d low). NaN before the first layer is laid."""
+        if not self.followed:
             return float("nan"), float("nan")
-        k = max(self.tops_done)
-        sec = self.sections(sim, layers=sorted({0, k}))
-        n_st = len(self.g.stations)
-        top0 = np.array([sec[(0, s)].top for s in range(n_st)])
-        topk = np.array([sec[(k, s)].top for s in range(n_st)])
-        return float(np.mean(self.tops_done[0] - top0)), float(k * self.g.t + self.top_rel - np.mean(topk))
+        k = max(self.followed)
+        z = sim.positions()[:, 2]
+        mean = lambda idx: float(np.mean(z[idx])) if len(idx) else float("nan")  # noqa: E731
+        return 2.0 * (self.z_laid[0] - mean(self.followed[0])), k * self.g.t + self.z_rel - mean(self.followed[k])
 
     def watch(self, sim) -> tuple[float, float]:
         """Update the buildability record at time ``sim.time``: the bottom-layer loss history and
@@ -712,11 +718,12 @@ class Layers:
             "area_ratio_t": (s["area"], "1", "strand cross-section over (pi D^2/4) U/V, mean over the stations "
                                            "passed so far"),
             "bottom_layer_top": (s["top0"], "m", "top of the first layer, mean over the stations passed"),
-            "bottom_layer_loss_t": (bottom, "m", "height loss of the bottom layer: drop of its top since it was "
-                                                 "laid, mean over the stations (NaN before)"),
-            "wall_height_loss_t": (wall, "m", "nominal top of the highest layer laid (k t + the top of a layer "
-                                              "laid on the substrate) minus its top, mean over the stations (NaN "
-                                              "before the first layer is laid)"),
+            "bottom_layer_loss_t": (bottom, "m", "height loss of the bottom layer since it was laid: twice the drop "
+                                                 "of the mean height of its particles over the stations' slabs (NaN "
+                                                 "before)"),
+            "wall_height_loss_t": (wall, "m", "nominal mean height (k t + that of a layer laid on the substrate) of "
+                                              "the particles of the highest layer laid (k) over the stations' slabs "
+                                              "minus their mean height (NaN before the first layer is laid)"),
             "layers_laid_t": (float(self.layers_on(t)), "1", "layers on the substrate (laid or being laid)"),
         }
 
@@ -727,7 +734,10 @@ class Layers:
         self.tag(sim)
         s = self.summary(sim, pairs)
         bottom, _ = self.watch(sim)
-        loss = bottom if math.isfinite(bottom) else 0.0  # the run ended before anything loaded it
+        loss = 0.0  # the run ended with the first layer: nothing has loaded it yet
+        if 0 in self.tops_done:
+            sec = self.sections(sim, layers=[0])
+            loss = float(np.mean(self.tops_done[0] - np.array([sec[(0, st)].top for st in range(len(g.stations))])))
         n_fail, t_fail = (float("nan"), float("nan")) if self.failure is None else (self.failure[1], self.failure[0])
         tc = np.asarray(self.loss_t)
         last = tc >= tc[-1] - g.T_cycle * (1 - 1e-9) if len(tc) else tc
@@ -748,11 +758,15 @@ class Layers:
             "width_ratio": Quantity(s["width"] / g.W_st, "1", "strand width over the stadium width"),
             "stack_height": Quantity(s["stack"], "m", "top of the last layer above the substrate, mean over stations"),
             "height_loss": Quantity(loss, "m", "drop of the first layer's top between the time it was laid (the end of "
-                                               "its pass, or the block's landing) and the end of the run, mean over stations"),
+                                               "its pass, or the block's landing) and the end of the run, mean over "
+                                               "stations"),
             "collapsed": Quantity(s["collapsed"], "1", f"1 if a layer at a station is lower than {COLLAPSE_HEIGHT:g} "
                                                       f"layer heights or wider than {COLLAPSE_WIDTH:g} stadium widths"),
             "torn": Quantity(s["torn"], "1", f"1 if a layer has a gap: a station with less than {TORN_AREA:g} of "
                                              "the expected cross-section"),
+            "bottom_layer_loss": Quantity(bottom, "m", "height loss of the bottom layer between the time it was laid and "
+                                                       "the end of the run: twice the drop of the mean height of its "
+                                                       "particles over the stations' slabs"),
             "cycle_time": Quantity(g.T_cycle, "s", "layer cycle time: from the start of one layer to the start of the next"),
             "layers_printed": Quantity(float(self.layers_on(sim.time)), "1", "layers on the substrate at the end of the run"),
             "layers_at_failure": Quantity(float(n_fail), "1",
@@ -962,7 +976,7 @@ class BlockScene(Layers):
         self._init_layers(cfg, g, b.r, b.volume)
         self.first_of = np.searchsorted(b.layer, np.arange(g.layers + 1))
         self.next_layer = 0  # index of the next block to place
-        self.top_rel = g.t + 2.0 * g.Re_max - g.t / len(block_planes(g.Lp, b.width, g.t, g.Re_max, g.a))
+        self.z_rel = float(np.mean(b.x_rel[b.layer == 0, 2]))
 
     def layers_on(self, t: float) -> int:
         return self.next_layer
@@ -971,11 +985,13 @@ class BlockScene(Layers):
         return [(k, s) for k in range(self.next_layer) for s in range(len(self.g.stations))]
 
     def block_positions(self, sim, k: int) -> tuple[np.ndarray, slice]:
-        """Centres of block k: at its nominal base ``k t``, or raised just enough that no particle
-        is closer to one already there than the zero-stress distance ``r_i + r_j + h``."""
+        """Centres of block k: put down on the wall under it, its closest pair at the zero-stress
+        distance ``r_i + r_j + h`` and none closer, or at its nominal base ``k t`` where nothing
+        is under it. A printer's nozzle keeps to its path, but a block dropped from there onto a
+        wall that has settled would land with a jolt that no nozzle gives."""
         sl = slice(self.first_of[k], self.first_of[k + 1])
         x = self.b.x_rel[sl] + np.array([0.0, 0.0, k * self.g.t])
-        x[:, 2] += clearance_lift(sim, x, self.b.r[sl], self.g.h, 2.0 * self.g.a)
+        x[:, 2] += clearance_lift(sim, x, self.b.r[sl], self.g.h, 2.0 * self.g.a, lower=True)
         return x, sl
 
     def on_event(self, sim, t: float) -> None:
@@ -1020,7 +1036,8 @@ def build_blocks(cfg: dict, rng: np.random.Generator) -> SceneSetup:
     setup = SceneSetup(
         x=x, aggregate_radius=scene.b.r.copy(), mortar_thickness=np.full(n, g.h), density=scene.b.rho_s,
         v=np.zeros((n, 3)), active=np.zeros(n, bool), walls=scene.walls(),
-        needs=Needs(spin=SPIN, orientation=SPIN and "q" in cfg["output"]["fields"], hard_contacts=True, insertion=True),
+        needs=Needs(spin=spins(cfg), orientation=spins(cfg) and "q" in cfg["output"]["fields"], hard_contacts=True,
+                    insertion=True),
         bounds=bounds, events=[k * g.T_cycle for k in range(g.layers)], on_event=scene.on_event,
         measure=scene.measure, finish=scene.finish, max_neighbours=NEIGHBOUR_CAPACITY,
     )

@@ -1,0 +1,169 @@
+"""Buildability in the print scene (``scene.deposition: block``): the ready-made strand blocks,
+the failure record, and Roussel's criteria on small walls (CPU). What these measured, and why the
+thresholds are what they are: ``docs/buildability.md``.
+
+The material: 3 mm aggregates in 1 mm of mortar (4 mm zero-stress diameter), a stiff mortar, a
+low plastic viscosity and ``kappa0 = 1e5`` with implicit viscous stresses, so that a layer below
+its yield stress creeps at ``sigma / eta0`` slowly enough to tell holding from failing.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from warpdfc.config import validate_config
+from warpdfc.errors import InputError
+from warpdfc.scenes import printing
+from warpdfc.scenes.printing import block_planes, failed, geometry, roussel_layers
+
+RHO, G = 2300.0, 9.81
+MATERIAL = {"density": RHO, "aggregate_radius": 0.0015, "mortar_thickness": 0.001, "E_Nm": 5.0e5, "tau0": 300.0,
+            "eta_inf": 5.0, "kappa0": 1.0e5}
+#: a 40 mm piece of the strand of a 16 mm nozzle at U = V, 8 mm layers: 90 particles a layer
+WALL = {"kind": "print", "deposition": "block", "cycle_time": 0.3, "nozzle_diameter": 0.016, "nozzle_speed": 0.1,
+        "extrusion_speed": 0.1, "layer_height": 0.008, "layers": 1, "path_length": 0.04, "stations": 2}
+#: a column two particles wide (12 mm nozzle, 25 mm long): 24 particles a layer
+COLUMN = {**WALL, "nozzle_diameter": 0.012, "path_length": 0.025, "stations": 1, "cycle_time": 0.2}
+
+
+def block_config(scene=None, material=None, duration=None) -> dict:
+    sc = {**WALL, **(scene or {})}
+    raw = {"seed": 1, "scene": sc, "material": {**MATERIAL, **(material or {})},
+           "solver": {"viscous": "implicit", "duration": duration or sc["layers"] * sc["cycle_time"]},
+           "output": {"interval": 0.02, "fields": []}}
+    return validate_config(raw)
+
+
+def roussel_tau0(t: float) -> float:
+    """Roussel's single-layer yield stress rho g t / sqrt(3), Pa."""
+    return RHO * G * t / math.sqrt(3.0)
+
+
+# ------------------------------------------------------------------------------ fast checks
+
+
+@pytest.mark.parametrize("t", [0.008, 0.010, 0.012])
+def test_blocks_start_at_rest_and_stack(t):
+    """Every pair of particles in a block, and across two stacked blocks, is either at the
+    zero-stress distance a or out of reach of each other's mortar (no bridge starts in tension
+    or compression); every plane holds as many particles; the spheres stay inside the block."""
+    a, Re, reach, Lp = 0.004, 0.002, 0.005, 0.04
+    W = 0.016**2 * math.pi / 4 / t
+    pts = []
+    for k in range(2):
+        planes = block_planes(Lp, W, t, Re, a, reach, k)
+        assert len({len(p) for p in planes}) == 1 and len(planes[0]) > 0
+        P = np.concatenate(planes) + np.array([0.0, 0.0, k * t])
+        assert P[:, 0].min() >= Re - 1e-12 and P[:, 0].max() <= Lp - Re + 1e-12
+        assert np.abs(P[:, 1]).max() <= W / 2 - Re + 1e-12
+        pts.append(P)
+    P = np.concatenate(pts)
+    D = np.linalg.norm(P[:, None] - P[None], axis=2) + np.eye(len(P)) * reach
+    touching = np.isclose(D, a, rtol=1e-9)
+    assert (touching | (D >= reach * (1 - 1e-12))).all()
+    contacts = touching.sum(1)
+    assert contacts.min() >= 1 and contacts.mean() > 3  # held by its neighbours above and below
+    planes = np.unique(np.round(P[:, 2], 12))
+    np.testing.assert_allclose(np.diff(planes), t / (len(planes) // 2), rtol=1e-9)  # one spacing, t per layer
+
+
+def test_a_block_weighs_the_strand_it_stands_for():
+    """Each layer's mass is rho_c A L_p, A = (pi D^2/4) U/V: the stress under a layer is rho g t."""
+    cfg = block_config({"layers": 3})
+    setup = printing.build(cfg, np.random.default_rng(1))
+    sc, g = setup.scene, geometry(cfg)
+    mass = setup.density * 4.0 / 3.0 * math.pi * setup.outer_radius**3
+    for k in range(3):
+        assert mass[sc.b.layer == k].sum() == pytest.approx(RHO * g.A_th * g.Lp, rel=1e-12)
+    assert g.A_th == pytest.approx(math.pi * 0.016**2 / 4)
+    assert not setup.active.any() and setup.events == pytest.approx([0.0, 0.3, 0.6])
+    assert [w.name for w in setup.walls] == ["substrate"]
+
+
+def test_roussel_layers_and_the_failure_criterion():
+    t = 0.008
+    assert roussel_layers(600.0, 0.0, RHO, G, t, 0.3) == pytest.approx(math.sqrt(3) * 600 / (RHO * G * t))
+    assert roussel_layers(600.0, 200.0, RHO, G, t, 0.3) == pytest.approx(
+        math.sqrt(3) * 600 / (RHO * G * t - math.sqrt(3) * 200 * 0.3))
+    assert roussel_layers(600.0, 400.0, RHO, G, t, 0.3) == math.inf  # strength grows faster than the load
+    assert not failed(float("nan"), float("nan"), t)
+    assert failed(1.01 * printing.FAIL_BOTTOM * t, 0.0, t) and not failed(0.99 * printing.FAIL_BOTTOM * t, 0.0, t)
+    assert failed(0.0, 1.01 * printing.FAIL_WALL * t, t) and not failed(0.0, 0.99 * printing.FAIL_WALL * t, t)
+
+
+@pytest.mark.parametrize("scene,key", [
+    ({"deposition": "nozzle"}, "scene.cycle_time"),  # a nozzle's cycle time follows from its path
+    ({"deposition": "brick"}, "scene.deposition"),
+    ({"cycle_time": 0.0}, "scene.cycle_time"),
+    ({"nozzle_diameter": 0.0075, "layer_height": 0.006}, "scene.nozzle_diameter"),  # no row fits the block
+])
+def test_block_inputs_are_checked(scene, key):
+    with pytest.raises(InputError, match=key.replace(".", r"\.")):
+        block_config(scene, duration=1.0)
+
+
+def test_the_run_must_cover_every_cycle():
+    with pytest.raises(InputError, match=r"solver\.duration.*layers \* cycle time"):
+        block_config({"layers": 4}, duration=1.1)
+
+
+def test_a_nozzle_print_reports_its_cycle_time():
+    g = geometry(block_config({"deposition": "nozzle", "cycle_time": None, "path_length": 0.08}, duration=0.8))
+    assert g.T_cycle == pytest.approx((0.08 + 0.008) / 0.1) and g.T_print == pytest.approx(0.8)
+
+
+# ------------------------------------------------------------------------------ walls
+
+
+def run_block(scene=None, material=None):
+    from warpdfc.simulation import run_case
+
+    return run_case(block_config(scene, material), device="cpu")
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("ratio,fails", [(0.3, True), (3.0, False)])
+def test_single_layer_roussel(ratio, fails):
+    """One 8 mm layer (Roussel: tau0 >= rho g t / sqrt(3) = 104 Pa) at rest for 0.3 s: at 0.3 times
+    that yield stress it slumps (measured 6 % of t, then jams: three particle planes cannot flow
+    far) and the record says it failed with one layer; at 3 times it holds (0.1 % of t: the
+    elastic settling and the creep sigma / eta0)."""
+    t = WALL["layer_height"]
+    res = run_block(material={"tau0": ratio * roussel_tau0(t)})
+    m = res.metrics
+    loss = m["bottom_layer_loss"].value
+    assert res.series["bottom_layer_loss_t"].units == "m" and m["cycle_time"].value == pytest.approx(0.3)
+    if fails:
+        assert loss > printing.FAIL_BOTTOM * t and m["layers_at_failure"].value == 1
+        assert m["failure_time"].value < 0.2
+    else:
+        assert loss < 0.01 * t and math.isnan(m["layers_at_failure"].value)
+        assert abs(m["bottom_layer_creep_rate"].value) < 1e-3 * t / 0.3  # under 0.1 % of t a cycle
+
+
+@pytest.mark.slow
+def test_column_collapses_without_build_up():
+    """Five layers of a narrow column at a contact yield stress of 3 x Roussel's single-layer
+    value (n_max = 3.0 without build-up): it fails before the fourth layer lands (measured: with
+    the second)."""
+    tau0 = 3.0 * roussel_tau0(COLUMN["layer_height"])
+    res = run_block({**COLUMN, "layers": 5}, {"tau0": tau0})
+    n = res.metrics["layers_at_failure"].value
+    assert res.metrics["roussel_layers"].value == pytest.approx(3.0, rel=1e-3)
+    assert 1 <= n <= 3
+    assert res.series["wall_height_loss_t"].value[-1] > printing.FAIL_WALL * COLUMN["layer_height"]
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="the landing of each block resets t_rest of the contacts below it (their "
+                                       "rate exceeds (tau0 + A_thix t_rest) / eta0 for a few ms), so build-up never "
+                                       "accumulates: docs/buildability.md")
+def test_column_stands_with_build_up():
+    """The same column with A_thix = 1000 Pa/s (sqrt(3) A t_c = 346 Pa > rho g t = 180 Pa: by Roussel
+    it never fails) stands its five layers."""
+    tau0 = 3.0 * roussel_tau0(COLUMN["layer_height"])
+    res = run_block({**COLUMN, "layers": 5}, {"tau0": tau0, "A_thix": 1000.0})
+    assert res.metrics["roussel_layers"].value == math.inf
+    assert math.isnan(res.metrics["layers_at_failure"].value)
