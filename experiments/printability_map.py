@@ -72,21 +72,32 @@ def draw(ds: xr.Dataset, out: Path) -> None:
     fig.savefig(out, dpi=110)
 
 
-def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def map_main(argv, doc: str, png: str, table, draw_fn, needs=()) -> int:
+    """The command line of a map script: ``RESULTS [--out PNG]``; prints ``table(ds)`` and
+    draws ``draw_fn(ds, out)`` (default ``RESULTS/png``); exit 2 without `sweep.nc` or a
+    variable of `needs`."""
+    ap = argparse.ArgumentParser(description=doc.splitlines()[0])
     ap.add_argument("results", help="results directory (holds sweep.nc)")
-    ap.add_argument("--out", help="PNG to write (default RESULTS/printability.png)")
+    ap.add_argument("--out", help=f"PNG to write (default RESULTS/{png})")
     a = ap.parse_args(argv)
     path = Path(a.results) / "sweep.nc"
     if not path.is_file():
         print(f"error: {path}: no such file; run the sweep first", file=sys.stderr)
         return 2
     with xr.open_dataset(path) as ds:
-        print(summary_table(ds), end="")
-        out = Path(a.out) if a.out else Path(a.results) / "printability.png"
-        draw(ds.load(), out)
+        missing = [n for n in needs if n not in ds]
+        if missing:
+            print(f"error: {path}: no variable {missing[0]!r}; is this the right sweep?", file=sys.stderr)
+            return 2
+        print(table(ds), end="")
+        out = Path(a.out) if a.out else Path(a.results) / png
+        draw_fn(ds.load(), out)
     print(f"wrote {out}")
     return 0
+
+
+def main(argv=None):
+    return map_main(argv, __doc__, "printability.png", summary_table, draw)
 
 
 if __name__ == "__main__":

@@ -90,7 +90,7 @@ def test_roussel_layers_and_the_failure_criterion():
     assert roussel_layers(600.0, 400.0, RHO, G, t, 0.3) == math.inf  # strength grows faster than the load
     assert not failed(float("nan"), float("nan"), t)
     assert failed(1.01 * printing.FAIL_BOTTOM * t, 0.0, t) and not failed(0.99 * printing.FAIL_BOTTOM * t, 0.0, t)
-    assert failed(0.0, 1.01 * printing.FAIL_WALL * t, t) and not failed(0.0, 0.99 * printing.FAIL_WALL * t, t)
+    assert failed(0.0, 1.01 * printing.FAIL_TOP * t, t) and not failed(0.0, 0.99 * printing.FAIL_TOP * t, t)
 
 
 @pytest.mark.parametrize("scene,key", [
@@ -153,13 +153,15 @@ def test_column_collapses_without_build_up():
     n = res.metrics["layers_at_failure"].value
     assert res.metrics["roussel_layers"].value == pytest.approx(3.0, rel=1e-3)
     assert 1 <= n <= 3
-    assert res.series["wall_height_loss_t"].value[-1] > printing.FAIL_WALL * COLUMN["layer_height"]
+    drop = res.series["top_layer_drop_t"].value
+    assert res.series["top_layer_drop_t"].units == "m"
+    assert np.nanmax(drop[res.times < 0.2 * (n - 1)]) < printing.FAIL_TOP * COLUMN["layer_height"]  # stood until then
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="the landing of each block resets t_rest of the contacts below it (their "
-                                       "rate exceeds (tau0 + A_thix t_rest) / eta0 for a few ms), so build-up never "
-                                       "accumulates: docs/buildability.md")
+@pytest.mark.xfail(strict=True, reason="as the wall takes each new layer, the contacts below are driven beyond their "
+                                       "regularisation rate (tau0 + A_thix t_rest) / eta0, which resets t_rest: "
+                                       "build-up never accumulates (docs/buildability.md)")
 def test_column_stands_with_build_up():
     """The same column with A_thix = 1000 Pa/s (sqrt(3) A t_c = 346 Pa > rho g t = 180 Pa: by Roussel
     it never fails) stands its five layers."""
@@ -167,3 +169,35 @@ def test_column_stands_with_build_up():
     res = run_block({**COLUMN, "layers": 5}, {"tau0": tau0, "A_thix": 1000.0})
     assert res.metrics["roussel_layers"].value == math.inf
     assert math.isnan(res.metrics["layers_at_failure"].value)
+
+
+@pytest.mark.slow
+def test_map_script_draws_a_sweep(tmp_path):
+    """experiments/buildability_map.py on a two-case sweep of one-layer columns: the table says
+    which case Roussel has failing and what was measured, and the PNG is written."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    import yaml
+
+    root = Path(__file__).resolve().parents[1]
+    cfg = {"name": "map-test", "seed": 1, "material": MATERIAL,
+           "scene": {**COLUMN, "layers": 1}, "solver": {"viscous": "implicit", "duration": 0.2},
+           "output": {"interval": 0.05, "fields": []},
+           "sweep": {"grid": {"material.tau0": [0.3 * roussel_tau0(0.008), 2.5 * roussel_tau0(0.008)]}}}
+    path = tmp_path / "map.yaml"
+    path.write_text(yaml.safe_dump(cfg))
+    env = {**os.environ, "PYTHONPATH": str(root)}
+    run = subprocess.run([sys.executable, "-m", "warpdfc", "run", str(path), "--out", str(tmp_path / "r"), "--quiet",
+                          "--device", "cpu"], capture_output=True, text=True, env=env)
+    assert run.returncode == 0, run.stderr
+    png = tmp_path / "map.png"
+    p = subprocess.run([sys.executable, str(root / "experiments" / "buildability_map.py"), str(tmp_path / "r"),
+                        "--out", str(png)], capture_output=True, text=True, env=env)
+    assert p.returncode == 0, p.stderr
+    rows = p.stdout.splitlines()[1:3]
+    assert rows[0].split()[-3:] == ["1", "1", "1"]  # 0.3 x: Roussel and the run fail with the first layer
+    assert rows[1].split()[-3:] == ["3", "stood", "1"]  # 2.5 x: n_max = 2.5
+    assert png.stat().st_size > 10_000

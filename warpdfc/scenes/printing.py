@@ -80,12 +80,12 @@ COLLAPSE_HEIGHT = 0.5
 COLLAPSE_WIDTH = 2.0
 #: A station is a gap (the strand is torn) when its area is below this fraction of the expected.
 TORN_AREA = 0.1
-#: A print has failed once the bottom layer's top has dropped by more than this fraction of the
-#: layer height since it was laid ...
-FAIL_BOTTOM = 0.04
-#: ... or the top of the highest layer laid is this many layer heights below its nominal top
+#: A print has failed once the bottom layer has lost more than this fraction of its height since
+#: it was laid ...
+FAIL_BOTTOM = 0.1
+#: ... or the highest layer laid has sunk by more than this many layer heights since it was laid
 #: (docs/buildability.md: what standing and failing walls measured).
-FAIL_WALL = 0.25
+FAIL_TOP = 0.2
 #: Smallest number of particles a batch pattern must have (else the nozzle is too narrow).
 MIN_BATCH = 3
 #: Wall index of the substrate, the nozzle bore and the piston in `SceneSetup.walls`.
@@ -322,11 +322,11 @@ def clearance_lift(sim, new: np.ndarray, r_new: np.ndarray, gap: float, reach: f
     return lift if lower else max(0.0, lift)
 
 
-def failed(bottom_loss: float, wall_loss: float, t: float) -> bool:
-    """The failure criterion of a multi-layer print (docs/buildability.md): the bottom layer has
-    lost more than `FAIL_BOTTOM` of the layer height `t`, or the wall's top is more than
-    `FAIL_WALL` layer heights below its nominal height (losses in m; NaN: not yet laid)."""
-    return bool(bottom_loss > FAIL_BOTTOM * t or wall_loss > FAIL_WALL * t)
+def failed(bottom_loss: float, top_drop: float, t: float) -> bool:
+    """The failure criterion of a print (docs/buildability.md): the bottom layer has lost more
+    than `FAIL_BOTTOM` of the layer height `t`, or the highest layer has sunk by more than
+    `FAIL_TOP` layer heights since it was laid (m; NaN: not yet laid)."""
+    return bool(bottom_loss > FAIL_BOTTOM * t or top_drop > FAIL_TOP * t)
 
 
 def roussel_layers(tau0: float, A_thix: float, rho: float, grav: float, t: float, t_c: float) -> float:
@@ -628,7 +628,6 @@ class Layers:
         self.laid_at = {}  # layer -> time it was laid, s
         self.loss_t, self.loss = [], []  # bottom-layer height loss history (s, m)
         self.failure = None  # (time s, layers on the substrate) of the first failure
-        self.z_rel = 0.5 * g.t  # nominal mean height of a layer's particles above its base k t, m
         self.followed = {}  # layer -> its particles within the stations' slabs when it was laid
         self.z_laid = {}  # layer -> their mean height then, m
 
@@ -681,37 +680,37 @@ class Layers:
 
     # -- buildability -----------------------------------------------------------------------
     def losses(self, sim) -> tuple[float, float]:
-        """(bottom, wall) height losses now, m, from the mean height of the particles a layer had
-        over the stations' slabs when it was laid (a mean over tens of particles; the top of a
-        slumped layer is set by whichever particle was pushed highest, and hid a 0.5 mm slump in
-        one measured case): the bottom layer's loss is twice the drop of its mean height since it
-        was laid (a layer squashed by d lowers its mean by d/2); the wall's is the nominal mean
-        height ``k t + z_rel`` of the highest layer laid (k) minus its mean height (a layer laid
-        on a wall that sank d sits d low). NaN before the first layer is laid."""
+        """(bottom, top) now, m, from the mean height of the particles a layer had over the
+        stations' slabs when it was laid (a mean over tens of particles; the top of a slumped
+        layer is set by whichever particle was pushed highest, and hid a 1.7 mm slump in one
+        measured case): the bottom layer's height loss, twice the drop of its mean height since
+        it was laid (a layer squashed by d lowers its mean by d/2), and the drop of the mean
+        height of the highest layer laid since it was laid (how far the wall's top has sunk
+        under it in this cycle). NaN before the first layer is laid."""
         if not self.followed:
             return float("nan"), float("nan")
         k = max(self.followed)
         z = sim.positions()[:, 2]
         mean = lambda idx: float(np.mean(z[idx])) if len(idx) else float("nan")  # noqa: E731
-        return 2.0 * (self.z_laid[0] - mean(self.followed[0])), k * self.g.t + self.z_rel - mean(self.followed[k])
+        return 2.0 * (self.z_laid[0] - mean(self.followed[0])), self.z_laid[k] - mean(self.followed[k])
 
     def watch(self, sim) -> tuple[float, float]:
         """Update the buildability record at time ``sim.time``: the bottom-layer loss history and
         the first failure (`failed`); returns the losses (`losses`)."""
-        bottom, wall = self.losses(sim)
+        bottom, top = self.losses(sim)
         t = sim.time
         if math.isfinite(bottom):
             self.loss_t.append(t)
             self.loss.append(bottom)
-        if self.failure is None and failed(bottom, wall, self.g.t):
+        if self.failure is None and failed(bottom, top, self.g.t):
             self.failure = (t, self.layers_on(t))
-        return bottom, wall
+        return bottom, top
 
     def layer_series(self, sim) -> dict:
         """The time series of both depositions (see `measure`)."""
         t = sim.time
         s = self.summary(sim, self.ready(t))
-        bottom, wall = self.watch(sim)
+        bottom, top = self.watch(sim)
         return {
             "strand_width_t": (s["width"], "m", "strand width, mean over the stations passed so far"),
             "strand_height_t": (s["height"], "m", "strand layer height, mean over the stations passed so far"),
@@ -721,9 +720,8 @@ class Layers:
             "bottom_layer_loss_t": (bottom, "m", "height loss of the bottom layer since it was laid: twice the drop "
                                                  "of the mean height of its particles over the stations' slabs (NaN "
                                                  "before)"),
-            "wall_height_loss_t": (wall, "m", "nominal mean height (k t + that of a layer laid on the substrate) of "
-                                              "the particles of the highest layer laid (k) over the stations' slabs "
-                                              "minus their mean height (NaN before the first layer is laid)"),
+            "top_layer_drop_t": (top, "m", "drop of the mean height of the particles of the highest layer laid over "
+                                           "the stations' slabs since it was laid (NaN before the first layer)"),
             "layers_laid_t": (float(self.layers_on(t)), "1", "layers on the substrate (laid or being laid)"),
         }
 
@@ -771,7 +769,8 @@ class Layers:
             "layers_printed": Quantity(float(self.layers_on(sim.time)), "1", "layers on the substrate at the end of the run"),
             "layers_at_failure": Quantity(float(n_fail), "1",
                                           f"layers on the substrate when the wall first failed (bottom-layer height loss "
-                                          f"> {FAIL_BOTTOM:g} t or wall height loss > {FAIL_WALL:g} t); NaN: it stood"),
+                                          f"> {FAIL_BOTTOM:g} t, or the highest layer sunk by > {FAIL_TOP:g} t since it "
+                                          f"was laid); NaN: it stood"),
             "failure_time": Quantity(float(t_fail), "s", "time of the first failure (NaN: the wall stood)"),
             "bottom_layer_creep_rate": Quantity(rate, "m s-1", "rate of the bottom layer's height loss over the last "
                                                                "cycle time of the run (least squares over the snapshots)"),
@@ -976,7 +975,6 @@ class BlockScene(Layers):
         self._init_layers(cfg, g, b.r, b.volume)
         self.first_of = np.searchsorted(b.layer, np.arange(g.layers + 1))
         self.next_layer = 0  # index of the next block to place
-        self.z_rel = float(np.mean(b.x_rel[b.layer == 0, 2]))
 
     def layers_on(self, t: float) -> int:
         return self.next_layer
