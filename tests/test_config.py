@@ -59,7 +59,7 @@ def test_defaults_filled():
     assert cfg["scene"] == {"kind": "print", "nozzle_diameter": 0.02, "nozzle_speed": 0.05,
                             "extrusion_speed": 0.05, "layer_height": 0.012, "layers": 1,
                             "path_length": 0.15, "stations": 5, "substrate_padding": None,
-                            "nozzle_padding": None}
+                            "nozzle_padding": None, "deposition": "nozzle", "cycle_time": None}
     assert cfg["solver"]["dt"] == "auto" and cfg["solver"]["gravity"] == [0.0, 0.0, -9.81]
     assert cfg["solver"]["integrator"] == "symplectic_euler"
     assert cfg["solver"]["history_slots"] == "auto" and cfg["solver"]["check_dt"] is True
