@@ -1,17 +1,19 @@
 """Buildability map of a print sweep: the number of layers at which the wall failed over layer
-cycle time x structural build-up A_thix, with Roussel's prediction
-``n_max = sqrt(3) tau0 / (rho g t - sqrt(3) A_thix t_c)`` drawn over it; a second panel puts the
-measured layers at failure against n_max; a table on the terminal.
+cycle time x structural build-up rate A (A_thix, plus tau0 / T of a structural parameter with
+m = 0), with Roussel's prediction ``n_max = sqrt(3) tau0 / (rho g t - sqrt(3) A t_c)`` drawn over
+it; a second panel puts the measured layers at failure against n_max; a table on the terminal.
 
     python experiments/buildability_map.py results/buildability-map [--out map.png]
 
-It needs `sweep.nc` (xarray) with swept coordinates whose ``config_key`` is ``scene.cycle_time``
-and/or ``material.A_thix`` (either may be fixed: it is then read from the resolved config in the
-attributes), and the print metrics ``layers_at_failure`` (NaN: the wall stood),
-``layers_printed`` and ``roussel_layers``. Copy and adapt.
+It needs `sweep.nc` (xarray) of a print sweep with layers: its swept keys (any of
+``scene.cycle_time``, ``material.A_thix``, ``material.thixotropy``, ``material.tau0``; the rest
+is read from the resolved config in the attributes) and the print metrics
+``layers_at_failure`` (NaN: the wall stood), ``layers_printed`` and ``roussel_layers``. Copy and
+adapt.
 """
 from __future__ import annotations
 
+import json
 import math
 import sys
 
@@ -21,7 +23,7 @@ import yaml
 
 from printability_map import coord_for, map_main  # same folder
 
-from warpdfc.scenes.printing import roussel_layers
+from warpdfc.scenes.printing import linear_build_up, roussel_layers
 
 
 def values(ds: xr.Dataset, key: str, cfg: dict) -> np.ndarray:
@@ -34,17 +36,33 @@ def values(ds: xr.Dataset, key: str, cfg: dict) -> np.ndarray:
     return np.full(ds.sizes["case"], float(cfg[section][leaf] or 0.0))
 
 
+def case_materials(ds: xr.Dataset, cfg: dict) -> list[dict]:
+    """Each case's ``material`` section: the resolved config's with the swept material keys."""
+    mats = []
+    for k in range(ds.sizes["case"]):
+        mat = dict(cfg["material"])
+        for name, c in ds.coords.items():
+            key = c.attrs.get("config_key", "")
+            if key.startswith("material.") and key.count(".") == 1:
+                v = c.values[k]
+                mat[key.split(".")[1]] = json.loads(v) if isinstance(v, str) else float(v)
+        mats.append(mat)
+    return mats
+
+
 def roussel_table(ds: xr.Dataset) -> str:
+    """One row per case: tau0, Roussel's linear build-up rate A (A_thix, plus tau0 / T of a
+    structural parameter with m = 0), t_c, n_max, and the layers at failure, predicted and run."""
     cfg = yaml.safe_load(ds.attrs["config"])
-    tc, A = values(ds, "scene.cycle_time", cfg), values(ds, "material.A_thix", cfg)
-    tau0 = values(ds, "material.tau0", cfg)
-    rows = ["case        tau0 (Pa)  A_thix (Pa/s)  t_c (s)  n_max  Roussel fails at  measured fails at  printed"]
-    for k, case in enumerate(ds["case"].values):
+    tc = values(ds, "scene.cycle_time", cfg)
+    rows = ["case        tau0 (Pa)  A (Pa/s)  t_c (s)  n_max  Roussel fails at  measured fails at  printed"]
+    for k, (case, mat) in enumerate(zip(ds["case"].values, case_materials(ds, cfg))):
+        tau0, A = linear_build_up(mat)
         n_max = float(ds["roussel_layers"].values[k])
-        pred = "never" if math.isinf(n_max) else str(math.floor(n_max) + 1)
+        pred = "?" if math.isnan(n_max) else "never" if math.isinf(n_max) else str(math.floor(n_max) + 1)
         got = ds["layers_at_failure"].values[k]
         meas = "stood" if np.isnan(got) else str(int(got))
-        rows.append(f"{case:<11} {tau0[k]:>9.4g}  {A[k]:>13.4g}  {tc[k]:>7.3g}  {n_max:>5.3g}  {pred:>16}  {meas:>17}  "
+        rows.append(f"{case:<11} {tau0:>9.4g}  {A:>8.4g}  {tc[k]:>7.3g}  {n_max:>5.3g}  {pred:>16}  {meas:>17}  "
                     f"{int(ds['layers_printed'].values[k]):>7}")
     return "\n".join(rows) + "\n"
 
@@ -56,9 +74,10 @@ def draw(ds: xr.Dataset, out: Path) -> None:
     import matplotlib.pyplot as plt
 
     cfg = yaml.safe_load(ds.attrs["config"])
-    tc, A = values(ds, "scene.cycle_time", cfg), values(ds, "material.A_thix", cfg)
+    tc = values(ds, "scene.cycle_time", cfg)
+    lin = np.array([linear_build_up(m) for m in case_materials(ds, cfg)])
+    tau0, A = lin[:, 0], lin[:, 1]
     mat = cfg["material"]
-    tau0 = values(ds, "material.tau0", cfg)
     rho, t = float(mat["density"]), float(cfg["scene"]["layer_height"])
     grav = float(np.linalg.norm(cfg["solver"]["gravity"]))
     n_fail = np.asarray(ds["layers_at_failure"].values, float)
@@ -86,7 +105,7 @@ def draw(ds: xr.Dataset, out: Path) -> None:
         ax.set_ylim(Ag[0], Ag[-1])
         ax.legend(loc="upper right", fontsize=7)
     ax.set_xlabel("layer cycle time t_c (s)")
-    ax.set_ylabel("A_thix (Pa/s)")
+    ax.set_ylabel("build-up rate A (Pa/s): A_thix + tau0 / T")
     ax.set_title(f"layers at failure (tau0 = {', '.join(f'{v:g}' for v in sorted(set(tau0.tolist())))} Pa)")
 
     finite = np.isfinite(n_max)

@@ -16,7 +16,7 @@ import pytest
 from warpdfc.config import validate_config
 from warpdfc.errors import InputError
 from warpdfc.scenes import printing
-from warpdfc.scenes.printing import block_planes, failed, geometry, roussel_layers
+from warpdfc.scenes.printing import block_planes, creep_rate, failed, geometry, linear_build_up, roussel_layers
 
 RHO, G = 2300.0, 9.81
 MATERIAL = {"density": RHO, "aggregate_radius": 0.0015, "mortar_thickness": 0.001, "E_Nm": 5.0e5, "tau0": 300.0,
@@ -88,6 +88,15 @@ def test_roussel_layers_and_the_failure_criterion():
     assert roussel_layers(600.0, 200.0, RHO, G, t, 0.3) == pytest.approx(
         math.sqrt(3) * 600 / (RHO * G * t - math.sqrt(3) * 200 * 0.3))
     assert roussel_layers(600.0, 400.0, RHO, G, t, 0.3) == math.inf  # strength grows faster than the load
+    assert math.isnan(roussel_layers(600.0, float("nan"), RHO, G, t, 0.3))
+    # the structural parameter at m = 0 is a linear build-up tau0 (1 + lambda0 + t / T)
+    assert linear_build_up({"tau0": 600.0, "A_thix": 50.0, "thixotropy": {"T": 3.0, "m": 0.0, "beta_f": 10.0,
+                                                                       "lambda0": 0.5}}) == (900.0, 250.0)
+    assert math.isnan(linear_build_up({"tau0": 600.0, "thixotropy": {"T": 3.0, "m": 1.0, "beta_f": 1.0}})[1])
+    assert linear_build_up({"tau0": 600.0, "A_thix": 0.0, "thixotropy": None}) == (600.0, 0.0)
+    t_s = np.array([0.0, 0.1, 0.2, 0.3, 0.3])
+    assert creep_rate(t_s, 2e-4 + 1e-3 * t_s, 0.25) == pytest.approx(1e-3)  # the last 0.25 s only
+    assert math.isnan(creep_rate(np.array([0.3, 0.3]), np.array([1.0, 2.0]), 0.25))
     assert not failed(float("nan"), float("nan"), t)
     assert failed(1.01 * printing.FAIL_BOTTOM * t, 0.0, t) and not failed(0.99 * printing.FAIL_BOTTOM * t, 0.0, t)
     assert failed(0.0, 1.01 * printing.FAIL_TOP * t, t) and not failed(0.0, 0.99 * printing.FAIL_TOP * t, t)
@@ -169,6 +178,19 @@ def test_column_stands_with_build_up():
     res = run_block({**COLUMN, "layers": 5}, {"tau0": tau0, "A_thix": 1000.0})
     assert res.metrics["roussel_layers"].value == math.inf
     assert math.isnan(res.metrics["layers_at_failure"].value)
+
+
+@pytest.mark.slow
+def test_column_carries_more_with_the_structural_parameter():
+    """With the DFC authors' structural parameter (tau0 (1 + t / T) at rest, broken down by
+    strain: exp(-beta_f gdot dt)) the build-up survives the landings, and the column of
+    `test_column_collapses_without_build_up` carries one layer more (measured: 3 instead of 2;
+    Roussel, with A = tau0 / T = 1040 Pa/s, says it never fails)."""
+    tau0 = 3.0 * roussel_tau0(COLUMN["layer_height"])
+    base = run_block({**COLUMN, "layers": 5}, {"tau0": tau0})
+    thix = run_block({**COLUMN, "layers": 5}, {"tau0": tau0, "thixotropy": {"T": 0.3, "beta_f": 10.0}})
+    assert thix.metrics["roussel_layers"].value == math.inf
+    assert thix.metrics["layers_at_failure"].value > base.metrics["layers_at_failure"].value
 
 
 @pytest.mark.slow

@@ -333,9 +333,39 @@ def roussel_layers(tau0: float, A_thix: float, rho: float, grav: float, t: float
     """Roussel's (2018) number of layers at failure of a wall of layers of height `t` laid every
     `t_c` seconds: the bottom layer yields when the weight on it, ``rho g n t``, reaches
     ``sqrt(3) (tau0 + A_thix n t_c)``: ``n_max = sqrt(3) tau0 / (rho g t - sqrt(3) A_thix t_c)``
-    (inf where the strength grows faster than the load)."""
+    (inf where the strength grows faster than the load; NaN for a NaN rate)."""
+    if math.isnan(A_thix):
+        return float("nan")
     den = rho * grav * t - math.sqrt(3.0) * A_thix * t_c
     return math.sqrt(3.0) * tau0 / den if den > 0 else math.inf
+
+
+def creep_rate(t: np.ndarray, loss: np.ndarray, window: float) -> float:
+    """Least-squares slope (m/s) of `loss` (m) over times `t` (s) within `window` of the last;
+    NaN unless two distinct times are in it."""
+    if not len(t):
+        return float("nan")
+    sel = t >= t[-1] - window * (1 - 1e-9)
+    tt, yy = t[sel], loss[sel]
+    var = float(np.sum((tt - tt.mean()) ** 2))
+    if var <= (1e-9 * window) ** 2 * len(tt):
+        return float("nan")
+    return float(np.sum((tt - tt.mean()) * (yy - yy.mean())) / var)
+
+
+def linear_build_up(mat: dict) -> tuple[float, float]:
+    """(tau0, A) of a material as Roussel's linear build-up ``tau0 + A t`` of a contact at rest,
+    Pa and Pa/s: ``A_thix``, plus with ``thixotropy`` of ``m = 0`` (``lambda = lambda0 + t / T``
+    at rest) the yield stress ``tau0 (1 + lambda0)`` and ``A = A_thix + tau0 / T``; (tau0, NaN)
+    for ``m > 0``, whose build-up is not linear."""
+    tau0, A = float(mat["tau0"]), float(mat.get("A_thix") or 0.0)
+    th = mat.get("thixotropy")
+    if th:
+        if float(th.get("m") or 0.0) > 0.0:
+            return tau0, float("nan")
+        A += tau0 / float(th["T"])
+        tau0 *= 1.0 + float(th.get("lambda0") or 0.0)
+    return tau0, A
 
 
 # ----------------------------------------------------------------------------- checks
@@ -737,13 +767,10 @@ class Layers:
             sec = self.sections(sim, layers=[0])
             loss = float(np.mean(self.tops_done[0] - np.array([sec[(0, st)].top for st in range(len(g.stations))])))
         n_fail, t_fail = (float("nan"), float("nan")) if self.failure is None else (self.failure[1], self.failure[0])
-        tc = np.asarray(self.loss_t)
-        last = tc >= tc[-1] - g.T_cycle * (1 - 1e-9) if len(tc) else tc
-        rate = float(np.polyfit(tc[last], np.asarray(self.loss)[last], 1)[0]) if int(np.sum(last)) >= 2 else float("nan")
-        mat = self.cfg["material"]
+        rate = creep_rate(np.asarray(self.loss_t), np.asarray(self.loss), g.T_cycle)
         grav = float(np.linalg.norm(self.cfg["solver"]["gravity"]))
-        n_max = roussel_layers(float(mat["tau0"]), float(mat.get("A_thix", 0.0) or 0.0), float(mat["density"]), grav,
-                               g.t, g.T_cycle)
+        tau0, A = linear_build_up(self.cfg["material"])
+        n_max = roussel_layers(tau0, A, float(self.cfg["material"]["density"]), grav, g.t, g.T_cycle)
         return {
             "strand_width": Quantity(s["width"], "m", "strand width (extent of the effective spheres r + h/2 in y), "
                                                      "mean over stations and layers"),
@@ -775,7 +802,8 @@ class Layers:
             "bottom_layer_creep_rate": Quantity(rate, "m s-1", "rate of the bottom layer's height loss over the last "
                                                                "cycle time of the run (least squares over the snapshots)"),
             "roussel_layers": Quantity(n_max, "1", "Roussel's layers at failure n_max = sqrt(3) tau0 / (rho g t - "
-                                                   "sqrt(3) A_thix t_c) of the contact tau0 (inf: never fails)"),
+                                                   "sqrt(3) A t_c) of the contact tau0 and A = A_thix (+ tau0 / T with "
+                                                   "thixotropy of m = 0; NaN for m > 0) (inf: never fails)"),
         }
 
 
