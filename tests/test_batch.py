@@ -86,3 +86,35 @@ def test_print_worlds_with_their_own_events_equal_their_cases_run_alone():
     assert results[0].series["active_particles"].value[-1] > results[0].series["active_particles"].value[0]
     # the worlds differ (the comparison above compares something)
     assert results[0].metrics["strand_width"].value != results[1].metrics["strand_width"].value
+
+
+@pytest.mark.parametrize("zero_shifts", [False, True])
+def test_shifted_grid_lists_equal_the_grouped_grid_lists(zero_shifts):
+    """Worlds of a batch in one neighbour grid: shifted apart by whole cells (the default) they
+    get exactly the lists of Warp's grouped grid, and still do with every shift zero (all worlds
+    then hash to the same cells: the shifts only spread the work, the world test keeps lists
+    apart)."""
+    from warpdfc.simulation import Simulation
+    from warpdfc.solver import Solver, world_shifts
+
+    configs = [_bed(50.0, 20.0), _bed(400.0, 40.0, n=45), _bed(0.0, 10.0)]
+    sim = Simulation(configs, device="cpu")
+    assert sim.solver.shifted_worlds
+    m, s = sim.model, sim.state
+    lists = {}
+    for shifted in (False, True):
+        solver = Solver(m, s, extent=np.ones(3) * 0.02, shifted_worlds=shifted)
+        if shifted and zero_shifts:
+            solver._world_shift.zero_()
+        solver._build_neighbours()
+        count = s.neighbour_count.numpy()
+        table = s.neighbours.numpy()
+        lists[shifted] = [table[:count[i], i].tolist() for i in range(m.n_particles)]
+    assert lists[True] == lists[False]
+    world = m.world.numpy()
+    assert sum(len(n) for n in lists[True]) > 3 * m.n_particles  # the beds are dense: lists are not empty
+    assert all(world[j] == world[i] for i, n in enumerate(lists[True]) for j in n)
+    # the shifts: world 0 unshifted, whole cells, all different
+    shifts = world_shifts(64, (40, 30, 70), 0.01)
+    assert np.all(shifts[0] == 0) and np.allclose(shifts / 0.01, np.round(shifts / 0.01))
+    assert len({tuple(r) for r in np.round(shifts / 0.01).astype(int)}) == 64

@@ -45,10 +45,16 @@ NOT_HARD = wp.constant(-1.0e30)
 
 
 @functools.cache
-def neighbour_kernel(*, grouped: bool, insertion: bool, half: bool):
+def neighbour_kernel(*, grouped: bool, insertion: bool, half: bool, shifted: bool = False):
     """Verlet-list build: for each particle, every other particle of its world whose outer
     sphere comes within `skin` of its own (with `half`, only those of higher index). Positions at the build go to `x_ref`; integration
-    raises the rebuild flag once any particle has moved more than skin/2 since."""
+    raises the rebuild flag once any particle has moved more than skin/2 since.
+
+    Several worlds share one grid either `grouped` (Warp's grouped grid: a query visits only its
+    world's points of a cell, found by two binary searches a cell) or `shifted`: the grid holds
+    ``x + world_shift[world]`` (`shift_positions_kernel`), each world moved by whole cells so
+    that worlds, which usually occupy the same region, land in different cells, and a query
+    skips the few points of other worlds that share its cells (correct whatever the shifts)."""
 
     @wp.kernel(module="unique")
     def build_neighbours(
@@ -59,6 +65,7 @@ def neighbour_kernel(*, grouped: bool, insertion: bool, half: bool):
         skin: wp.float32,
         x: wp.array(dtype=wp.vec3d),
         active: wp.array(dtype=wp.int32),
+        world_shift: wp.array(dtype=wp.vec3d),
         neighbours: wp.array2d(dtype=wp.int32),
         neighbour_count: wp.array(dtype=wp.int32),
         x_ref: wp.array(dtype=wp.vec3d),
@@ -74,13 +81,20 @@ def neighbour_kernel(*, grouped: bool, insertion: bool, half: bool):
                 return
         Ri = outer_radius[i]
         capacity = neighbours.shape[0]
-        query = wp.hash_grid_query(grid, xi, wp.float64(Ri + max_outer_radius + skin))
+        wi = world[i]
+        reach_max = wp.float64(Ri + max_outer_radius + skin)
+        query = wp.hash_grid_query(grid, xi, reach_max)
         if wp.static(grouped):
-            query = wp.hash_grid_query(grid, xi, wp.float64(Ri + max_outer_radius + skin), world[i])
+            query = wp.hash_grid_query(grid, xi, reach_max, wi)
+        if wp.static(shifted):
+            query = wp.hash_grid_query(grid, xi + world_shift[wi], reach_max)
         j = int(0)
         while wp.hash_grid_query_next(query, j):
             if j == i:
                 continue
+            if wp.static(shifted):
+                if world[j] != wi:
+                    continue
             if wp.static(half):
                 if j < i:
                     continue
@@ -94,7 +108,7 @@ def neighbour_kernel(*, grouped: bool, insertion: bool, half: bool):
                     neighbours[count, i] = j
                 count += 1
         if count > capacity:
-            wp.atomic_max(overflow, world[i], count)
+            wp.atomic_max(overflow, wi, count)
             count = capacity
         # ascending index: the forces are summed in an order that does not depend on the grid
         # or on when the list was built, so a world of a batch steps exactly as its case alone
@@ -108,6 +122,18 @@ def neighbour_kernel(*, grouped: bool, insertion: bool, half: bool):
         neighbour_count[i] = count
 
     return build_neighbours
+
+
+@wp.kernel(module="unique")
+def shift_positions_kernel(
+    x: wp.array(dtype=wp.vec3d),
+    world: wp.array(dtype=wp.int32),
+    world_shift: wp.array(dtype=wp.vec3d),
+    shifted: wp.array(dtype=wp.vec3d),
+):
+    """The positions a `shifted` neighbour grid is built from: each world moved by its shift."""
+    i = wp.tid()
+    shifted[i] = x[i] + world_shift[world[i]]
 
 
 @functools.cache

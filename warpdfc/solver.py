@@ -10,7 +10,8 @@ import math
 import numpy as np
 import warp as wp
 
-from .kernels_contact import neighbour_kernel, pair_kernel, structure_mean_kernel, wall_cull_kernel, wall_kernel
+from .kernels_contact import (neighbour_kernel, pair_kernel, shift_positions_kernel, structure_mean_kernel,
+                              wall_cull_kernel, wall_kernel)
 from .kernels_integrate import integrate_kernel, verlet_kick_kernel
 from .model import Model, State, resize_history, slot_table
 
@@ -48,6 +49,20 @@ CPU_SMALL_SKIN_PARTICLES = 5000
 LOOK_AHEAD_CHUNKS = 2.0
 
 
+#: Per-axis steps of the R2 low-discrepancy sequence (powers of 1/phi_3, phi_3 = 1.22074... the
+#: plastic number): world k's grid shift is frac(k alpha) of the grid's cells on each axis, which
+#: spreads any number of worlds evenly over the grid (`world_shifts`).
+R2_ALPHA = np.array([0.8191725133961645, 0.6710436067037893, 0.5497004779019703])
+
+
+def world_shifts(n_worlds: int, dims, cell: float) -> np.ndarray:
+    """(W, 3) shifts (m, whole cells) that a `shifted` neighbour grid adds to each world's
+    positions: world 0 stays where it is, the others are spread over the grid's cells, so that
+    worlds occupying the same region of space (a sweep of one scene) hash to different cells."""
+    frac = (np.arange(n_worlds)[:, None] * R2_ALPHA[None, :]) % 1.0
+    return np.floor(frac * np.asarray(dims, float)[None, :]) * cell
+
+
 def grid_dims(extent: np.ndarray, cell: float, n_particles: int) -> tuple[int, int, int]:
     """Cells per axis: enough to cover `extent` (m) without wrapping where that is affordable,
     and no more cells than a few per particle (clearing cells costs time every build)."""
@@ -74,6 +89,11 @@ class Solver:
         series_log: the contact strains ``ln(L / L0)`` by a series (None: on the CPU, where it
             spares a library call in the contact loop) or by ``wp.log`` (CUDA, fast math).
         pair_block_dim: threads per block of the pair kernel.
+        shifted_worlds: with several worlds, build the neighbour grid with each world shifted by
+            whole cells (`world_shifts`) and no groups, rather than as Warp's grouped grid (None:
+            shifted). Worlds of a sweep occupy the same region, so in a grouped grid a cell holds
+            the points of every world and each query pays two binary searches a cell to find its
+            own; shifted, a cell holds mostly one world's points. Lists are the same either way.
         overlap_flag_reads: read the rebuild flag of a chunk while the next chunk runs, so that
             the device never waits for the host between chunks (the flag read cost 8 % of a
             step on an H100, alone as batched). The chunk is then half as long, so that a
@@ -84,7 +104,8 @@ class Solver:
 
     def __init__(self, model: Model, state: State, *, extent, use_graph: bool = True, min_neighbours: int = 0,
                  walls_in_pair: bool | None = None, compact_walls: bool | None = None,
-                 series_log: bool | None = None, pair_block_dim: int = 256, overlap_flag_reads: bool = False):
+                 series_log: bool | None = None, pair_block_dim: int = 256, overlap_flag_reads: bool = False,
+                 shifted_worlds: bool | None = None):
         self.model, self.state = model, state
         f = model.features
         self.device = model.device
@@ -103,12 +124,23 @@ class Solver:
         self._flag_copies = 0
         self.skin = (CPU_SKIN_FRACTION if small_skin else SKIN_FRACTION) * 2.0 * model.max_outer_radius
         self.cell = 2.0 * model.max_outer_radius + self.skin
-        dims = grid_dims(np.asarray(extent, float), self.cell, model.n_particles)
+        #: several worlds in one grid: shifted apart by whole cells (else Warp's grouped grid)
+        self.shifted_worlds = f.grouped and (shifted_worlds is None or bool(shifted_worlds))
+        extent = np.asarray(extent, float)
+        if self.shifted_worlds:  # room for every world's region, within the cell budget
+            extent = extent * model.n_worlds ** (1.0 / 3.0)
+        dims = grid_dims(extent, self.cell, model.n_particles)
         self.grid = wp.HashGrid(*dims, device=self.device, dtype=wp.float64)
-        self.grid.reserve(model.n_particles, with_groups=f.grouped)
+        grouped = f.grouped and not self.shifted_worlds
+        self.grid.reserve(model.n_particles, with_groups=grouped)
+        dev = self.device
+        self._world_shift = wp.array(world_shifts(model.n_worlds, dims, self.cell) if self.shifted_worlds
+                                     else np.zeros((1, 3)), dtype=wp.vec3d, device=dev)
+        self._grid_x = wp.empty(model.n_particles if self.shifted_worlds else 0, dtype=wp.vec3d, device=dev)
         # each pair once (with atomics) on the CPU, where threads run in turn; a gather on GPUs
         self.half_list = not cuda
-        self._neighbours = neighbour_kernel(grouped=f.grouped, insertion=f.insertion, half=self.half_list)
+        self._neighbours = neighbour_kernel(grouped=grouped, insertion=f.insertion, half=self.half_list,
+                                            shifted=self.shifted_worlds)
         # on the CPU the pair kernel also evaluates the walls (one pass over the particles)
         walls_in_pair = f.walls and (self.half_list if walls_in_pair is None else walls_in_pair)
         series_log = not cuda if series_log is None else series_log
@@ -129,7 +161,6 @@ class Solver:
             else None
         )
         self._cull = wall_cull_kernel(box_faces=f.box_faces, insertion=f.insertion, compact=compact) if f.walls else None
-        dev = self.device
         self._near_list = wp.zeros(model.n_particles if compact else 1, dtype=wp.int32, device=dev)
         self._near_count = wp.zeros(1, dtype=wp.int32, device=dev)
         self._integrate = integrate_kernel(spin=f.spin, orientation=f.orientation, insertion=f.insertion,
@@ -137,7 +168,8 @@ class Solver:
         self._kick = verlet_kick_kernel(spin=f.spin, insertion=f.insertion) if f.verlet else None
         # compile (or load from the cache) every kernel of the step now, in parallel, so that a
         # run's wall time does not include it
-        kernels = [self._neighbours, self._pair, self._wall, self._cull, self._integrate, self._kick]
+        kernels = [self._neighbours, self._pair, self._wall, self._cull, self._integrate, self._kick,
+                   shift_positions_kernel if self.shifted_worlds else None]
         if f.thixotropy:
             kernels.append(structure_mean_kernel)
         wp.force_load(device=self.device, modules=[k.module for k in kernels if k is not None])
@@ -162,11 +194,17 @@ class Solver:
     # -- neighbour list -------------------------------------------------------------------
     def _build_neighbours(self) -> None:
         m, s = self.model, self.state
-        self.grid.build(s.x, self.cell, groups=m.world if m.features.grouped else None)
+        if self.shifted_worlds:
+            wp.launch(shift_positions_kernel, dim=m.n_particles, inputs=[s.x, m.world, self._world_shift],
+                      outputs=[self._grid_x], device=self.device)
+            self.grid.build(self._grid_x, self.cell)
+        else:
+            self.grid.build(s.x, self.cell, groups=m.world if m.features.grouped else None)
         wp.launch(
             self._neighbours,
             dim=m.n_particles,
-            inputs=[self.grid.id, m.outer_radius, m.world, m.max_outer_radius, self.skin, s.x, s.active],
+            inputs=[self.grid.id, m.outer_radius, m.world, m.max_outer_radius, self.skin, s.x, s.active,
+                    self._world_shift],
             outputs=[s.neighbours, s.neighbour_count, s.x_ref, s.neighbour_overflow],
             device=self.device,
         )
