@@ -117,7 +117,11 @@ def main():
     ap.add_argument("--particles", type=int, default=1000000, help="bed: particles")
     ap.add_argument("--overlap-flag-reads", action="store_true",
                     help="Solver(overlap_flag_reads=True): read each chunk's rebuild flag while the next runs")
+    ap.add_argument("--solver", action="append", metavar="KEY=VALUE", help="a Solver option (e.g. shifted_worlds=false)")
     a = ap.parse_args()
+    from batch_sweep import solver_options  # noqa: PLC0415
+
+    options = {"overlap_flag_reads": a.overlap_flag_reads, **solver_options(a.solver)}
     wp.config.log_level = 30
     wp.init()
     worlds = sorted({int(w) for w in a.worlds.split(",")}) if a.scene == "print" else [1]
@@ -125,12 +129,12 @@ def main():
         from batch_sweep import configs, warm_up  # noqa: PLC0415 (the bed needs neither)
 
         cfgs = configs("print", max(max(worlds), 2), 0, 0.0, a.nozzle)
-        warm_up(cfgs, a.device)
-    print(f"device={a.device} ({wp.get_device(a.device).name}) scene={a.scene}", flush=True)
+        warm_up(cfgs, a.device, options)
+    print(f"device={a.device} ({wp.get_device(a.device).name}) scene={a.scene} solver_options={options}", flush=True)
     table = {}
     for w in worlds:
         sim = Simulation(cfgs[:w] if a.scene == "print" else bench_config(a.particles), device=a.device,
-                         solver_options={"overlap_flag_reads": a.overlap_flag_reads})
+                         solver_options=options)
         with wp.ScopedDevice(a.device):
             if a.scene == "print":
                 run_to(sim, a.at)

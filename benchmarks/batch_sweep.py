@@ -53,11 +53,21 @@ def configs(scene: str, n_cases: int, particles: int, duration: float, nozzle: f
     return [{**c, "solver": {**c["solver"], "dt": dt, "check_dt": False}} for c in out]
 
 
-def warm_up(cfgs: list, device: str) -> None:
+def solver_options(pairs) -> dict:
+    """``--solver KEY=VALUE`` pairs as `Solver` keyword arguments (true/false, integers, none)."""
+    out = {}
+    for pair in pairs or []:
+        key, _, value = pair.partition("=")
+        low = value.strip().lower()
+        out[key.strip()] = {"true": True, "false": False, "none": None}.get(low, int(low) if low.lstrip("-").isdigit() else value)
+    return out
+
+
+def warm_up(cfgs: list, device: str, options: dict | None = None) -> None:
     """Compile every kernel the timed runs use (single- and multi-world variants) by a few
     steps, a table, an event and a snapshot of a one- and a two-world simulation."""
     for group in (cfgs[:1], cfgs[:2]):
-        sim = Simulation(group, device=device)
+        sim = Simulation(group, device=device, solver_options=options)
         with wp.ScopedDevice(device):
             for world in sim.worlds:
                 if world.setup.on_event is not None:
@@ -68,9 +78,9 @@ def warm_up(cfgs: list, device: str) -> None:
             wp.synchronize_device(device)
 
 
-def run_batch(cfgs: list, device: str) -> tuple[list, float, dict, Simulation]:
+def run_batch(cfgs: list, device: str, options: dict | None = None) -> tuple[list, float, dict, Simulation]:
     t0 = time.perf_counter()
-    sim = Simulation(cfgs, device=device)
+    sim = Simulation(cfgs, device=device, solver_options=options)
     setup = time.perf_counter() - t0
     results = sim.run_all()
     wp.synchronize_device(device)
@@ -87,19 +97,22 @@ def main():
     ap.add_argument("--particles", type=int, default=5000, help="bed: particles per case")
     ap.add_argument("--duration", type=float, default=0.004, help="bed: simulated time, s")
     ap.add_argument("--nozzle", type=float, default=0.04, help="print: nozzle diameter, m (the path is twice it)")
+    ap.add_argument("--solver", action="append", metavar="KEY=VALUE",
+                    help="a Solver option for every run, batched and alone (e.g. overlap_flag_reads=true)")
     a = ap.parse_args()
+    options = solver_options(a.solver)
     wp.config.log_level = 30
     wp.init()
     worlds = sorted({int(w) for w in a.worlds.split(",")})
     n_max = max(worlds)
     cfgs = configs(a.scene, max(n_max, a.alone, 2), a.particles, a.duration, a.nozzle)
-    print(f"device={a.device} ({wp.get_device(a.device).name}) scene={a.scene} dt={cfgs[0]['solver']['dt']:.4g} s",
-          flush=True)
-    warm_up(cfgs, a.device)
+    print(f"device={a.device} ({wp.get_device(a.device).name}) scene={a.scene} dt={cfgs[0]['solver']['dt']:.4g} s "
+          f"solver_options={options}", flush=True)
+    warm_up(cfgs, a.device, options)
 
     rows, largest = [], None
     for w in worlds:
-        results, wall, timings, sim = run_batch(cfgs[:w], a.device)
+        results, wall, timings, sim = run_batch(cfgs[:w], a.device, options)
         bad = [r for r in results if isinstance(r, Exception)]
         n = sim.model.n_particles
         rate = n * sim.total_steps / wall
@@ -112,9 +125,11 @@ def main():
         del sim
 
     t0 = time.perf_counter()
-    alone = []
+    alone, alone_rebuilds = [], []
     for c in cfgs[:a.alone]:
-        alone.append(Simulation(c, device=a.device).run_all()[0])
+        one = Simulation(c, device=a.device, solver_options=options)
+        alone.append(one.run_all()[0])
+        alone_rebuilds.append(one.solver.rebuilds)
     wp.synchronize_device(a.device)
     per_case = (time.perf_counter() - t0) / a.alone
     results, t_batch, timings = largest
@@ -126,7 +141,7 @@ def main():
     steps = cfgs[0]["solver"]["duration"] / cfgs[0]["solver"]["dt"]
     n_case = np.mean([r.n_particles for r in alone if not isinstance(r, Exception)] or [float("nan")])
     print(f"alone cases={a.alone} mean wall={per_case:.3f} s per case "
-          f"particle_steps_per_s={n_case * steps / per_case:.3e}")
+          f"particle_steps_per_s={n_case * steps / per_case:.3e} list_rebuilds={np.mean(alone_rebuilds):.0f}")
     print(f"case by case, {n_max} cases: {per_case * n_max:.2f} s (mean of {a.alone} run alone, times {n_max})")
     print(f"batched, {n_max} worlds:     {t_batch:.2f} s")
     print(f"speed-up: {per_case * n_max / t_batch:.1f}x   max |x_batch - x_alone| over {len(pairs)} cases = {diff:.2e} m")

@@ -118,3 +118,34 @@ def test_shifted_grid_lists_equal_the_grouped_grid_lists(zero_shifts):
     shifts = world_shifts(64, (40, 30, 70), 0.01)
     assert np.all(shifts[0] == 0) and np.allclose(shifts / 0.01, np.round(shifts / 0.01))
     assert len({tuple(r) for r in np.round(shifts / 0.01).astype(int)}) == 64
+
+
+def test_wall_uploads_rewrite_only_the_changed_worlds_rows():
+    """`upload_walls` writes a changed world's rows from its specs (every field, float32 where
+    the kernels read float32) and leaves the other worlds' device rows alone."""
+    from warpdfc.model import upload_walls
+    from warpdfc.simulation import Simulation
+
+    configs = [_bed(50.0, 20.0), _bed(400.0, 40.0, n=45)]
+    sim = Simulation(configs, device="cpu")
+    m = sim.model
+    assert m.walls_per_world > 0
+    before = m.walls.numpy().copy()
+    spec = m.wall_specs[1][0]
+    spec.origin = spec.origin + np.array([1e-3, 0.0, 2e-3])
+    spec.velocity = np.array([0.1, 0.2, 0.3])
+    spec.padding = 1.234e-3
+    upload_walls(m, [1])
+    after = m.walls.numpy()
+    row = after[m.walls_per_world]
+    np.testing.assert_array_equal(row["origin"], spec.origin)
+    np.testing.assert_array_equal(row["velocity"], np.float32([0.1, 0.2, 0.3]))
+    assert row["padding"] == np.float32(1.234e-3) and row["material"] == 1 and row["slot"] == 0
+    assert row["kind"] == int(spec.kind)
+    np.testing.assert_array_equal(row["half"], np.asarray(spec.half, np.float32))
+    # world 0's rows, and world 1's other walls, are as they were
+    assert after[:m.walls_per_world].tobytes() == before[:m.walls_per_world].tobytes()
+    assert after[m.walls_per_world + 1:].tobytes() == before[m.walls_per_world + 1:].tobytes()
+    # the slots of a box's faces follow each other
+    assert [int(r["slot"]) for r in after[:m.walls_per_world]] == list(
+        np.cumsum([0] + [w.n_contacts for w in m.wall_specs[0]])[:-1])

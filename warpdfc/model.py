@@ -16,7 +16,7 @@ import warp as wp
 from .law import Material, make_material, particle_mass, thixotropy_parameters
 from .config import WALL_MATERIAL_KEYS
 from .scene import SceneSetup
-from .walls import BOX_FACES, Wall, WallKind
+from .walls import BOX_FACES, Wall, WallKind, write_wall_rows
 
 #: Contact history slots per particle when only hard contacts keep history (``solver.history_slots:
 #: auto``); when every contact keeps one, the slots match the neighbour-list capacity instead.
@@ -108,7 +108,8 @@ class Model:
         world: world index of each particle, (N,) int32.
         materials: `Material` rows, (W * materials_per_world,); slot 0 is the mortar, slot k the
             material of wall k-1.
-        walls: `Wall` rows, (W * walls_per_world,); wall_specs: the host-side `WallSpec` lists.
+        walls: `Wall` rows, (W * walls_per_world,); wall_rows: their host copy (NumPy), kept in
+            step by `upload_walls`; wall_specs: the host-side `WallSpec` lists.
         wall_slots: wall-history slots per particle (sum of the walls' contacts).
         gravity: m/s^2, (W,) vec3f.
         max_outer_radius: largest R, m (neighbour cut-off and grid cell size).
@@ -130,6 +131,7 @@ class Model:
     materials: wp.array
     materials_per_world: int
     walls: wp.array
+    wall_rows: np.ndarray
     walls_per_world: int
     wall_specs: list
     wall_slots: int
@@ -282,17 +284,17 @@ def build(
     def arr(a, dtype):
         return wp.array(np.ascontiguousarray(a), dtype=dtype, device=device)
 
-    mats, walls, wall_slots = [], [], 0
+    mats = []
     for k, s in enumerate(setups):
         mats.append(make_material(materials[k]))
-        slot = 0
-        for j, spec in enumerate(s.walls):
+        for spec in s.walls:
             mats.append(make_material(wall_material(materials[k], spec.material)))
-            walls.append(spec.to_struct(material_index=j + 1, slot=slot))
-            slot += spec.n_contacts
-        wall_slots = slot
-    if not walls:
-        walls = [Wall()]  # never read: the wall kernel is not launched without walls
+    wall_slots = sum(spec.n_contacts for spec in setups[0].walls)
+    # one row when there are no walls: never read, the wall kernel is not launched then
+    walls = wp.zeros(max(1, n_worlds * n_walls), dtype=Wall, device=device)
+    wall_rows = walls.numpy().copy()  # the host copy (on the CPU numpy() would share the memory)
+    write_wall_rows(wall_rows, [s.walls for s in setups], range(n_worlds), n_walls)
+    walls.assign(wall_rows)
 
     model = Model(
         n_particles=n,
@@ -307,7 +309,8 @@ def build(
         world=arr(world, wp.int32),
         materials=wp.array(mats, dtype=Material, device=device),
         materials_per_world=n_walls + 1,
-        walls=wp.array(walls, dtype=Wall, device=device),
+        walls=walls,
+        wall_rows=wall_rows,
         walls_per_world=n_walls,
         wall_specs=[s.walls for s in setups],
         wall_slots=wall_slots,
@@ -410,16 +413,13 @@ def resize_history(model: Model, state: State, slots: int) -> None:
 
 def upload_walls(model: Model, worlds=None) -> None:
     """Copy the host-side wall specs of `worlds` (world indices; None: all) to the device, after
-    a scene changed a wall's motion; the rows of the other worlds stay as they are."""
+    a scene changed a wall's motion; the rows of the other worlds stay as they are. The rows
+    are rewritten in the host copy (no read back from the device) and sent in one copy."""
     if model.walls_per_world == 0:
         return
-    rows = model.walls.numpy()
-    for k in range(model.n_worlds) if worlds is None else worlds:
-        slot = 0
-        for j, spec in enumerate(model.wall_specs[k]):
-            rows[k * model.walls_per_world + j] = spec.to_struct(material_index=j + 1, slot=slot).numpy_value()
-            slot += spec.n_contacts
-    model.walls.assign(rows)
+    write_wall_rows(model.wall_rows, model.wall_specs, range(model.n_worlds) if worlds is None else worlds,
+                    model.walls_per_world)
+    model.walls.assign(model.wall_rows)
 
 
 __all__ = ["Features", "Model", "State", "build", "history_arrays", "resize_history", "upload_walls", "BOX_FACES",

@@ -130,19 +130,6 @@ class WallSpec:
         return WallSpec(origin=(lo + hi) / 2, half=(hi - lo) / 2, inside=bool(entry.get("inside", True)),
                         open_top=bool(entry.get("open_top", False)), **common)
 
-    def to_struct(self, material_index: int, slot: int) -> Wall:
-        w = Wall()
-        w.kind = int(self.kind)
-        w.origin = wp.vec3d(*np.asarray(self.origin, float))
-        w.axis = wp.vec3f(*np.asarray(self.axis, float))
-        w.velocity = wp.vec3f(*np.asarray(self.velocity, float))
-        w.radius0, w.radius1, w.length = float(self.radius0), float(self.radius1), float(self.length)
-        w.half = wp.vec3f(*np.asarray(self.half, float))
-        w.inside, w.open_top = int(self.inside), int(self.open_top)
-        w.padding = float(self.padding)
-        w.material, w.slot = int(material_index), int(slot)
-        return w
-
     def distance(self, x: np.ndarray, t: float = 0.0) -> np.ndarray:
         """Signed distance (m) from points `x` (N, 3) to the core surface, positive on the
         particles' side; used for input checks and by scenes (NumPy, not a kernel)."""
@@ -298,3 +285,31 @@ def wall_contact(wall: Wall, face: wp.int32, x: wp.vec3d, t: wp.float64):
                         e_N[k] = -1.0
                 L = -best
     return L, e_N, valid
+
+
+#: Fields of a `Wall` row as (field, WallSpec attribute or None, cast) in the order the kernels see.
+_ROW_FIELDS = (("kind", lambda w: int(w.kind)), ("origin", lambda w: w.origin), ("axis", lambda w: w.axis),
+               ("velocity", lambda w: w.velocity), ("radius0", lambda w: w.radius0), ("radius1", lambda w: w.radius1),
+               ("length", lambda w: w.length), ("half", lambda w: w.half), ("inside", lambda w: int(w.inside)),
+               ("open_top", lambda w: int(w.open_top)), ("padding", lambda w: w.padding))
+
+
+def write_wall_rows(rows: np.ndarray, specs_by_world: list, worlds, walls_per_world: int) -> None:
+    """Fill the `Wall` rows (a NumPy view of a `Wall` array, (W * walls_per_world,)) of
+    `worlds` from their `WallSpec` lists, field by field for all those rows at once (a scene
+    that moves its walls at every event rewrites them for many worlds); each wall's material
+    is its index + 1 in the world's materials, its slot the first of its contacts."""
+    specs = [(k * walls_per_world + j, j, spec) for k in worlds for j, spec in enumerate(specs_by_world[k])]
+    if not specs:
+        return
+    idx = np.array([i for i, _, _ in specs])
+    for name, get in _ROW_FIELDS:
+        rows[name][idx] = np.array([get(spec) for _, _, spec in specs], dtype=rows.dtype[name].base)
+    rows["material"][idx] = [j + 1 for _, j, _ in specs]
+    slots = []
+    for k in worlds:
+        slot = 0
+        for spec in specs_by_world[k]:
+            slots.append(slot)
+            slot += spec.n_contacts
+    rows["slot"][idx] = slots
