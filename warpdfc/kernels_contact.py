@@ -139,7 +139,8 @@ def shift_positions_kernel(
 @functools.cache
 def pair_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: bool, half: bool, implicit: bool,
                 all_contacts: bool = False, build_up: bool = False, rolling: bool = False, thixotropy: bool = False,
-                walls: bool = False, box_faces: int = 1, rest_strain: bool = False, series_log: bool = True):
+                walls: bool = False, box_faces: int = 1, rest_strain: bool = False, series_log: bool = True,
+                max_registers: int | None = None):
     """The particle-pair force kernel for one combination of features (over the Verlet list).
 
     `all_contacts`: every contact keeps a history slot (for static friction, build-up and
@@ -165,14 +166,18 @@ def pair_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: boo
 
     `series_log`: the normal strain ``ln(L / L0)`` by `half_log_ratio`'s series (the CPU choice:
     no library call in the contact loop) or by ``wp.log`` (CUDA: with fast math a hardware
-    approximation, cheaper than the series' division and polynomial)."""
+    approximation, cheaper than the series' division and polynomial).
+
+    `max_registers`: a cap on the registers a CUDA thread may use (``__maxnreg__``; None: the
+    compiler's choice), which trades spills for more resident warps."""
     if walls:
         wall_contacts = wall_contacts_func(history=history, spin=spin, track_energy=track_energy,
                                            box_faces=box_faces, implicit=implicit, build_up=build_up,
                                            rolling=rolling, thixotropy=thixotropy, out_of_line=True,
                                            rest_strain=rest_strain, series_log=series_log)
 
-    @wp.kernel(module="unique", module_options=FORCE_KERNEL_OPTIONS)
+    @wp.kernel(module="unique", module_options=FORCE_KERNEL_OPTIONS,
+               **({"cuda_max_registers": int(max_registers)} if max_registers else {}))
     def pair_forces(
         # model (static)
         outer_radius: wp.array(dtype=wp.float32),

@@ -89,6 +89,7 @@ class Solver:
         series_log: the contact strains ``ln(L / L0)`` by a series (None: on the CPU, where it
             spares a library call in the contact loop) or by ``wp.log`` (CUDA, fast math).
         pair_block_dim: threads per block of the pair kernel.
+        pair_max_registers: a cap on the pair kernel's registers per CUDA thread (None: none).
         shifted_worlds: with several worlds, build the neighbour grid with each world shifted by
             whole cells (`world_shifts`) and no groups, rather than as Warp's grouped grid (None:
             shifted). Worlds of a sweep occupy the same region, so in a grouped grid a cell holds
@@ -105,7 +106,7 @@ class Solver:
     def __init__(self, model: Model, state: State, *, extent, use_graph: bool = True, min_neighbours: int = 0,
                  walls_in_pair: bool | None = None, compact_walls: bool | None = None,
                  series_log: bool | None = None, pair_block_dim: int = 256, overlap_flag_reads: bool = False,
-                 shifted_worlds: bool | None = None):
+                 shifted_worlds: bool | None = None, pair_max_registers: int | None = None):
         self.model, self.state = model, state
         f = model.features
         self.device = model.device
@@ -149,7 +150,7 @@ class Solver:
             history=f.history, spin=f.spin, insertion=f.insertion, track_energy=f.energy, half=self.half_list,
             implicit=f.implicit_viscous, all_contacts=f.all_contacts, build_up=f.build_up, rolling=f.rolling,
             thixotropy=f.thixotropy, walls=walls_in_pair, box_faces=f.box_faces, rest_strain=f.rest_strain,
-            series_log=series_log,
+            series_log=series_log, max_registers=pair_max_registers,
         )
         # on CUDA the wall kernel runs over a list of the near-wall particles made at each build
         compact = f.walls and not walls_in_pair and (compact_walls is None or compact_walls)
@@ -225,9 +226,11 @@ class Solver:
         self._steps_since_build = 0
 
     def _wall_speed(self) -> float:
-        """The fastest wall's speed over all worlds, m/s (host-side specs)."""
-        return max((float(np.linalg.norm(w.velocity)) for specs in self.model.wall_specs for w in specs),
-                   default=0.0)
+        """The fastest wall's speed over all worlds, m/s, from the host copy of the wall rows
+        (float32 velocities, as the kernels move the walls; one NumPy reduction: a loop over the
+        specs of 64 worlds cost 0.2 ms at every list build)."""
+        v = self.model.wall_rows["velocity"].astype(np.float64)
+        return float(np.sqrt(np.max(np.sum(v * v, axis=1)))) if len(v) else 0.0
 
     def _moving_wall_margin(self) -> float:
         """The extra reach (m) at which moving walls are kept in the near-wall masks; 0 (keep
