@@ -135,6 +135,7 @@ def test_wall_uploads_rewrite_only_the_changed_worlds_rows():
     spec.origin = spec.origin + np.array([1e-3, 0.0, 2e-3])
     spec.velocity = np.array([0.1, 0.2, 0.3])
     spec.padding = 1.234e-3
+    m.wall_specs[0][0].velocity = np.array([9.0, 9.0, 9.0])  # changed on the host, not uploaded
     upload_walls(m, [1])
     after = m.walls.numpy()
     row = after[m.walls_per_world]
@@ -143,9 +144,11 @@ def test_wall_uploads_rewrite_only_the_changed_worlds_rows():
     assert row["padding"] == np.float32(1.234e-3) and row["material"] == 1 and row["slot"] == 0
     assert row["kind"] == int(spec.kind)
     np.testing.assert_array_equal(row["half"], np.asarray(spec.half, np.float32))
-    # world 0's rows, and world 1's other walls, are as they were
-    assert after[:m.walls_per_world].tobytes() == before[:m.walls_per_world].tobytes()
-    assert after[m.walls_per_world + 1:].tobytes() == before[m.walls_per_world + 1:].tobytes()
+    # world 0's rows, and world 1's other walls, are as they were (field by field: the bytes that
+    # pad the struct are not copied by every path)
+    untouched = [k for k in range(len(after)) if k != m.walls_per_world]
+    for name in after.dtype.names:
+        np.testing.assert_array_equal(after[name][untouched], before[name][untouched])
     # the slots of a box's faces follow each other
     assert [int(r["slot"]) for r in after[:m.walls_per_world]] == list(
         np.cumsum([0] + [w.n_contacts for w in m.wall_specs[0]])[:-1])
