@@ -299,27 +299,36 @@ def plan(g: Geometry) -> Plan:
     return Plan(segs)
 
 
-def clearance_lift(sim, new: np.ndarray, r_new: np.ndarray, gap: float, reach: float, lower: bool = False) -> float:
+def clearance_lift(sim, new: np.ndarray, r_new: np.ndarray, gap: float, reach: float, lower: bool = False,
+                   active: tuple | None = None) -> float:
     """How far up (m) particles about to be inserted at `new` (aggregate radii `r_new`) must go
     so that none comes closer to an active particle (aggregate radius r) than ``r_new + r +
     gap``, the closest pair then at that distance; >= 0 unless `lower`, which also brings them
     down onto what is under them (a negative lift) when nothing is that close. Active particles
-    lower than `reach` below the lowest new one are left out; 0 when none is within reach."""
-    r = sim.setup.aggregate_radius
-    act = sim.active_mask()
-    x = sim.positions()
-    near = np.flatnonzero(act & (x[:, 2] > new[:, 2].min() - reach))
-    if not len(near):
+    lower than `reach` below the lowest new one are left out; 0 when none is within reach.
+    `active`: (indices, centres) of the active particles, when the caller has them."""
+    idx, x = active if active is not None else _active(sim)
+    sel = x[:, 2] > new[:, 2].min() - reach
+    if not sel.any():
         return 0.0
-    d = new[:, None, :2] - x[None, near, :2]
-    L_min = r_new[:, None] + r[None, near] + gap
-    d2 = np.sum(d * d, axis=2)
-    close = d2 < L_min ** 2
-    if not close.any():
+    near, xn = idx[sel], x[sel]
+    # the 2-D distances of every pair, then the lift only where a pair is too close
+    dx = new[:, 0, None] - xn[None, :, 0]
+    dy = new[:, 1, None] - xn[None, :, 1]
+    d2 = dx * dx + dy * dy
+    L2 = (r_new[:, None] + sim.setup.aggregate_radius[None, near] + gap) ** 2
+    i, j = np.nonzero(d2 < L2)
+    if not len(i):
         return 0.0
-    need = x[None, near, 2] + np.sqrt(np.maximum(L_min ** 2 - d2, 0.0)) - new[:, None, 2]
-    lift = float(np.max(np.where(close, need, -np.inf)))
+    need = xn[j, 2] + np.sqrt(np.maximum(L2[i, j] - d2[i, j], 0.0)) - new[i, 2]
+    lift = float(need.max())
     return lift if lower else max(0.0, lift)
+
+
+def _active(sim) -> tuple[np.ndarray, np.ndarray]:
+    """(indices, centres (k, 3) m) of the active particles of world `sim`."""
+    idx = np.flatnonzero(sim.active_mask())
+    return idx, sim.positions()[idx]
 
 
 def failed(bottom_loss: float, top_drop: float, t: float) -> bool:
@@ -598,6 +607,82 @@ def cut(x: np.ndarray, Re: np.ndarray, plane: float, gap: float):
     return float(np.max(y[keep] + rho[keep]) - np.min(y[keep] - rho[keep])), float(np.max(z[keep] + rho[keep]))
 
 
+def cuts(x: np.ndarray, Re: np.ndarray, planes: np.ndarray, gap: float, group: np.ndarray | None = None,
+         n_groups: int = 1) -> tuple[np.ndarray, np.ndarray]:
+    """`cut` by each of `planes` at once, in a few array operations (the same values): (width,
+    top) arrays, NaN where a plane cuts nothing. With `group` (each particle's group, 0 to
+    ``n_groups - 1``) the particles of each group are cut apart: arrays (n_groups, len(planes))."""
+    P = len(planes)
+    d = x[:, 0, None] - planes[None, :]
+    i, p = np.nonzero(np.abs(d) < Re[:, None])
+    rho = np.sqrt(Re[i] ** 2 - d[i, p] ** 2)
+    q = p if group is None else group[i] * P + p  # the section each circle belongs to
+    y = x[i, 1]
+    lo, hi, zt = y - rho, y + rho, x[i, 2] + rho
+    n_q = n_groups * P
+    width, top = np.full(n_q, np.nan), np.full(n_q, np.nan)
+    if len(q):
+        # `_cluster` in every section: the circles by section and lower edge, the running upper
+        # edge within a section (a padded row each), and a group starts at a section's first
+        # circle or after a gap wider than `gap` (the order of equal lower edges changes none)
+        o = np.lexsort((lo, q))
+        q, lo, hi, zt = q[o], lo[o], hi[o], zt[o]
+        n = np.bincount(q, minlength=n_q)
+        col = np.arange(len(q)) - (np.cumsum(n) - n)[q]
+        run = np.full((n_q, int(n.max())), -np.inf)
+        run[q, col] = hi
+        run = np.maximum.accumulate(run, axis=1)[q, col]
+        start = np.ones(len(q), bool)
+        start[1:] = (q[1:] != q[:-1]) | (lo[1:] - run[:-1] > gap)
+        cluster = np.cumsum(start) - 1
+        size = np.bincount(cluster)
+        c_q = q[start]
+        # the largest cluster of each section, the first of equal ones (as np.argmax)
+        largest = np.zeros(n_q, int)
+        np.maximum.at(largest, c_q, size)
+        first = np.flatnonzero(size == largest[c_q])
+        hit, at = np.unique(c_q[first], return_index=True)
+        best = np.full(n_q, -1)
+        best[hit] = first[at]
+        keep = cluster == best[q]
+        kq = q[keep]
+        seg = np.flatnonzero(np.r_[True, kq[1:] != kq[:-1]])
+        width[kq[seg]] = np.maximum.reduceat(hi[keep], seg) - np.minimum.reduceat(lo[keep], seg)
+        top[kq[seg]] = np.maximum.reduceat(zt[keep], seg)
+    return (width, top) if group is None else (width.reshape(n_groups, P), top.reshape(n_groups, P))
+    rho = np.sqrt(Re[i] ** 2 - d[i, p] ** 2)
+    y = x[i, 1]
+    lo, hi, zt = y - rho, y + rho, x[i, 2] + rho
+    # `_cluster` in every plane: the circles by plane and lower edge, the running upper edge
+    # within a plane (a row per plane, padded), and a group starts at a plane's first circle or
+    # after a gap wider than `gap`; the order of equal lower edges changes no group
+    o = np.lexsort((lo, p))
+    p, lo, hi, zt = p[o], lo[o], hi[o], zt[o]
+    n = np.bincount(p, minlength=P)
+    col = np.arange(len(p)) - (np.cumsum(n) - n)[p]
+    run = np.full((P, int(n.max())), -np.inf)
+    run[p, col] = hi
+    run = np.maximum.accumulate(run, axis=1)[p, col]
+    start = np.ones(len(p), bool)
+    start[1:] = (p[1:] != p[:-1]) | (lo[1:] - run[:-1] > gap)
+    group = np.cumsum(start) - 1
+    size = np.bincount(group)
+    g_plane = p[start]
+    # the largest group of each plane, the first of equal ones (np.argmax)
+    best = np.full(P, -1)
+    largest = np.zeros(P, int)
+    np.maximum.at(largest, g_plane, size)
+    first = np.flatnonzero(size == largest[g_plane])
+    planes_hit, at = np.unique(g_plane[first], return_index=True)
+    best[planes_hit] = first[at]
+    keep = group == best[p]
+    kp = p[keep]
+    seg = np.flatnonzero(np.r_[True, kp[1:] != kp[:-1]])
+    width[kp[seg]] = np.maximum.reduceat(hi[keep], seg) - np.minimum.reduceat(lo[keep], seg)
+    top[kp[seg]] = np.maximum.reduceat(zt[keep], seg)
+    return width, top
+
+
 def sections(x: np.ndarray, Re: np.ndarray, vol: np.ndarray, layer: np.ndarray, g: Geometry,
              layers=None) -> dict:
     """Per (layer, station) cross-sections of the strand.
@@ -616,22 +701,43 @@ def sections(x: np.ndarray, Re: np.ndarray, vol: np.ndarray, layer: np.ndarray, 
     layers = range(g.layers) if layers is None else layers
     half = 0.5 * g.slab
     gap = 2.0 * g.Re_max
-    for s, xs in enumerate(g.stations):
+    n_st = len(g.stations)
+    layers = list(layers)
+    lo, hi = g.stations[:, None] - half, g.stations[:, None] + half  # the slabs, (n_st, 1)
+    planes = (lo + (np.arange(CUTS) + 0.5) / CUTS * g.slab).ravel()  # station-major
+    # only particles within twice their radius of the stations' slabs reach a slab or a plane:
+    # the others add exact zeros to the areas, and are left out of the array operations, which
+    # take all stations and layers at once
+    pos = np.full(max(int(layer.max(initial=0)), *layers, 0) + 2, -1)  # layer -> its place in `layers`
+    pos[layers] = np.arange(len(layers))  # (pos[-1], for untagged particles, stays -1)
+    near = (x[:, 0] > lo[0, 0] - 2.0 * Re) & (x[:, 0] < hi[-1, 0] + 2.0 * Re) & (pos[layer] >= 0)
+    xn, Rn, ln = x[near], Re[near], pos[layer[near]]
+    Vf = vol[near] * slab_fraction(xn[None, :, 0], Rn, lo, hi)  # (n_st, near)
+    width, top = cuts(xn, Rn, planes, gap, ln, len(layers))
+    width, top = width.reshape(len(layers), n_st, CUTS), top.reshape(len(layers), n_st, CUTS)
+    inside = np.abs(xn[:, 0, None] - g.stations[None, :]) < half  # (near, n_st)
+    per_layer = {}
+    for j, k in enumerate(layers):
+        sel = layer == k
+        mine = ln == j
+        row = np.zeros(int(sel.sum()))  # each area summed over all the layer's particles, in order
+        c = near[sel]
+        area = []
+        for s in range(n_st):
+            row[c] = Vf[s, mine]
+            area.append(float(np.sum(row) / g.slab))
+        per_layer[k] = (area, width[j], top[j], np.sum(inside[mine], axis=0))
+    for s in range(n_st):
         base = 0.0
-        planes = xs - half + (np.arange(CUTS) + 0.5) / CUTS * g.slab
         for k in layers:
-            sel = layer == k
-            xi, Ri, Vi = x[sel], Re[sel], vol[sel]
-            area = float(np.sum(Vi * slab_fraction(xi[:, 0], Ri, xs - half, xs + half)) / g.slab)
-            cuts = [c for c in (cut(xi, Ri, p, gap) for p in planes) if c is not None] if sel.any() else []
-            if not cuts:
-                out[(k, s)] = Section(area, 0.0, base, 0.0, 0)
+            area, width, top, count = per_layer[k]
+            hit = ~np.isnan(width[s])
+            if not hit.any():
+                out[(k, s)] = Section(area[s], 0.0, base, 0.0, 0)
                 continue
-            width = float(np.mean([c[0] for c in cuts]))
-            top = float(np.mean([c[1] for c in cuts]))
-            count = int(np.sum(np.abs(xi[:, 0] - xs) < half))
-            out[(k, s)] = Section(area, width, top, top - base, count)
-            base = top
+            w, tp = float(np.mean(width[s][hit])), float(np.mean(top[s][hit]))
+            out[(k, s)] = Section(area[s], w, tp, tp - base, int(count[s]))
+            base = tp
     return out
 
 
@@ -660,6 +766,20 @@ class Layers:
         self.failure = None  # (time s, layers on the substrate) of the first failure
         self.followed = {}  # layer -> its particles within the stations' slabs when it was laid
         self.z_laid = {}  # layer -> their mean height then, m
+        self._chunk_key, self._chunk = None, None  # `active`: (solver, version) -> (indices, centres)
+
+    def active(self, sim) -> tuple[np.ndarray, np.ndarray]:
+        """(indices, centres (k, 3) m) of the world's active particles, made once per chunk of
+        steps: the host copies change only when the solver steps (its ``version``) or when the
+        scene inserts particles, which drops them (`dropped`)."""
+        key = (id(sim.solver), sim.solver.version)
+        if self._chunk_key != key:
+            self._chunk, self._chunk_key = _active(sim), key
+        return self._chunk
+
+    def dropped(self) -> None:
+        """The scene changed its particles on the host: `active` makes them again."""
+        self._chunk_key = None
 
     def layers_on(self, t: float) -> int:  # pragma: no cover - abstract
         raise NotImplementedError
@@ -685,13 +805,14 @@ class Layers:
         self.z_laid[k] = float(np.mean(x[idx, 2])) if len(idx) else float("nan")
 
     def sections(self, sim, layers=None) -> dict:
-        act = sim.active_mask() & (self.layer >= 0)
-        x = sim.positions()
-        return sections(x[act], self.Re[act], self.vol[act], self.layer[act], self.g, layers)
+        idx, x = self.active(sim)
+        dep = self.layer[idx] >= 0
+        idx = idx[dep]
+        return sections(x[dep], self.Re[idx], self.vol[idx], self.layer[idx], self.g, layers)
 
     def summary(self, sim, pairs) -> dict:
         g = self.g
-        sec = self.sections(sim)
+        sec = self.sections(sim) if pairs else {}
         rows = [sec[p] for p in pairs]
         if not rows:
             nan = float("nan")
@@ -872,8 +993,7 @@ class PrintScene(Layers):
     def deposited_volume(self, sim) -> float:
         """Volume of concrete out of the nozzle since t = 0 (the start plug under the nozzle at
         t = 0 left out), m^3."""
-        idx = np.flatnonzero(sim.active_mask())
-        x = sim.positions()[idx]
+        idx, x = self.active(sim)
         out = float(np.sum(self.vol[idx] * (1.0 - self.in_bore(x, idx, sim.time))))
         if self.V_dep0 is None:
             self.V_dep0 = out
@@ -884,14 +1004,14 @@ class PrintScene(Layers):
 
     def tag(self, sim) -> None:
         """Give particles that have left the bore the layer being printed."""
-        act = sim.active_mask()
-        new = act & (self.layer < 0)
+        idx, x = self.active(sim)
+        new = self.layer[idx] < 0
         if not new.any():
             return
-        idx = np.flatnonzero(new)
-        out = self.in_bore(sim.positions()[idx], idx, sim.time) < 0.5
-        _, _, seg = self.plan.at(sim.time)
-        self.layer[idx[out]] = seg.layer
+        t = sim.time
+        out = self.in_bore(x[new], idx[new], t) < 0.5
+        _, _, seg = self.plan.at(t)
+        self.layer[idx[new][out]] = seg.layer
 
     # -- hooks ----------------------------------------------------------------------------
     def on_event(self, sim, t: float) -> None:
@@ -909,6 +1029,7 @@ class PrintScene(Layers):
             x, sl = self.batch_positions(self.next_batch, tip, self.cycle_top[self.cycle])
             v = np.tile(vel + np.array([0.0, 0.0, -b.speeds[self.cycle]]), (sl.stop - sl.start, 1))
             sim.activate(np.arange(sl.start, sl.stop), x, v)
+            self.dropped()
             self.next_batch += 1
         if not seg.extruding and self.piston_frozen is None:
             self.piston_frozen = self.piston_height(self.g.T_ext)
@@ -932,7 +1053,8 @@ class PrintScene(Layers):
         enough: a batch never lands in hard contact."""
         lo, hi = self.first_of[self.next_batch], self.first_of[self.next_batch + 1]
         new, _ = self.batch_positions(self.next_batch, tip, self.piston_top)
-        height = self.piston_top + clearance_lift(sim, new, self.b.r[lo:hi], 0.5 * self.g.h, 2.0 * self.g.a)
+        height = self.piston_top + clearance_lift(sim, new, self.b.r[lo:hi], 0.5 * self.g.h, 2.0 * self.g.a,
+                                                  active=self.active(sim))
         if height > self.bore_length - self.g.r_max - self.g.h:
             from ..errors import CaseFailure
 
@@ -981,8 +1103,7 @@ class PrintScene(Layers):
                                    "(startup, batch granularity and material held back in the nozzle)")
 
     def _outside_count(self, sim) -> int:
-        act = sim.active_mask()
-        x = sim.positions()[act]
+        _, x = self.active(sim)
         tip, _, _ = self.plan.at(sim.time)
         rho = np.hypot(x[:, 0] - tip[0], x[:, 1] - tip[1])
         s = x[:, 2] - tip[2]
@@ -1017,7 +1138,7 @@ class BlockScene(Layers):
         wall that has settled would land with a jolt that no nozzle gives."""
         sl = slice(self.first_of[k], self.first_of[k + 1])
         x = self.b.x_rel[sl] + np.array([0.0, 0.0, k * self.g.t])
-        x[:, 2] += clearance_lift(sim, x, self.b.r[sl], self.g.h, 2.0 * self.g.a, lower=True)
+        x[:, 2] += clearance_lift(sim, x, self.b.r[sl], self.g.h, 2.0 * self.g.a, lower=True, active=self.active(sim))
         return x, sl
 
     def on_event(self, sim, t: float) -> None:
@@ -1032,6 +1153,7 @@ class BlockScene(Layers):
             return
         x, sl = self.block_positions(sim, k)
         sim.activate(np.arange(sl.start, sl.stop), x, np.zeros((sl.stop - sl.start, 3)))
+        self.dropped()
         self.layer[sl] = k
         self.next_layer = k + 1
         self.record_tops(sim, k, sim.time)
