@@ -16,7 +16,7 @@ import pytest
 from warpdfc.config import validate_config
 from warpdfc.errors import InputError
 from warpdfc.scenes import printing
-from warpdfc.scenes.printing import batch_patterns, cut, geometry, ring_pattern, sections, slab_fraction
+from warpdfc.scenes.printing import batch_patterns, cut, cuts, geometry, ring_pattern, sections, slab_fraction
 from warpdfc.walls import WallKind, WallSpec
 
 # a printable mortar at a coarse resolution (see docs/scenes-print.md): contact yield stress
@@ -155,6 +155,28 @@ def test_sections_of_a_known_block():
     assert 4 * s < sec.width <= 5 * s + 1e-12  # 4 s between the outer centres + two chords
     assert 0.006 < sec.top <= 0.008 + 1e-12
     assert sec.height == sec.top
+
+
+def test_cuts_of_many_planes_and_groups_equal_cut_plane_by_plane():
+    """`cuts` (all planes and layers of the snapshots at once) gives exactly `cut`'s values: random
+    strands with strays and equal lower edges, in three groups cut apart."""
+    rng = np.random.default_rng(3)
+    planes = np.linspace(0.0, 0.02, 7)
+    for trial in range(40):
+        n = int(rng.integers(0, 120))
+        x = np.column_stack([rng.uniform(-0.004, 0.024, n), np.round(rng.normal(0.0, 0.01, n), 3 if trial % 2 else 9),
+                             rng.uniform(0.0, 0.02, n)])
+        Re = rng.uniform(0.001, 0.003, n)
+        group = rng.integers(0, 3, n)
+        width, top = cuts(x, Re, planes, 0.004, group, 3)
+        assert width.shape == top.shape == (3, len(planes))
+        for k in range(3):
+            for j, p in enumerate(planes):
+                want = cut(x[group == k], Re[group == k], p, 0.004)
+                got = None if np.isnan(width[k, j]) else (width[k, j], top[k, j])
+                assert got == want, (trial, k, j)
+        w1, t1 = cuts(x, Re, planes, 0.004)
+        assert [None if np.isnan(a) else (a, b) for a, b in zip(w1, t1)] == [cut(x, Re, p, 0.004) for p in planes]
 
 
 def test_cut_and_slab_fraction():
