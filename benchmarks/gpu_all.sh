@@ -25,13 +25,14 @@ timeout 90 $py benchmarks/batch_sweep.py --device cuda:0 --scene bed --worlds 1,
   --particles 5000 --duration 0.004 2>&1 | quiet | tee "$out/batch_bed.txt"
 timeout 150 $py benchmarks/batch_sweep.py --device cuda:0 --scene print --worlds 1,8,64 --alone 4 2>&1 \
   | quiet | tee "$out/batch_print.txt"
-# per-kernel device times and the flag-read overlap (Solver(overlap_flag_reads=True)) against the default
-for mode in default overlap; do
-  flag=""; [[ $mode == overlap ]] && flag="--overlap-flag-reads"
-  (cd benchmarks && timeout 60 $py batch_profile.py --scene bed --particles 1000000 --steps 500 $flag 2>&1 | quiet \
-    > "$out/profile_bed_$mode.txt"; timeout 90 $py batch_profile.py --worlds 1,64 --at 0.5 --steps 2000 $flag 2>&1 \
-    | quiet > "$out/profile_print_$mode.txt")
-  echo "$mode: bed $(grep '^graph ' "$out/profile_bed_$mode.txt"), print 1/64 worlds $(grep '^graph ' "$out/profile_print_$mode.txt")"
+# per-kernel device times, the default against Solver options (overlap_flag_reads: the flag read off the
+# critical path; shifted_worlds=false: Warp's grouped grid for the worlds of a batch)
+for mode in default overlap:overlap_flag_reads=true grouped:shifted_worlds=false; do
+  name=${mode%%:*}; opt=""; [[ $mode == *:* ]] && opt="--solver ${mode#*:}"
+  (cd benchmarks && if [[ $name != grouped ]]; then timeout 60 $py batch_profile.py --scene bed --particles 1000000 \
+    --steps 500 $opt 2>&1 | quiet > "$out/profile_bed_$name.txt"; fi; timeout 90 $py batch_profile.py --worlds 1,64 --at 0.5 --steps 2000 $opt 2>&1 \
+    | quiet > "$out/profile_print_$name.txt")
+  echo "$name: bed $(grep -s '^graph ' "$out/profile_bed_$name.txt"), print 1/64 worlds $(grep '^graph ' "$out/profile_print_$name.txt")"
 done
 timeout 35 $py benchmarks/gpu_bandwidth.py --particles 1000000 2>&1 | quiet | tee "$out/bandwidth.txt"
 if command -v ncu >/dev/null; then
