@@ -299,6 +299,22 @@ def test_wall_kernel_over_the_near_wall_list_equals_the_per_particle_kernel(scen
     assert np.nanmax(np.abs(x["listed"][-1] - x["listed"][0])) > 1e-4  # the particles moved
 
 
+@pytest.mark.parametrize("cuda_path", [False, True])
+def test_prefetching_pair_kernel_steps_exactly_like_the_plain_one(cuda_path):
+    """`pair_prefetch` only moves the next neighbour's loads ahead of the current contact's law:
+    a print (insertions, moving walls, hard contacts) steps to the same positions, with the
+    CPU's kernel choices and with CUDA's (walls in a kernel of their own, `wp.log` strains; the
+    CPU keeps its half list)."""
+    from warpdfc.simulation import Simulation
+
+    cfg = _short_print(interval=0.022)
+    base = {"walls_in_pair": False, "series_log": False} if cuda_path else {}
+    x = {p: Simulation(cfg, device="cpu", solver_options={**base, "pair_prefetch": p}).run().fields["x"]
+         for p in (False, True)}
+    np.testing.assert_array_equal(x[True], x[False])
+    assert np.nanmax(np.abs(x[True][-1] - x[True][0])) > 1e-4  # the particles moved
+
+
 def test_step_kernels_are_loaded_before_the_run_clock_starts():
     """A case's `wall_time` leaves out kernel compilation: making the solver loads every kernel
     of the step (compiled or from the cache), so none is loaded during the run."""

@@ -140,7 +140,7 @@ def shift_positions_kernel(
 def pair_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: bool, half: bool, implicit: bool,
                 all_contacts: bool = False, build_up: bool = False, rolling: bool = False, thixotropy: bool = False,
                 walls: bool = False, box_faces: int = 1, rest_strain: bool = False, series_log: bool = True,
-                max_registers: int | None = None):
+                max_registers: int | None = None, prefetch: bool = False):
     """The particle-pair force kernel for one combination of features (over the Verlet list).
 
     `all_contacts`: every contact keeps a history slot (for static friction, build-up and
@@ -169,7 +169,9 @@ def pair_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: boo
     approximation, cheaper than the series' division and polynomial).
 
     `max_registers`: a cap on the registers a CUDA thread may use (``__maxnreg__``; None: the
-    compiler's choice), which trades spills for more resident warps."""
+    compiler's choice), which trades spills for more resident warps. `prefetch`: load the next
+    neighbour's index, centre and radius before evaluating the current one (software pipelining
+    of the gather; the same forces)."""
     if walls:
         wall_contacts = wall_contacts_func(history=history, spin=spin, track_energy=track_energy,
                                            box_faces=box_faces, implicit=implicit, build_up=build_up,
@@ -260,10 +262,31 @@ def pair_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: boo
         dissipated = float(0.0)
         stored = float(0.0)
 
-        for k in range(neighbour_count[i]):
-            j = neighbours[k, i]
-            Rj = outer_radius[j]
-            dx = wp.vec3f(x[j] - xi)  # float64 difference, then float32: the offset is small
+        count = neighbour_count[i]
+        # with `prefetch`, the next neighbour's index, centre and radius are loaded before this
+        # one's law is evaluated, so that their latency overlaps the arithmetic
+        j_next = int(0)
+        x_next = wp.vec3d(0.0)
+        R_next = float(0.0)
+        if wp.static(prefetch):
+            if count > 0:
+                j_next = neighbours[0, i]
+                x_next = x[j_next]
+                R_next = outer_radius[j_next]
+        for k in range(count):
+            j = j_next
+            Rj = R_next
+            xj = x_next
+            if wp.static(prefetch):
+                if k + 1 < count:
+                    j_next = neighbours[k + 1, i]
+                    x_next = x[j_next]
+                    R_next = outer_radius[j_next]
+            else:
+                j = neighbours[k, i]
+                Rj = outer_radius[j]
+                xj = x[j]
+            dx = wp.vec3f(xj - xi)  # float64 difference, then float32: the offset is small
             L2 = wp.dot(dx, dx)
             R_sum = Ri + Rj
             if L2 >= R_sum * R_sum or L2 == 0.0:

@@ -90,6 +90,8 @@ class Solver:
             spares a library call in the contact loop) or by ``wp.log`` (CUDA, fast math).
         pair_block_dim: threads per block of the pair kernel.
         pair_max_registers: a cap on the pair kernel's registers per CUDA thread (None: none).
+        pair_prefetch: the pair kernel loads the next neighbour's centre and radius before it
+            evaluates the current contact (`pair_kernel`'s `prefetch`).
         shifted_worlds: with several worlds, build the neighbour grid with each world shifted by
             whole cells (`world_shifts`) and no groups, rather than as Warp's grouped grid (None:
             shifted). Worlds of a sweep occupy the same region, so in a grouped grid a cell holds
@@ -106,7 +108,8 @@ class Solver:
     def __init__(self, model: Model, state: State, *, extent, use_graph: bool = True, min_neighbours: int = 0,
                  walls_in_pair: bool | None = None, compact_walls: bool | None = None,
                  series_log: bool | None = None, pair_block_dim: int = 256, overlap_flag_reads: bool = False,
-                 shifted_worlds: bool | None = None, pair_max_registers: int | None = None):
+                 shifted_worlds: bool | None = None, pair_max_registers: int | None = None,
+                 pair_prefetch: bool = False):
         self.model, self.state = model, state
         f = model.features
         self.device = model.device
@@ -150,7 +153,7 @@ class Solver:
             history=f.history, spin=f.spin, insertion=f.insertion, track_energy=f.energy, half=self.half_list,
             implicit=f.implicit_viscous, all_contacts=f.all_contacts, build_up=f.build_up, rolling=f.rolling,
             thixotropy=f.thixotropy, walls=walls_in_pair, box_faces=f.box_faces, rest_strain=f.rest_strain,
-            series_log=series_log, max_registers=pair_max_registers,
+            series_log=series_log, max_registers=pair_max_registers, prefetch=bool(pair_prefetch),
         )
         # on CUDA the wall kernel runs over a list of the near-wall particles made at each build
         compact = f.walls and not walls_in_pair and (compact_walls is None or compact_walls)
