@@ -91,7 +91,9 @@ class Solver:
         pair_block_dim: threads per block of the pair kernel.
         pair_max_registers: a cap on the pair kernel's registers per CUDA thread (None: none).
         pair_prefetch: the pair kernel loads the next neighbour's centre and radius before it
-            evaluates the current contact (`pair_kernel`'s `prefetch`).
+            evaluates the current contact (`pair_kernel`'s `prefetch`). None: on CUDA (the
+            64-world print sweep on an H100: the batch's steps 3 % faster), off on the CPU
+            (not timed there).
         shifted_worlds: with several worlds, build the neighbour grid with each world shifted by
             whole cells (`world_shifts`) and no groups, rather than as Warp's grouped grid (None:
             shifted). Worlds of a sweep occupy the same region, so in a grouped grid a cell holds
@@ -102,14 +104,16 @@ class Solver:
             step on an H100, alone as batched). The chunk is then half as long, so that a
             request still gets its build within the same number of steps (`window`) and every
             speed limit holds as before. Results equal the default's (lists are complete either
-            way and summed in index order). Off by default: not yet timed on a GPU.
+            way and summed in index order). None: on CUDA (the 64-world print sweep on an H100:
+            a case alone 5.4 % faster, docs/performance.md), off on the CPU, where the copy is
+            synchronous anyway.
     """
 
     def __init__(self, model: Model, state: State, *, extent, use_graph: bool = True, min_neighbours: int = 0,
                  walls_in_pair: bool | None = None, compact_walls: bool | None = None,
-                 series_log: bool | None = None, pair_block_dim: int = 256, overlap_flag_reads: bool = False,
+                 series_log: bool | None = None, pair_block_dim: int = 256, overlap_flag_reads: bool | None = None,
                  shifted_worlds: bool | None = None, pair_max_registers: int | None = None,
-                 pair_prefetch: bool = False):
+                 pair_prefetch: bool | None = None):
         self.model, self.state = model, state
         f = model.features
         self.device = model.device
@@ -117,7 +121,7 @@ class Solver:
         small_skin = not cuda and model.n_particles >= CPU_SMALL_SKIN_PARTICLES
         #: steps from a rebuild request to the build, at most; the skin and limits assume it
         self.window = CPU_CHUNK if small_skin else CHUNK
-        self.overlap_flag_reads = bool(overlap_flag_reads)
+        self.overlap_flag_reads = cuda if overlap_flag_reads is None else bool(overlap_flag_reads)
         self.chunk = max(1, self.window // 2) if self.overlap_flag_reads else self.window
         self._pending_flags: list = []  # (host copy, event) of flags not read yet, oldest first
         # at most two copies are pending (the chunk in flight and the one before), so two host
@@ -153,7 +157,7 @@ class Solver:
             history=f.history, spin=f.spin, insertion=f.insertion, track_energy=f.energy, half=self.half_list,
             implicit=f.implicit_viscous, all_contacts=f.all_contacts, build_up=f.build_up, rolling=f.rolling,
             thixotropy=f.thixotropy, walls=walls_in_pair, box_faces=f.box_faces, rest_strain=f.rest_strain,
-            series_log=series_log, max_registers=pair_max_registers, prefetch=bool(pair_prefetch),
+            series_log=series_log, max_registers=pair_max_registers, prefetch=cuda if pair_prefetch is None else bool(pair_prefetch),
         )
         # on CUDA the wall kernel runs over a list of the near-wall particles made at each build
         compact = f.walls and not walls_in_pair and (compact_walls is None or compact_walls)
