@@ -3,7 +3,7 @@ against many, on a CUDA device.
 
     python benchmarks/batch_profile.py [--device cuda:0] [--worlds 1,64] [--at 0.5] [--steps 2000]
     python benchmarks/batch_profile.py --scene bed --particles 1000000 [--steps 500]
-    python benchmarks/batch_profile.py ... --overlap-flag-reads   # the flag read off the critical path
+    python benchmarks/batch_profile.py ... --solver KEY=VALUE   # a Solver option, e.g. overlap_flag_reads=false
 
 For each number of worlds W the print sweep of `batch_sweep.py` (W cases, one strand of two
 layers, 4,495 particles a case) runs as one `Simulation` up to the fraction `--at` of its
@@ -116,12 +116,13 @@ def main():
     ap.add_argument("--scene", default="print", choices=["print", "bed"])
     ap.add_argument("--particles", type=int, default=1000000, help="bed: particles")
     ap.add_argument("--overlap-flag-reads", action="store_true",
-                    help="Solver(overlap_flag_reads=True): read each chunk's rebuild flag while the next runs")
+                    help="Solver(overlap_flag_reads=True), the CUDA default: read each chunk's rebuild flag while the "
+                         "next runs (--solver overlap_flag_reads=false: the other way)")
     ap.add_argument("--solver", action="append", metavar="KEY=VALUE", help="a Solver option (e.g. shifted_worlds=false)")
     a = ap.parse_args()
     from batch_sweep import solver_options  # noqa: PLC0415
 
-    options = {"overlap_flag_reads": a.overlap_flag_reads, **solver_options(a.solver)}
+    options = {**({"overlap_flag_reads": True} if a.overlap_flag_reads else {}), **solver_options(a.solver)}
     wp.config.log_level = 30
     wp.init()
     worlds = sorted({int(w) for w in a.worlds.split(",")}) if a.scene == "print" else [1]

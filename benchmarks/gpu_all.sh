@@ -25,9 +25,10 @@ timeout 90 $py benchmarks/batch_sweep.py --device cuda:0 --scene bed --worlds 1,
   --particles 5000 --duration 0.004 2>&1 | quiet | tee "$out/batch_bed.txt"
 timeout 150 $py benchmarks/batch_sweep.py --device cuda:0 --scene print --worlds 1,8,64 --alone 4 2>&1 \
   | quiet | tee "$out/batch_print.txt"
-# per-kernel device times, the default against Solver options (overlap_flag_reads: the flag read off the
-# critical path; shifted_worlds=false: Warp's grouped grid for the worlds of a batch)
-for mode in default overlap:overlap_flag_reads=true grouped:shifted_worlds=false; do
+# per-kernel device times, the default against Solver options switched back off (overlap_flag_reads: the
+# flag read off the critical path; pair_prefetch: the next neighbour's loads first; shifted_worlds=false:
+# Warp's grouped grid for the worlds of a batch)
+for mode in default nooverlap:overlap_flag_reads=false noprefetch:pair_prefetch=false grouped:shifted_worlds=false; do
   name=${mode%%:*}; opt=""; [[ $mode == *:* ]] && opt="--solver ${mode#*:}"
   (cd benchmarks && if [[ $name != grouped ]]; then timeout 60 $py batch_profile.py --scene bed --particles 1000000 \
     --steps 500 $opt 2>&1 | quiet > "$out/profile_bed_$name.txt"; fi; timeout 90 $py batch_profile.py --worlds 1,64 --at 0.5 --steps 2000 $opt 2>&1 \
