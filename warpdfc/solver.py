@@ -105,7 +105,8 @@ class Solver:
             request still gets its build within the same number of steps (`window`) and every
             speed limit holds as before. Results equal the default's (lists are complete either
             way and summed in index order). None: on CUDA (the 64-world print sweep on an H100:
-            a case alone 5.4 % faster, docs/performance.md), off on the CPU, where the copy is
+            a case alone 5.4 % faster; with `pair_prefetch`, on an H200, 10-12 % faster and the
+            batch's steps 7 %, docs/performance.md), off on the CPU, where the copy is
             synchronous anyway.
     """
 
