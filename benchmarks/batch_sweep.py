@@ -63,19 +63,24 @@ def solver_options(pairs) -> dict:
     return out
 
 
-def warm_up(cfgs: list, device: str, options: dict | None = None) -> None:
+def warm_up(cfgs: list, device: str, options: dict | None = None, largest: int = 2, steps: int = 20) -> None:
     """Compile every kernel the timed runs use (single- and multi-world variants) by a few
-    steps, a table, an event and a snapshot of a one- and a two-world simulation."""
-    for group in (cfgs[:1], cfgs[:2]):
+    steps, a table, an event and a snapshot of a one- and a two-world simulation; then, with
+    `largest` > 2, `steps` steps of a simulation of that many worlds (on the GPU hosts the first
+    timed batch of a process had been up to 1.6 s slower than later ones, with time that no
+    phase of its run accounted for: device and host warm-up)."""
+    groups = [cfgs[:1], cfgs[:2]] + ([cfgs[:largest]] if largest > 2 else [])
+    for group in groups:
         sim = Simulation(group, device=device, solver_options=options)
         with wp.ScopedDevice(device):
             for world in sim.worlds:
                 if world.setup.on_event is not None:
                     world.setup.on_event(world, 0.0)
                 world.snapshot()
-            sim.advance(20)
+            sim.advance(steps if len(group) > 2 else 20)
             sim.world_table()
             wp.synchronize_device(device)
+        del sim
 
 
 def run_batch(cfgs: list, device: str, options: dict | None = None) -> tuple[list, float, dict, Simulation]:
@@ -97,6 +102,8 @@ def main():
     ap.add_argument("--particles", type=int, default=5000, help="bed: particles per case")
     ap.add_argument("--duration", type=float, default=0.004, help="bed: simulated time, s")
     ap.add_argument("--nozzle", type=float, default=0.04, help="print: nozzle diameter, m (the path is twice it)")
+    ap.add_argument("--warm-up-steps", type=int, default=3000,
+                    help="steps of a throw-away batch of the largest size before the timed runs (GPU)")
     ap.add_argument("--solver", action="append", metavar="KEY=VALUE",
                     help="a Solver option for every run, batched and alone (e.g. overlap_flag_reads=true)")
     a = ap.parse_args()
@@ -108,7 +115,7 @@ def main():
     cfgs = configs(a.scene, max(n_max, a.alone, 2), a.particles, a.duration, a.nozzle)
     print(f"device={a.device} ({wp.get_device(a.device).name}) scene={a.scene} dt={cfgs[0]['solver']['dt']:.4g} s "
           f"solver_options={options}", flush=True)
-    warm_up(cfgs, a.device, options)
+    warm_up(cfgs, a.device, options, largest=n_max if a.device != 'cpu' else 2, steps=a.warm_up_steps)
 
     rows, largest = [], None
     for w in worlds:
