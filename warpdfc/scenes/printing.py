@@ -767,6 +767,7 @@ class Layers:
         self.followed = {}  # layer -> its particles within the stations' slabs when it was laid
         self.z_laid = {}  # layer -> their mean height then, m
         self._chunk_key, self._chunk = None, None  # `active`: (solver, version) -> (indices, centres)
+        self._tagged_key = None  # the chunk whose particles `tag` has tagged
 
     def active(self, sim) -> tuple[np.ndarray, np.ndarray]:
         """(indices, centres (k, 3) m) of the world's active particles, made once per chunk of
@@ -778,8 +779,10 @@ class Layers:
         return self._chunk
 
     def dropped(self) -> None:
-        """The scene changed its particles on the host: `active` makes them again."""
+        """The scene changed its particles on the host: `active` makes them again (and `tag`
+        looks at them again)."""
         self._chunk_key = None
+        self._tagged_key = None
 
     def layers_on(self, t: float) -> int:  # pragma: no cover - abstract
         raise NotImplementedError
@@ -1003,15 +1006,20 @@ class PrintScene(Layers):
         return self.g.Q * min(t, self.g.T_ext)
 
     def tag(self, sim) -> None:
-        """Give particles that have left the bore the layer being printed."""
+        """Give particles that have left the bore the layer being printed (once per chunk of
+        steps: until the solver steps or the scene inserts particles, a second call would find
+        the same particles in the same places)."""
+        key = (id(sim.solver), sim.solver.version)
+        if self._tagged_key == key:
+            return
         idx, x = self.active(sim)
         new = self.layer[idx] < 0
-        if not new.any():
-            return
-        t = sim.time
-        out = self.in_bore(x[new], idx[new], t) < 0.5
-        _, _, seg = self.plan.at(t)
-        self.layer[idx[new][out]] = seg.layer
+        if new.any():
+            t = sim.time
+            out = self.in_bore(x[new], idx[new], t) < 0.5
+            _, _, seg = self.plan.at(t)
+            self.layer[idx[new][out]] = seg.layer
+        self._tagged_key = key
 
     # -- hooks ----------------------------------------------------------------------------
     def on_event(self, sim, t: float) -> None:
