@@ -650,37 +650,6 @@ def cuts(x: np.ndarray, Re: np.ndarray, planes: np.ndarray, gap: float, group: n
         width[kq[seg]] = np.maximum.reduceat(hi[keep], seg) - np.minimum.reduceat(lo[keep], seg)
         top[kq[seg]] = np.maximum.reduceat(zt[keep], seg)
     return (width, top) if group is None else (width.reshape(n_groups, P), top.reshape(n_groups, P))
-    rho = np.sqrt(Re[i] ** 2 - d[i, p] ** 2)
-    y = x[i, 1]
-    lo, hi, zt = y - rho, y + rho, x[i, 2] + rho
-    # `_cluster` in every plane: the circles by plane and lower edge, the running upper edge
-    # within a plane (a row per plane, padded), and a group starts at a plane's first circle or
-    # after a gap wider than `gap`; the order of equal lower edges changes no group
-    o = np.lexsort((lo, p))
-    p, lo, hi, zt = p[o], lo[o], hi[o], zt[o]
-    n = np.bincount(p, minlength=P)
-    col = np.arange(len(p)) - (np.cumsum(n) - n)[p]
-    run = np.full((P, int(n.max())), -np.inf)
-    run[p, col] = hi
-    run = np.maximum.accumulate(run, axis=1)[p, col]
-    start = np.ones(len(p), bool)
-    start[1:] = (p[1:] != p[:-1]) | (lo[1:] - run[:-1] > gap)
-    group = np.cumsum(start) - 1
-    size = np.bincount(group)
-    g_plane = p[start]
-    # the largest group of each plane, the first of equal ones (np.argmax)
-    best = np.full(P, -1)
-    largest = np.zeros(P, int)
-    np.maximum.at(largest, g_plane, size)
-    first = np.flatnonzero(size == largest[g_plane])
-    planes_hit, at = np.unique(g_plane[first], return_index=True)
-    best[planes_hit] = first[at]
-    keep = group == best[p]
-    kp = p[keep]
-    seg = np.flatnonzero(np.r_[True, kp[1:] != kp[:-1]])
-    width[kp[seg]] = np.maximum.reduceat(hi[keep], seg) - np.minimum.reduceat(lo[keep], seg)
-    top[kp[seg]] = np.maximum.reduceat(zt[keep], seg)
-    return width, top
 
 
 def sections(x: np.ndarray, Re: np.ndarray, vol: np.ndarray, layer: np.ndarray, g: Geometry,
