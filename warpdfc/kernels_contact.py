@@ -83,11 +83,13 @@ def neighbour_kernel(*, grouped: bool, insertion: bool, half: bool, shifted: boo
         capacity = neighbours.shape[0]
         wi = world[i]
         reach_max = wp.float64(Ri + max_outer_radius + skin)
-        query = wp.hash_grid_query(grid, xi, reach_max)
-        if wp.static(grouped):
-            query = wp.hash_grid_query(grid, xi, reach_max, wi)
+        # one query, set up once (a query loads its first cell's range when made)
         if wp.static(shifted):
             query = wp.hash_grid_query(grid, xi + world_shift[wi], reach_max)
+        elif wp.static(grouped):
+            query = wp.hash_grid_query(grid, xi, reach_max, wi)
+        else:
+            query = wp.hash_grid_query(grid, xi, reach_max)
         j = int(0)
         while wp.hash_grid_query_next(query, j):
             if j == i:
