@@ -38,7 +38,6 @@ def progress(_t, step):
 STATE = ("x", "v", "w", "active", "step", "time", "energy")
 t0 = time.perf_counter()
 dump = sys.argv[4] if len(sys.argv) > 4 else None
-import os
 if dump and os.path.exists(dump):  # the mid-run state saved by an earlier run
     with open(dump, "rb") as f:
         d = pickle.load(f)
@@ -98,7 +97,6 @@ def restore(w, s):
 def timeit(w, call):
     s = save(w)
     ts = []
-    import os
     prof = None
     if os.environ.get("PROF"):
         import cProfile

@@ -154,11 +154,12 @@ class Solver:
         walls_in_pair = f.walls and (self.half_list if walls_in_pair is None else walls_in_pair)
         series_log = not cuda if series_log is None else series_log
         self._pair_block = int(pair_block_dim)
+        prefetch = cuda if pair_prefetch is None else bool(pair_prefetch)
         self._pair = pair_kernel(
             history=f.history, spin=f.spin, insertion=f.insertion, track_energy=f.energy, half=self.half_list,
             implicit=f.implicit_viscous, all_contacts=f.all_contacts, build_up=f.build_up, rolling=f.rolling,
             thixotropy=f.thixotropy, walls=walls_in_pair, box_faces=f.box_faces, rest_strain=f.rest_strain,
-            series_log=series_log, max_registers=pair_max_registers, prefetch=cuda if pair_prefetch is None else bool(pair_prefetch),
+            series_log=series_log, max_registers=pair_max_registers, prefetch=prefetch,
         )
         # on CUDA the wall kernel runs over a list of the near-wall particles made at each build
         compact = f.walls and not walls_in_pair and (compact_walls is None or compact_walls)

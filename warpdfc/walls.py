@@ -287,7 +287,7 @@ def wall_contact(wall: Wall, face: wp.int32, x: wp.vec3d, t: wp.float64):
     return L, e_N, valid
 
 
-#: Fields of a `Wall` row as (field, WallSpec attribute or None, cast) in the order the kernels see.
+#: The fields of a `Wall` row taken from its `WallSpec`, each with the getter that reads it.
 _ROW_FIELDS = (("kind", lambda w: int(w.kind)), ("origin", lambda w: w.origin), ("axis", lambda w: w.axis),
                ("velocity", lambda w: w.velocity), ("radius0", lambda w: w.radius0), ("radius1", lambda w: w.radius1),
                ("length", lambda w: w.length), ("half", lambda w: w.half), ("inside", lambda w: int(w.inside)),
@@ -299,17 +299,18 @@ def write_wall_rows(rows: np.ndarray, specs_by_world: list, worlds, walls_per_wo
     `worlds` from their `WallSpec` lists, field by field for all those rows at once (a scene
     that moves its walls at every event rewrites them for many worlds); each wall's material
     is its index + 1 in the world's materials, its slot the first of its contacts."""
-    specs = [(k * walls_per_world + j, j, spec) for k in worlds for j, spec in enumerate(specs_by_world[k])]
+    idx, material, slot, specs = [], [], [], []
+    for k in worlds:
+        first = 0
+        for j, spec in enumerate(specs_by_world[k]):
+            idx.append(k * walls_per_world + j)
+            material.append(j + 1)
+            slot.append(first)
+            specs.append(spec)
+            first += spec.n_contacts
     if not specs:
         return
-    idx = np.array([i for i, _, _ in specs])
     for name, get in _ROW_FIELDS:
-        rows[name][idx] = np.array([get(spec) for _, _, spec in specs], dtype=rows.dtype[name].base)
-    rows["material"][idx] = [j + 1 for _, j, _ in specs]
-    slots = []
-    for k in worlds:
-        slot = 0
-        for spec in specs_by_world[k]:
-            slots.append(slot)
-            slot += spec.n_contacts
-    rows["slot"][idx] = slots
+        rows[name][idx] = np.array([get(spec) for spec in specs], dtype=rows.dtype[name].base)
+    rows["material"][idx] = material
+    rows["slot"][idx] = slot
