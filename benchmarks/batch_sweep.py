@@ -63,6 +63,10 @@ def solver_options(pairs) -> dict:
     return out
 
 
+#: `Simulation` keyword arguments of every run (``--defer``)
+SIM_OPTIONS: dict = {}
+
+
 def warm_up(cfgs: list, device: str, options: dict | None = None, largest: int = 2, steps: int = 20) -> None:
     """Compile every kernel the timed runs use (single- and multi-world variants) by a few
     steps, a table, an event and a snapshot of a one- and a two-world simulation; then, with
@@ -71,7 +75,7 @@ def warm_up(cfgs: list, device: str, options: dict | None = None, largest: int =
     phase of its run accounted for: device and host warm-up)."""
     groups = [cfgs[:1], cfgs[:2]] + ([cfgs[:largest]] if largest > 2 else [])
     for group in groups:
-        sim = Simulation(group, device=device, solver_options=options)
+        sim = Simulation(group, device=device, solver_options=options, **SIM_OPTIONS)
         with wp.ScopedDevice(device):
             for world in sim.worlds:
                 if world.setup.on_event is not None:
@@ -85,7 +89,7 @@ def warm_up(cfgs: list, device: str, options: dict | None = None, largest: int =
 
 def run_batch(cfgs: list, device: str, options: dict | None = None) -> tuple[list, float, dict, Simulation]:
     t0 = time.perf_counter()
-    sim = Simulation(cfgs, device=device, solver_options=options)
+    sim = Simulation(cfgs, device=device, solver_options=options, **SIM_OPTIONS)
     setup = time.perf_counter() - t0
     results = sim.run_all()
     wp.synchronize_device(device)
@@ -106,15 +110,18 @@ def main():
                     help="steps of a throw-away batch of the largest size before the timed runs (GPU)")
     ap.add_argument("--solver", action="append", metavar="KEY=VALUE",
                     help="a Solver option for every run, batched and alone (e.g. overlap_flag_reads=true)")
+    ap.add_argument("--defer", choices=["auto", "on", "off"], default="auto",
+                    help="Simulation(defer_host_work=): snapshots and scene bookkeeping while the device steps")
     a = ap.parse_args()
     options = solver_options(a.solver)
+    SIM_OPTIONS["defer_host_work"] = {"auto": None, "on": True, "off": False}[a.defer]
     wp.config.log_level = 30
     wp.init()
     worlds = sorted({int(w) for w in a.worlds.split(",")})
     n_max = max(worlds)
     cfgs = configs(a.scene, max(n_max, a.alone, 2), a.particles, a.duration, a.nozzle)
     print(f"device={a.device} ({wp.get_device(a.device).name}) scene={a.scene} dt={cfgs[0]['solver']['dt']:.4g} s "
-          f"solver_options={options}", flush=True)
+          f"solver_options={options} defer={a.defer}", flush=True)
     warm_up(cfgs, a.device, options, largest=n_max if a.device != 'cpu' else 2, steps=a.warm_up_steps)
 
     rows, largest = [], None
@@ -134,7 +141,7 @@ def main():
     t0 = time.perf_counter()
     alone, alone_rebuilds = [], []
     for c in cfgs[:a.alone]:
-        one = Simulation(c, device=a.device, solver_options=options)
+        one = Simulation(c, device=a.device, solver_options=options, **SIM_OPTIONS)
         alone.append(one.run_all()[0])
         alone_rebuilds.append(one.solver.rebuilds)
     wp.synchronize_device(a.device)

@@ -54,6 +54,9 @@ class SceneSetup:
         max_neighbours: room in each particle's neighbour list; None lets the engine size it
             from the initial packing (a scene that inserts particles into an empty domain
             should say how dense it will get).
+        measure_reads: state arrays `measure` reads through the host views beyond ``x`` and
+            ``active`` (``"v"``, ``"w"``, ``"force"``, ``"energy"``), so that a deferred
+            snapshot has their copies of its stop (`warpdfc.deferred`).
     """
 
     x: np.ndarray
@@ -71,6 +74,7 @@ class SceneSetup:
     measure: Optional[Callable] = None
     finish: Optional[Callable] = None
     max_neighbours: Optional[int] = None
+    measure_reads: tuple = ()
 
     @property
     def n_particles(self) -> int:

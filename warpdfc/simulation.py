@@ -14,6 +14,7 @@ import warp as wp
 
 from . import kernels_reduce as kr
 from . import scenes
+from .deferred import DeferredWork, HostChunk
 from .errors import CaseFailure
 from .model import build as build_model, upload_walls
 from .result import CaseResult, Quantity
@@ -95,6 +96,12 @@ class World:
         return self.sim.steps
 
     @property
+    def chunk_key(self) -> tuple:
+        """What a scene keys its per-chunk host caches on: it changes whenever the host copies
+        may (the solver stepped), also for work that runs deferred (`later`)."""
+        return self.sim.chunk_key
+
+    @property
     def n_particles(self) -> int:
         return self.particles.stop - self.particles.start
 
@@ -116,6 +123,13 @@ class World:
     def forces(self) -> np.ndarray:
         """Contact forces of the last step (pairs and walls), N, (n, 3)."""
         return self.sim.host("force")[self.particles].astype(np.float64)
+
+    def energy_ledger(self) -> np.ndarray:
+        """Per-particle energy bookkeeping (dissipated, stored elastic, supplied by moving
+        walls), J, (n, 3) float64; needs the engine's energy bookkeeping."""
+        if not self.model.features.energy:
+            raise RuntimeError("this simulation keeps no per-particle energy bookkeeping")
+        return self.sim.host("energy")[self.particles].astype(np.float64)
 
     def masses(self) -> np.ndarray:
         return self.model.mass_np[self.particles]
@@ -159,12 +173,21 @@ class World:
         self.sim.write("active", idx, 1)
         self.solver.request_rebuild()
 
+    def later(self, work: Callable, reads=()) -> None:
+        """Run ``work(world)`` on the host state of now, possibly while the device runs the
+        next steps (`warpdfc.deferred`): for a scene's own bookkeeping that only reads host
+        views (``positions``, ``active_mask``, ``time``...) and changes none of the state or
+        walls. It runs before this world's next event or snapshot. `reads`: state arrays it
+        reads beyond ``x`` and ``active``."""
+        self.sim.deferred.add(self, work, "events", reads)
+
     def set_wall_velocity(self, index: int, velocity) -> None:
         """From now on move wall `index` with `velocity` (m/s), continuing from where it is."""
         self.set_wall_motion(index, self.wall_position(index), velocity)
 
     def set_wall_motion(self, index: int, position, velocity) -> None:
         """Put wall `index`'s origin at `position` (m) now and move it with `velocity` (m/s)."""
+        self.sim._not_deferred("move a wall")
         spec = self.model.wall_specs[self.index][index]
         spec.velocity = np.asarray(velocity, float).copy()
         spec.origin = np.asarray(position, float) - spec.velocity * self.time
@@ -296,13 +319,18 @@ class Simulation:
         device: Warp device name.
         solver_options: keyword arguments for the `Solver` (``use_graph``; for tests and
             benchmarks).
+        defer_host_work: run snapshots and the scenes' bookkeeping (`World.later`) while the
+            device runs the next steps (`warpdfc.deferred`) rather than at their stop, with the
+            same values. None: on CUDA, where the device would otherwise wait for that host work
+            (on the CPU the host runs the steps itself, so nothing overlaps).
 
     All worlds take the smallest of their time steps, so a world's result equals the same case
     run alone with that ``solver.dt``. With one config, the `World` API is also available on
     the simulation itself (``sim.positions()``, ``sim.check()``, ...).
     """
 
-    def __init__(self, config, *, device: str = "cpu", setup=None, solver_options: Optional[dict] = None):
+    def __init__(self, config, *, device: str = "cpu", setup=None, solver_options: Optional[dict] = None,
+                 defer_host_work: Optional[bool] = None):
         configs = [config] if isinstance(config, dict) else list(config)
         setups = setup if isinstance(setup, (list, tuple)) else ([setup] if setup is not None else None)
         built_here = False
@@ -328,6 +356,10 @@ class Simulation:
         self.interval = float(first["output"]["interval"])
         self.total_steps = int(round(self.duration / self.dt))
         self._host_cache: dict = {}
+        self.device_is_cuda = wp.get_device(device).is_cuda
+        #: while deferred work runs: the host copies of its stop, which the host views read
+        self._frozen: Optional[HostChunk] = None
+        self.deferred = DeferredWork(self, enabled=self.device_is_cuda if defer_host_work is None else defer_host_work)
         with wp.ScopedDevice(device):
             self.model, self.state = build_model(
                 setups,
@@ -361,18 +393,25 @@ class Simulation:
         f = self.model.features
         self._sums = kr.world_sums_kernel(spin=f.spin, insertion=f.insertion, energy=f.energy)
         #: host seconds per phase of `run_all` (advance: launching the steps, including the
-        #: device syncs of the list-rebuild flag; table: guard and energy sums; check, snapshot,
-        #: events: the host work that follows), for benchmarks
-        self.timings = dict.fromkeys(("advance", "table", "check", "snapshot", "events"), 0.0)
+        #: device syncs of the list-rebuild flag, less deferred work run meanwhile; table:
+        #: guard and energy sums; check, snapshot, events: the host work that follows, deferred
+        #: or not; hidden: the deferred part of snapshot and events that ran while the device
+        #: was busy), for benchmarks
+        self.timings = dict.fromkeys(("advance", "table", "check", "snapshot", "events", "hidden"), 0.0)
 
     # -- shared host access ---------------------------------------------------------------
     @property
     def time(self) -> float:
-        return self.solver.time
+        return self.solver.time if self._frozen is None else self._frozen.time
 
     @property
     def steps(self) -> int:
-        return self.solver.steps
+        return self.solver.steps if self._frozen is None else self._frozen.steps
+
+    @property
+    def chunk_key(self) -> tuple:
+        """(simulation, solver version) of the host copies the host views read now."""
+        return id(self), self.solver.version if self._frozen is None else self._frozen.version
 
     def _cache(self) -> dict:
         """Host copies of this chunk of steps (emptied whenever the solver steps)."""
@@ -382,6 +421,8 @@ class Simulation:
 
     def host(self, name: str) -> np.ndarray:
         """A host copy of state array `name`, made once per chunk of steps for all worlds."""
+        if self._frozen is not None:
+            return self._frozen_entry(name)
         cache = self._cache()
         if name not in cache:
             if name in self._pending:
@@ -393,6 +434,8 @@ class Simulation:
         """Per-world energies, counts, largest speed and solver flags, (W, COLUMNS) float64
         (columns in `warpdfc.kernels_reduce`): two launches over all particles and one copy,
         made once per chunk of steps (or after a host write)."""
+        if self._frozen is not None:
+            return self._frozen_entry("_table")
         cache = self._cache()
         if "_table" not in cache:
             t0 = _time.perf_counter()
@@ -408,10 +451,22 @@ class Simulation:
             self.timings["table"] += _time.perf_counter() - t0
         return cache["_table"]
 
+    def _frozen_entry(self, name: str) -> np.ndarray:
+        try:
+            return self._frozen.cache[name]
+        except KeyError:
+            raise RuntimeError(f"deferred host work read {name!r}, which it did not declare (World.later reads=, "
+                               "SceneSetup.measure_reads)") from None
+
+    def _not_deferred(self, what: str) -> None:
+        if self._frozen is not None:  # it may run while later steps are in flight
+            raise RuntimeError(f"deferred host work (World.later, snapshots) must not {what}")
+
     def write(self, name: str, index, values) -> None:
         """Set ``state.<name>[index] = values`` (between chunks of steps). A host copy made this
         chunk is updated at once; the device gets the writes of all worlds together, only the
         rows written, in one launch per array before the next step or device-side sum."""
+        self._not_deferred("write the state")
         arr = getattr(self.state, name)
         idx = np.arange(arr.shape[0])[index] if isinstance(index, slice) else np.asarray(index, np.int64).ravel()
         if len(idx) == 0:
@@ -445,13 +500,21 @@ class Simulation:
         self._walls_dirty.add(world)
 
     def advance(self, n_steps: int) -> None:
+        for world, failure in self.deferred.take_failures():
+            self._retire(world, failure)
+        self.deferred.seal()
         self._flush_writes()
         if self._walls_dirty:
             upload_walls(self.model, sorted(self._walls_dirty))
             self._walls_dirty.clear()
-        t0 = _time.perf_counter()
-        self.solver.advance(n_steps)
-        self.timings["advance"] += _time.perf_counter() - t0
+        t0, hidden0 = _time.perf_counter(), self.deferred.hidden
+        work = self.deferred.while_busy if len(self.deferred) else None
+        self.solver.advance(n_steps, while_busy=work)
+        if len(self.deferred):  # the last chunk still runs
+            self.deferred.while_busy(self.solver.busy)
+        hidden = self.deferred.hidden - hidden0
+        self.timings["hidden"] += hidden
+        self.timings["advance"] += _time.perf_counter() - t0 - hidden
 
     def __getattr__(self, name):  # a single-world simulation speaks for its world
         worlds = self.__dict__.get("worlds")
@@ -460,6 +523,12 @@ class Simulation:
         raise AttributeError(name)
 
     # -- failures of one world in a batch --------------------------------------------------
+    def _world_failed(self, world: World, failure: CaseFailure) -> None:
+        """A scene or the guard stopped `world`: alone, the run stops; in a batch, the world."""
+        if len(self.worlds) == 1:
+            raise failure
+        self._retire(world, failure)
+
     def _retire(self, world: World, failure: CaseFailure) -> None:
         """Stop a failed world without disturbing the others: its particles are parked far
         away, spread out, at rest and without gravity."""
@@ -487,9 +556,7 @@ class Simulation:
                 try:
                     world.check()
                 except CaseFailure as failure:
-                    if len(self.worlds) == 1:
-                        raise
-                    self._retire(world, failure)
+                    self._world_failed(world, failure)
         self.timings["check"] += _time.perf_counter() - t0
 
     # -- run ------------------------------------------------------------------------------
@@ -508,24 +575,32 @@ class Simulation:
         live = lambda: [w for w in self.worlds if w.failure is None]  # noqa: E731
         timings = self.timings
 
-        def each(phase, worlds, method, *args):
-            t0 = _time.perf_counter()
+        deferred = self.deferred
+
+        def run_events(worlds, t):
             for world in worlds:
+                deferred.drain(world)  # its bookkeeping comes first
+                t0 = _time.perf_counter()
                 if world.failure is None:
                     try:
-                        method(world, *args)
+                        world.setup.on_event(world, t)
                     except CaseFailure as failure:  # a scene stopped its case
-                        if len(self.worlds) == 1:
-                            raise
-                        self._retire(world, failure)
-            timings[phase] += _time.perf_counter() - t0
+                        self._world_failed(world, failure)
+                timings["events"] += _time.perf_counter() - t0
 
-        on_event = lambda world, t: world.setup.on_event(world, t)  # noqa: E731
+        # what a snapshot reads: the output fields, the scene's own reads and the energy table
+        reads = {"_table"} | {FIELDS[name][0] for w in self.worlds for name in w.fields}
+        reads |= {name for w in self.worlds for name in w.setup.measure_reads}
+
+        def snapshot():
+            for world in self.worlds:
+                deferred.add(world, World.snapshot, "snapshot", reads)
+
         snapshots = set(snapshot_steps[1:])
         with wp.ScopedDevice(self.device):
             step = 0
-            each("events", events.get(0, []), on_event, 0.0)
-            each("snapshot", self.worlds, World.snapshot)
+            run_events(events.get(0, []), 0.0)
+            snapshot()
             stops = sorted(snapshots | set(events) | {total})
             for stop in stops:
                 while step < stop and live():
@@ -539,9 +614,10 @@ class Simulation:
                 if not live():
                     break
                 self._check_all()
-                each("events", events.get(stop, []), on_event, stop * dt)
+                run_events(events.get(stop, []), stop * dt)
                 if stop in snapshots:
-                    each("snapshot", self.worlds, World.snapshot)
+                    snapshot()
+            deferred.drain()
             wp.synchronize_device(self.device)
         wall = (_time.perf_counter() - start) / len(self.worlds)
         return [w.failure if w.failure is not None else w.result(wall) for w in self.worlds]

@@ -6,6 +6,7 @@ The step is captured once in a graph and replayed (`wp.ScopedCapture`), on CUDA 
 from __future__ import annotations
 
 import math
+from typing import Callable
 
 import numpy as np
 import warp as wp
@@ -367,9 +368,15 @@ class Solver:
             device=self.device,
         )
 
-    def advance(self, n_steps: int) -> None:
+    def advance(self, n_steps: int, *, while_busy: Callable | None = None) -> None:
         """Take `n_steps` steps: graph replays of `chunk` steps, the neighbour list rebuilt
-        between chunks when a particle asked for it (one small device-to-host read a chunk)."""
+        between chunks when a particle asked for it (one small device-to-host read a chunk).
+
+        `while_busy`: called after each chunk is launched as ``while_busy(busy)``, where
+        ``busy()`` says whether the device still runs the chunks before it (the latest chunk,
+        if it is the only one not read), so that the host can do other work meanwhile
+        (`warpdfc.deferred`); only with `overlap_flag_reads` on CUDA, where launches do not
+        wait for the device."""
         self.version += 1
         first = True
         while n_steps > 0:
@@ -384,6 +391,19 @@ class Solver:
             n_steps -= k
             if self.overlap_flag_reads:
                 self._pending_flags.append(self._copy_flag())
+                if while_busy is not None and self._pending_flags[-1][1] is not None:
+                    while_busy(self._earlier_chunks_running)
+
+    def _earlier_chunks_running(self) -> bool:
+        pending = self._pending_flags
+        event = pending[-2][1] if len(pending) > 1 else pending[-1][1]
+        return not event.is_complete
+
+    def busy(self) -> bool:
+        """Whether the device still runs steps launched by `advance` (False where that cannot
+        be known without waiting: on the CPU, or without `overlap_flag_reads`)."""
+        pending = self._pending_flags
+        return bool(pending) and pending[-1][1] is not None and not pending[-1][1].is_complete
 
     def _flag_raised(self, every: bool) -> bool:
         """Whether a particle asked for a rebuild: the flag read now, or with

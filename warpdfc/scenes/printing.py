@@ -742,7 +742,7 @@ class Layers:
         """(indices, centres (k, 3) m) of the world's active particles, made once per chunk of
         steps: the host copies change only when the solver steps (its ``version``) or when the
         scene inserts particles, which drops them (`dropped`)."""
-        key = (id(sim.solver), sim.solver.version)
+        key = sim.chunk_key
         if self._chunk_key != key:
             self._chunk, self._chunk_key = _active(sim), key
         return self._chunk
@@ -978,7 +978,7 @@ class PrintScene(Layers):
         """Give particles that have left the bore the layer being printed (once per chunk of
         steps: until the solver steps or the scene inserts particles, a second call would find
         the same particles in the same places)."""
-        key = (id(sim.solver), sim.solver.version)
+        key = sim.chunk_key
         if self._tagged_key == key:
             return
         idx, x = self.active(sim)
@@ -995,7 +995,9 @@ class PrintScene(Layers):
         now = sim.time
         if self.V_dep0 is None:
             self.deposited_volume(sim)  # records the start plug
-        self.tag(sim)
+        # the tags only feed the records; the batch inserted below stays in the bore, so they
+        # are the same after it (and may wait: `World.later`)
+        sim.later(self.tag)
         tip, vel, seg = self.plan.at(now, reach=0.5 * sim.dt)
         b = self.b
         k_ext = self.next_batch - b.n_prefill
@@ -1020,7 +1022,7 @@ class PrintScene(Layers):
         if idx > 0:
             prev = self.plan.segments[idx - 1]
             if prev.kind == "pass" and prev.layer not in self.tops_done and now - prev.t1 < 2 * sim.dt + 1e-12:
-                self.record_tops(sim, prev.layer, now)
+                sim.later(lambda world, k=prev.layer: self.record_tops(world, k, now))
 
     def _insertion_height(self, sim, tip) -> float:
         """Piston height above the tip for the next batch: the top of the stroke, or higher where
@@ -1133,7 +1135,8 @@ class BlockScene(Layers):
         self.dropped()
         self.layer[sl] = k
         self.next_layer = k + 1
-        self.record_tops(sim, k, sim.time)
+        now = sim.time
+        sim.later(lambda world: self.record_tops(world, k, now))
 
     def walls(self) -> list[WallSpec]:
         return [substrate(self.g, self.cfg)]

@@ -296,10 +296,9 @@ def build(cfg: dict, rng: np.random.Generator) -> SceneSetup:
     profile = {"z": [], "vx": []}
 
     def supplied(sim) -> np.ndarray:
-        e = sim.state.energy
-        if e.shape[0] != n:
-            raise RuntimeError("the shear scene needs the engine's energy bookkeeping (the plates' power)")
-        return e.numpy()[:, 2].astype(np.float64)
+        """Energy each particle got from the plates, J (the plates' power, from the engine's
+        energy bookkeeping)."""
+        return sim.energy_ledger()[:, 2]
 
     def tractions(t0, t1, e0, e1, x0, x1):
         """Shear tractions (Pa) of the bottom and top plates over [t0, t1] in the window."""
@@ -364,5 +363,5 @@ def build(cfg: dict, rng: np.random.Generator) -> SceneSetup:
         needs=Needs(spin=True, orientation="q" in cfg["output"]["fields"], hard_contacts=True),
         bounds=(np.array([-0.5 * L - 4 * s, -0.5 * W - 4 * s, -4 * s]),
                 np.array([0.5 * L + 4 * s, 0.5 * W + 4 * s, z_top + 4 * s])),
-        events=events, on_event=on_event, measure=measure, finish=finish,
+        events=events, on_event=on_event, measure=measure, finish=finish, measure_reads=("v", "energy"),
     )
