@@ -20,7 +20,9 @@ wp.init()
 W, frac = int(sys.argv[1]), float(sys.argv[2])
 reps = int(sys.argv[3]) if len(sys.argv) > 3 else 30
 cfgs = configs("print", W, 0, 0)
-sim = Simulation(cfgs, device="cpu")
+# DEFER=1: as on CUDA, the scene's bookkeeping is queued (`World.later`): on_event times only
+# the part that must run at its stop
+sim = Simulation(cfgs, device="cpu", defer_host_work=bool(os.environ.get("DEFER")))
 dt = sim.dt
 ev_steps = sorted({int(math.ceil(t / dt - 1e-9)) for w in sim.worlds for t in w.setup.events if 0 <= t < sim.duration})
 target = next(s for s in ev_steps if s >= frac * sim.total_steps)
@@ -111,6 +113,7 @@ def timeit(w, call):
         call()
         if prof: prof.disable()
         ts.append(time.perf_counter() - t0)
+        sim.deferred.drain()  # what was queued (DEFER=1) is not part of the call's time
     restore(w, s)
     if prof and w.index == 0:
         import pstats
