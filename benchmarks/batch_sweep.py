@@ -133,7 +133,9 @@ def main():
         rows.append((w, n, sim.total_steps, wall, rate, len(bad)))
         print(f"batch worlds={w} particles={n} steps={sim.total_steps} wall={wall:.3f} s "
               f"particle_steps_per_s={rate:.3e} failed={len(bad)} list_rebuilds={sim.solver.rebuilds} "
-              + " ".join(f"{k}={v:.3f}" for k, v in timings.items()), flush=True)
+              + " ".join(f"{k}={v:.3f}" for k, v in timings.items())
+              + f" untimed={timings['run'] - sum(v for k, v in timings.items() if k not in ('hidden', 'run', 'setup')):.3f}",
+              flush=True)
         if w == n_max:
             largest = (results, wall, timings)
         del sim

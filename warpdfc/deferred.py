@@ -66,13 +66,17 @@ class DeferredWork:
     def __len__(self) -> int:
         return len(self._queue)
 
-    def add(self, world, work: Callable, phase: str, reads=()) -> None:
+    def add(self, world, work: Callable, phase: str, reads=(), *, nested: bool = False) -> None:
         """Run ``work(world)`` with the host state of now: later if enabled, else at once.
         `reads`: the state arrays (beyond ``x`` and ``active``) it reads through the host
         views, and ``"_table"`` if it reads the per-world table; `phase`: the
-        `Simulation.timings` entry its host time counts in."""
+        `Simulation.timings` entry its host time counts in; `nested`: called from work that is
+        timed already (a scene's event), which then counts it when it runs at once."""
         if not self.enabled:
-            self._run(world, None, work, phase)
+            if nested:
+                work(world)
+            else:
+                self._run(world, None, work, phase)
             return
         sim = self.sim
         if self._chunk is None or self._chunk.version != sim.solver.version:

@@ -179,7 +179,7 @@ class World:
         views (``positions``, ``active_mask``, ``time``...) and changes none of the state or
         walls. It runs before this world's next event or snapshot. `reads`: state arrays it
         reads beyond ``x`` and ``active``."""
-        self.sim.deferred.add(self, work, "events", reads)
+        self.sim.deferred.add(self, work, "events", reads, nested=True)
 
     def set_wall_velocity(self, index: int, velocity) -> None:
         """From now on move wall `index` with `velocity` (m/s), continuing from where it is."""
@@ -396,8 +396,11 @@ class Simulation:
         #: device syncs of the list-rebuild flag, less deferred work run meanwhile; table:
         #: guard and energy sums; check, snapshot, events: the host work that follows, deferred
         #: or not; hidden: the deferred part of snapshot and events that ran while the device
-        #: was busy), for benchmarks
-        self.timings = dict.fromkeys(("advance", "table", "check", "snapshot", "events", "hidden"), 0.0)
+        #: was busy; prepare: host writes, wall uploads and deferred copies before the steps;
+        #: results: the scenes' final metrics and the results; run: all of `run_all`), for
+        #: benchmarks
+        self.timings = dict.fromkeys(("advance", "table", "check", "snapshot", "events", "hidden", "prepare",
+                                      "results", "run"), 0.0)
 
     # -- shared host access ---------------------------------------------------------------
     @property
@@ -500,6 +503,7 @@ class Simulation:
         self._walls_dirty.add(world)
 
     def advance(self, n_steps: int) -> None:
+        t0 = _time.perf_counter()
         for world, failure in self.deferred.take_failures():
             self._retire(world, failure)
         self.deferred.seal()
@@ -507,6 +511,7 @@ class Simulation:
         if self._walls_dirty:
             upload_walls(self.model, sorted(self._walls_dirty))
             self._walls_dirty.clear()
+        self.timings["prepare"] += _time.perf_counter() - t0
         t0, hidden0 = _time.perf_counter(), self.deferred.hidden
         work = self.deferred.while_busy if len(self.deferred) else None
         self.solver.advance(n_steps, while_busy=work)
@@ -619,8 +624,12 @@ class Simulation:
                     snapshot()
             deferred.drain()
             wp.synchronize_device(self.device)
-        wall = (_time.perf_counter() - start) / len(self.worlds)
-        return [w.failure if w.failure is not None else w.result(wall) for w in self.worlds]
+        t0 = _time.perf_counter()
+        wall = (t0 - start) / len(self.worlds)
+        out = [w.failure if w.failure is not None else w.result(wall) for w in self.worlds]
+        timings["results"] += _time.perf_counter() - t0
+        timings["run"] += _time.perf_counter() - start
+        return out
 
     def run(self, progress: Optional[Callable[[float, int], None]] = None) -> CaseResult:
         """Run a single-world simulation; raises its `CaseFailure`."""
@@ -664,11 +673,12 @@ def bench_config(particles: int) -> dict:
 
 
 def bench(device: str = "auto", particles: int = 32000, steps: int = 200, *, warmup: int = 50, repeats: int = 3,
-          log=print) -> float:
+          log=print, solver_options: Optional[dict] = None) -> float:
     """Dense-bed throughput, particle-steps/s: settle `warmup` steps (includes compilation),
-    then time `steps` steps `repeats` times with the device synchronised; the median."""
+    then time `steps` steps `repeats` times with the device synchronised; the median.
+    `solver_options`: `Solver` keyword arguments (benchmarks' A/B comparisons)."""
     device = resolve_device(device)
-    sim = Simulation(bench_config(particles), device=device)
+    sim = Simulation(bench_config(particles), device=device, solver_options=solver_options)
     with wp.ScopedDevice(device):
         sim.advance(warmup)
         wp.synchronize_device(device)
