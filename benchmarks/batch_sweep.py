@@ -110,11 +110,14 @@ def main():
                     help="steps of a throw-away batch of the largest size before the timed runs (GPU)")
     ap.add_argument("--solver", action="append", metavar="KEY=VALUE",
                     help="a Solver option for every run, batched and alone (e.g. overlap_flag_reads=true)")
-    ap.add_argument("--defer", choices=["auto", "on", "off"], default="auto",
-                    help="Simulation(defer_host_work=): snapshots and scene bookkeeping while the device steps")
+    ap.add_argument("--defer", choices=["auto", "on", "off", "in-turn"], default="auto",
+                    help="Simulation(defer_host_work=): snapshots and scene bookkeeping while the device steps "
+                         "(on a worker thread; in-turn: on the main thread between chunk launches)")
     a = ap.parse_args()
     options = solver_options(a.solver)
-    SIM_OPTIONS["defer_host_work"] = {"auto": None, "on": True, "off": False}[a.defer]
+    SIM_OPTIONS["defer_host_work"] = {"auto": None, "on": True, "off": False, "in-turn": True}[a.defer]
+    if a.defer == "in-turn":
+        SIM_OPTIONS["deferred_threaded"] = False
     wp.config.log_level = 30
     wp.init()
     worlds = sorted({int(w) for w in a.worlds.split(",")})

@@ -1,9 +1,10 @@
 """Deferred host work (`warpdfc.deferred`): snapshots and scene bookkeeping that run after the
 next steps were launched give the values of running them at their stop, bit for bit.
 
-On the CPU nothing runs while the device steps (the host runs the steps), so the tests make
-the solver report "busy" after every other chunk of steps: queued work then runs after the state
-has moved on, one piece at a time, and must read its own stop's copies."""
+In turn on the CPU, nothing would run while the device steps (the host runs the steps), so the
+tests make the solver report "busy" after every other chunk of steps: queued work then runs
+after the state has moved on, one piece at a time, and must read its own stop's copies. The
+worker thread runs while the main thread is inside Warp's CPU kernels."""
 from __future__ import annotations
 
 import numpy as np
@@ -62,12 +63,12 @@ class EveryOtherChunk:
         return busy
 
 
-def _run(configs, *, defer, dt=None):
+def _run(configs, *, defer, dt=None, threaded=False):
     if dt is not None:
         configs = [{**c, "solver": {**c["solver"], "dt": dt, "check_dt": False}} for c in configs]
-    sim = Simulation(configs, device="cpu", defer_host_work=defer)
+    sim = Simulation(configs, device="cpu", defer_host_work=defer, deferred_threaded=threaded)
     busy = None
-    if defer:
+    if defer and not threaded:
         busy = sim.solver.busy = EveryOtherChunk()
     return sim, sim.run_all(), busy
 
@@ -88,15 +89,17 @@ def assert_same_results(got, want):
         np.testing.assert_array_equal(got.walls[k], want.walls[k], err_msg=k)
 
 
+@pytest.mark.parametrize("threaded", [False, True], ids=["in turn", "threaded"])
 @pytest.mark.parametrize("make", [lambda: [_print_case(0.4, 300.0), _print_case(0.5, 200.0)],
                                   lambda: [_block_case()], lambda: [_shear_case()]],
                          ids=["nozzle print, 2 worlds", "block print", "shear"])
-def test_deferred_work_gives_the_values_of_work_at_its_stop(make):
+def test_deferred_work_gives_the_values_of_work_at_its_stop(make, threaded):
     configs = make()
     plain_sim, plain, _ = _run(configs, defer=False)
-    sim, deferred, busy = _run(configs, defer=True, dt=plain_sim.dt)
+    sim, deferred, busy = _run(configs, defer=True, dt=plain_sim.dt, threaded=threaded)
     # the work did run late, on moved-on states (else this compares nothing)
-    assert sim.timings["hidden"] > 0 and busy.said_busy > 5
+    assert sim.timings["hidden"] > 0 and (threaded or busy.said_busy > 5)
+    assert sim.deferred._worker is None  # the worker stopped with the run
     for got, want in zip(deferred, plain):
         assert_same_results(got, want)
 

@@ -4,8 +4,16 @@ At a stop of `Simulation.run_all` the device idles while the host works, unless 
 wait. A snapshot only reads host copies of the state and writes output; a scene's bookkeeping
 (the print scene's layer tags and laid-layer tops) only reads them and changes the scene's own
 records. Such work is queued here with the stop's host copies (a `HostChunk`) and runs later,
-between chunk launches of the next steps, while the device still has steps queued
-(`DeferredWork.while_busy`), reading the copies of its stop as if no step had been taken.
+once the next steps are launched, reading the copies of its stop as if no step had been taken:
+
+- threaded (the CUDA default): a worker thread runs it while the main thread launches the
+  steps and waits for the device. The main thread waits mostly inside Warp's native calls,
+  which release the GIL; while the worker holds it, Python's switch interval is shortened
+  (`SWITCH_INTERVAL`) so that the main thread gets it back within a fraction of a chunk.
+- in turn: the main thread runs it between chunk launches while the device still has steps
+  queued (`DeferredWork.while_busy`). The device has at most two chunks queued (the list
+  rebuild flag is read a chunk behind), under 1 ms on the 64-world print sweep, so a longer
+  piece of work lets it run dry: measured on an H200, a third of such work was not hidden.
 
 Order is kept per world: a world's queued work runs, in the order queued, before any of its
 work that cannot wait (its next event), and everything runs before the results are made. The
@@ -15,6 +23,8 @@ stop change nothing it reads.
 """
 from __future__ import annotations
 
+import sys
+import threading
 import time as _time
 from collections import deque
 from dataclasses import dataclass
@@ -23,6 +33,10 @@ from typing import Callable
 import numpy as np
 
 from .errors import CaseFailure
+
+#: Python's thread switch interval while a worker runs deferred work, s (default 5 ms): the main
+#: thread must launch a chunk of steps about every 0.4 ms on the 64-world print sweep.
+SWITCH_INTERVAL = 1.0e-4
 
 
 @dataclass
@@ -52,16 +66,26 @@ class DeferredWork:
         sim: the `Simulation` whose worlds' work this is.
         enabled: queue work (True) or run it at once (False: each call of `add` runs its work
             before it returns, the order and values of a run without deferral).
+        threaded: run queued work on a worker thread (True) or in turn on the main thread.
     """
 
-    def __init__(self, sim, *, enabled: bool):
-        self.sim, self.enabled = sim, bool(enabled)
+    def __init__(self, sim, *, enabled: bool, threaded: bool = True):
+        self.sim, self.enabled, self.threaded = sim, bool(enabled), bool(threaded)
         self._queue: deque = deque()  # (world, chunk, work, phase)
         self._chunk: HostChunk | None = None  # the chunk of the current stop, once work was queued at it
         self._reads: set = set()  # state arrays the current stop's work reads
         self._failures: list = []  # (world, CaseFailure) stopped by deferred work, not parked yet
-        #: host seconds of deferred work that ran while the device was busy (overlapped)
+        #: host seconds of deferred work that ran while the device was busy (overlapped): by the
+        #: worker, or in turn (`in_turn`, part of `Simulation.advance`'s wall time)
         self.hidden = 0.0
+        self.in_turn = 0.0
+        self._cv = threading.Condition()
+        self._running = None  # the world whose work the worker runs now
+        self._worker: threading.Thread | None = None
+        self._stop = False
+        self._worker_times: dict = {}  # phase -> seconds the worker spent (added to the timings at `close`)
+        self._error: BaseException | None = None  # what the worker raised (raised again in the main thread)
+        self._switch = None  # the switch interval to restore
 
     def __len__(self) -> int:
         return len(self._queue)
@@ -84,12 +108,13 @@ class DeferredWork:
             self._chunk = HostChunk(cache=sim._cache(), steps=steps, time=t, version=sim.solver.version)
             self._reads = set()
         self._reads.update(reads)
-        self._queue.append((world, self._chunk, work, phase))
+        with self._cv:
+            self._queue.append((world, self._chunk, work, phase))
 
     def seal(self) -> None:
         """The next steps are about to be launched: fetch every host copy the queued work of
         this stop reads (and on the CPU, where a host copy is the device array itself, copy it),
-        so that the work reads this stop's values whenever it runs."""
+        so that the work reads this stop's values whenever it runs; the worker may start on it."""
         chunk = self._chunk
         if chunk is None or chunk.sealed:
             return
@@ -102,57 +127,73 @@ class DeferredWork:
             for name, value in chunk.cache.items():
                 if isinstance(value, np.ndarray):
                     chunk.cache[name] = value.copy()
-        chunk.sealed = True
         self._chunk = None
+        with self._cv:
+            chunk.sealed = True
+            if self.threaded:
+                self._start_worker()
+                self._cv.notify_all()
 
-    def _run(self, world, chunk: HostChunk | None, work: Callable, phase: str) -> None:
+    def _run(self, world, chunk: HostChunk | None, work: Callable, phase: str, times: dict | None = None) -> None:
         if world.failure is not None:  # a world stopped since: its bookkeeping no longer matters
             return
         sim = self.sim
         t0 = _time.perf_counter()
-        sim._frozen = chunk
+        sim._local.frozen = chunk
         try:
             work(world)
         except CaseFailure as failure:  # a scene stopped its case
-            if len(sim.worlds) == 1:
+            if len(sim.worlds) == 1 and chunk is None:
                 raise
             # the device may be stepping: the world is parked before the next steps
             # (`take_failures`); none of its work runs meanwhile
             world.failure = failure
-            self._failures.append((world, failure))
+            with self._cv:
+                self._failures.append((world, failure))
         finally:
-            sim._frozen = None
-            sim.timings[phase] += _time.perf_counter() - t0
+            sim._local.frozen = None
+            times = sim.timings if times is None else times
+            times[phase] = times.get(phase, 0.0) + _time.perf_counter() - t0
 
     def take_failures(self) -> list:
-        """The (world, CaseFailure) pairs that deferred work stopped since the last call."""
-        out, self._failures = self._failures, []
+        """The (world, CaseFailure) pairs that deferred work stopped since the last call (a
+        single world's failure is raised: its run stops)."""
+        with self._cv:
+            out, self._failures = self._failures, []
+        if out and len(self.sim.worlds) == 1:
+            raise out[0][1]
         return out
 
     def run_next(self) -> None:
-        world, chunk, work, phase = self._queue.popleft()
+        with self._cv:
+            world, chunk, work, phase = self._queue.popleft()
         self._run(world, chunk if chunk.sealed else None, work, phase)
 
     def drain(self, world=None) -> None:
-        """Run the queued work of `world` (all worlds: None) now, in order."""
+        """Run the queued work of `world` (all worlds: None) now, in order: wait for the
+        worker's part (sealed chunks), then run the rest (queued at this stop) here."""
+        mine = (lambda w: True) if world is None else (lambda w: w is world)  # noqa: E731
+        with self._cv:
+            if self.threaded:
+                while self._error is None and (
+                        self._running is not None and mine(self._running)
+                        or any(mine(w) and c.sealed for w, c, *_ in self._queue)):
+                    self._cv.wait()
+            self._raise_worker_error()
+            here = [item for item in self._queue if mine(item[0])]
+            if here:
+                self._queue = deque(item for item in self._queue if not mine(item[0]))
+        for w, chunk, work, phase in here:
+            self._run(w, chunk if chunk.sealed else None, work, phase)
         if world is None:
-            while self._queue:
-                self.run_next()
-            return
-        if not any(w is world for w, *_ in self._queue):
-            return
-        keep = deque()
-        while self._queue:
-            item = self._queue.popleft()
-            if item[0] is world:
-                self._run(world, item[1] if item[1].sealed else None, item[2], item[3])
-            else:
-                keep.append(item)
-        self._queue = keep
+            self.take_failures()  # a single world's failure is raised here at the latest
 
     def while_busy(self, busy: Callable[[], bool]) -> None:
         """Run queued work (sealed chunks only) while ``busy()`` says the device still has
-        steps to run; its host time is counted as hidden."""
+        steps to run; its host time is counted as hidden (in turn only: a worker runs it
+        otherwise)."""
+        if self.threaded:
+            return
         t0 = _time.perf_counter()
         ran = False
         while self._queue and self._queue[0][1].sealed and busy():
@@ -160,3 +201,54 @@ class DeferredWork:
             ran = True
         if ran:
             self.hidden += _time.perf_counter() - t0
+            self.in_turn += _time.perf_counter() - t0
+
+    # -- the worker ---------------------------------------------------------------------------
+    def _start_worker(self) -> None:
+        if self._worker is None:
+            self._stop = False
+            self._switch = sys.getswitchinterval()
+            sys.setswitchinterval(min(self._switch, SWITCH_INTERVAL))
+            self._worker = threading.Thread(target=self._work, name="warpdfc-deferred", daemon=True)
+            self._worker.start()
+
+    def _work(self) -> None:
+        while True:
+            with self._cv:
+                while not self._stop and not (self._queue and self._queue[0][1].sealed):
+                    self._cv.wait()
+                if self._stop:
+                    return
+                item = self._queue.popleft()
+                self._running = item[0]
+            t0 = _time.perf_counter()
+            try:
+                self._run(item[0], item[1], item[2], item[3], times=self._worker_times)
+            except BaseException as error:  # noqa: BLE001 - handed to the main thread
+                with self._cv:
+                    self._error = error
+            finally:
+                with self._cv:
+                    self.hidden += _time.perf_counter() - t0
+                    self._running = None
+                    self._cv.notify_all()
+
+    def _raise_worker_error(self) -> None:
+        if self._error is not None:
+            error, self._error = self._error, None
+            raise error
+
+    def close(self) -> None:
+        """Stop the worker (after `drain`) and add its time to the simulation's timings."""
+        if self._worker is not None:
+            with self._cv:
+                self._stop = True
+                self._cv.notify_all()
+            self._worker.join()
+            self._worker = None
+            sys.setswitchinterval(self._switch)
+        for phase, seconds in self._worker_times.items():
+            self.sim.timings[phase] = self.sim.timings.get(phase, 0.0) + seconds
+        self._worker_times = {}
+        with self._cv:
+            self._raise_worker_error()

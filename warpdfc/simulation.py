@@ -6,6 +6,7 @@ Public entry points used by the runner and the CLI: `run_case`, `bench`, `resolv
 from __future__ import annotations
 
 import math
+import threading
 import time as _time
 from typing import Callable, Optional
 
@@ -323,6 +324,8 @@ class Simulation:
             device runs the next steps (`warpdfc.deferred`) rather than at their stop, with the
             same values. None: on CUDA, where the device would otherwise wait for that host work
             (on the CPU the host runs the steps itself, so nothing overlaps).
+        deferred_threaded: run that work on a worker thread, or (False) in turn on the main
+            thread between chunk launches (`warpdfc.deferred`). None: threaded on CUDA.
 
     All worlds take the smallest of their time steps, so a world's result equals the same case
     run alone with that ``solver.dt``. With one config, the `World` API is also available on
@@ -330,7 +333,7 @@ class Simulation:
     """
 
     def __init__(self, config, *, device: str = "cpu", setup=None, solver_options: Optional[dict] = None,
-                 defer_host_work: Optional[bool] = None):
+                 defer_host_work: Optional[bool] = None, deferred_threaded: Optional[bool] = None):
         configs = [config] if isinstance(config, dict) else list(config)
         setups = setup if isinstance(setup, (list, tuple)) else ([setup] if setup is not None else None)
         built_here = False
@@ -357,9 +360,11 @@ class Simulation:
         self.total_steps = int(round(self.duration / self.dt))
         self._host_cache: dict = {}
         self.device_is_cuda = wp.get_device(device).is_cuda
-        #: while deferred work runs: the host copies of its stop, which the host views read
-        self._frozen: Optional[HostChunk] = None
-        self.deferred = DeferredWork(self, enabled=self.device_is_cuda if defer_host_work is None else defer_host_work)
+        # while deferred work runs (in its thread): the host copies of its stop (`_frozen`)
+        self._local = threading.local()
+        self.deferred = DeferredWork(
+            self, enabled=self.device_is_cuda if defer_host_work is None else defer_host_work,
+            threaded=self.device_is_cuda if deferred_threaded is None else deferred_threaded)
         with wp.ScopedDevice(device):
             self.model, self.state = build_model(
                 setups,
@@ -403,6 +408,11 @@ class Simulation:
                                       "results", "run"), 0.0)
 
     # -- shared host access ---------------------------------------------------------------
+    @property
+    def _frozen(self) -> Optional[HostChunk]:
+        """The host copies that deferred work running in this thread reads, or None."""
+        return getattr(self._local, "frozen", None)
+
     @property
     def time(self) -> float:
         return self.solver.time if self._frozen is None else self._frozen.time
@@ -512,14 +522,13 @@ class Simulation:
             upload_walls(self.model, sorted(self._walls_dirty))
             self._walls_dirty.clear()
         self.timings["prepare"] += _time.perf_counter() - t0
-        t0, hidden0 = _time.perf_counter(), self.deferred.hidden
-        work = self.deferred.while_busy if len(self.deferred) else None
-        self.solver.advance(n_steps, while_busy=work)
-        if len(self.deferred):  # the last chunk still runs
+        t0, in_turn0 = _time.perf_counter(), self.deferred.in_turn
+        in_turn = len(self.deferred) and not self.deferred.threaded
+        self.solver.advance(n_steps, while_busy=self.deferred.while_busy if in_turn else None)
+        if in_turn:  # the last chunk still runs
             self.deferred.while_busy(self.solver.busy)
-        hidden = self.deferred.hidden - hidden0
-        self.timings["hidden"] += hidden
-        self.timings["advance"] += _time.perf_counter() - t0 - hidden
+        # deferred work run here, in turn, is not time spent advancing
+        self.timings["advance"] += _time.perf_counter() - t0 - (self.deferred.in_turn - in_turn0)
 
     def __getattr__(self, name):  # a single-world simulation speaks for its world
         worlds = self.__dict__.get("worlds")
@@ -603,26 +612,30 @@ class Simulation:
 
         snapshots = set(snapshot_steps[1:])
         with wp.ScopedDevice(self.device):
-            step = 0
-            run_events(events.get(0, []), 0.0)
-            snapshot()
-            stops = sorted(snapshots | set(events) | {total})
-            for stop in stops:
-                while step < stop and live():
-                    n = min(stop - step, GUARD_STEPS)
-                    self.advance(n)
-                    step += n
-                    if step < stop:
-                        self._check_all()
-                    if progress is not None:
-                        progress(step * dt, step)
-                if not live():
-                    break
-                self._check_all()
-                run_events(events.get(stop, []), stop * dt)
-                if stop in snapshots:
-                    snapshot()
-            deferred.drain()
+            try:
+                step = 0
+                run_events(events.get(0, []), 0.0)
+                snapshot()
+                stops = sorted(snapshots | set(events) | {total})
+                for stop in stops:
+                    while step < stop and live():
+                        n = min(stop - step, GUARD_STEPS)
+                        self.advance(n)
+                        step += n
+                        if step < stop:
+                            self._check_all()
+                        if progress is not None:
+                            progress(step * dt, step)
+                    if not live():
+                        break
+                    self._check_all()
+                    run_events(events.get(stop, []), stop * dt)
+                    if stop in snapshots:
+                        snapshot()
+                deferred.drain()
+            finally:
+                deferred.close()  # stops its worker, adds its time to the timings
+            timings["hidden"] += deferred.hidden
             wp.synchronize_device(self.device)
         t0 = _time.perf_counter()
         wall = (t0 - start) / len(self.worlds)
