@@ -13,6 +13,7 @@ from typing import Callable, Optional
 import numpy as np
 import warp as wp
 
+from . import kernels_insertion as ki
 from . import kernels_reduce as kr
 from . import scenes
 from .deferred import DeferredWork, HostChunk
@@ -172,7 +173,19 @@ class World:
         self.sim.write("x", idx, np.asarray(x, float))
         self.sim.write("v", idx, 0.0 if v is None else np.asarray(v, float))
         self.sim.write("active", idx, 1)
+        self.sim._written_worlds.add(self.index)
         self.solver.request_rebuild()
+
+    def clearance_lift(self, new, r_new, gap: float, reach: float, *, lower: bool = False) -> float:
+        """How far up (m) spheres about to be inserted at centres `new` (m, (k, 3); aggregate
+        radii `r_new`) must go so that none comes closer to an active particle of this world
+        (aggregate radius r) than ``r_new + r + gap``, the closest pair then at that distance;
+        >= 0 unless `lower`, which also brings them down onto what is under them (a negative
+        lift) when nothing is that close. Active particles lower than `reach` below the lowest
+        new one are left out; 0 when no pair is within reach. On the device, for the state as
+        it stands now (this world's host writes are sent first)."""
+        return self.sim._clearance_lift(self, np.asarray(new, np.float64), np.asarray(r_new, np.float64),
+                                        float(gap), float(reach), lower)
 
     def later(self, work: Callable, reads=()) -> None:
         """Run ``work(world)`` on the host state of now, possibly while the device runs the
@@ -384,6 +397,9 @@ class Simulation:
             self.worlds.append(World(self, k, c, s, slice(start, start + s.n_particles)))
             start += s.n_particles
         self._walls_dirty: set = set()
+        self._written_worlds: set = set()  # worlds with host writes not sent yet
+        self._radius64 = None  # aggregate radii in float64 on the device, made at the first clearance query
+        self._query = None  # (host buffer, device buffer, recorded launch, positions it reads): `_make_query`
         self._pending: dict = {}  # state array -> [(rows, values)] written by the host, not yet sent
         # what the per-world table needs beyond the state, in float64 as the host had it
         w64 = lambda a: wp.array(np.ascontiguousarray(a, np.float64), dtype=wp.vec3d, device=device)  # noqa: E731
@@ -471,6 +487,46 @@ class Simulation:
             raise RuntimeError(f"deferred host work read {name!r}, which it did not declare (World.later reads=, "
                                "SceneSetup.measure_reads)") from None
 
+    def _clearance_lift(self, world: "World", new: np.ndarray, r_new: np.ndarray, gap: float, reach: float,
+                        lower: bool) -> float:
+        self._not_deferred("query the device")
+        k = len(new)
+        if k == 0:
+            return 0.0
+        if world.index in self._written_worlds:
+            self._flush_writes()
+        size = ki.SPHERES + 4 * k
+        if self._query is None or self._query[0].shape[0] < size or self._query[3] is not self.state.x:
+            self._make_query(size)
+        host, dev, launch, _ = self._query
+        q = host.numpy()
+        q[:ki.SPHERES] = (-np.inf, 0.0, world.particles.start, world.n_particles, k, gap, float(new[:, 2].min()) - reach)
+        q[ki.SPHERES:size].reshape(k, 4)[:] = np.column_stack([new, r_new])
+        if dev is not host:
+            wp.copy(dev, host, count=size)
+        launch.launch()
+        if dev is not host:
+            wp.copy(host, dev, count=2)
+            wp.synchronize_stream()
+        lift, pairs = q[ki.LIFT], q[ki.PAIRS]
+        if pairs == 0:
+            return 0.0
+        return float(lift) if lower else max(0.0, float(lift))
+
+    def _make_query(self, size: int) -> None:
+        """The buffers and the recorded launch of clearance queries of up to `size` values
+        (pinned host memory and a device copy on CUDA; one host array on the CPU)."""
+        if self._radius64 is None:  # the hosts' radii in float64 (the model's are float32)
+            self._radius64 = wp.array(np.concatenate([w.setup.aggregate_radius for w in self.worlds]).astype(np.float64),
+                                      dtype=wp.float64, device=self.device)
+        size = max(size, 2 * (self._query[0].shape[0] if self._query is not None else 256))
+        host = wp.empty(size, dtype=wp.float64, device="cpu", pinned=self.device_is_cuda)
+        dev = wp.empty(size, dtype=wp.float64, device=self.device) if self.device_is_cuda else host
+        s = self.state
+        launch = wp.launch(ki.clearance_kernel, dim=max(w.n_particles for w in self.worlds), device=self.device,
+                           inputs=[s.x, self._radius64, s.active, dev], record_cmd=True)
+        self._query = (host, dev, launch, s.x)
+
     def _not_deferred(self, what: str) -> None:
         if self._frozen is not None:  # it may run while later steps are in flight
             raise RuntimeError(f"deferred host work (World.later, snapshots) must not {what}")
@@ -506,6 +562,7 @@ class Simulation:
                       inputs=[wp.array(idx.astype(np.int32), dtype=wp.int32, device=self.device),
                               wp.array(vals, dtype=arr.dtype, device=self.device), arr])
         self._pending = {}
+        self._written_worlds.clear()
 
     def walls_changed(self, world: int) -> None:
         """World `world` changed a wall's motion on the host: upload its walls (with every
@@ -554,6 +611,7 @@ class Simulation:
         park[:, 0] = np.arange(n) * spacing
         park[:, 1] = 1.0e3 * (world.index + 1)
         park[:, 2] = -1.0e3
+        self._written_worlds.add(world.index)
         self.write("x", sl, park)
         self.write("v", sl, 0.0)
         if self.model.features.spin:

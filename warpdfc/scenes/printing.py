@@ -299,32 +299,6 @@ def plan(g: Geometry) -> Plan:
     return Plan(segs)
 
 
-def clearance_lift(sim, new: np.ndarray, r_new: np.ndarray, gap: float, reach: float, lower: bool = False,
-                   active: tuple | None = None) -> float:
-    """How far up (m) particles about to be inserted at `new` (aggregate radii `r_new`) must go
-    so that none comes closer to an active particle (aggregate radius r) than ``r_new + r +
-    gap``, the closest pair then at that distance; >= 0 unless `lower`, which also brings them
-    down onto what is under them (a negative lift) when nothing is that close. Active particles
-    lower than `reach` below the lowest new one are left out; 0 when none is within reach.
-    `active`: (indices, centres) of the active particles, when the caller has them."""
-    idx, x = active if active is not None else _active(sim)
-    sel = x[:, 2] > new[:, 2].min() - reach
-    if not sel.any():
-        return 0.0
-    near, xn = idx[sel], x[sel]
-    # the 2-D distances of every pair, then the lift only where a pair is too close
-    dx = new[:, 0, None] - xn[None, :, 0]
-    dy = new[:, 1, None] - xn[None, :, 1]
-    d2 = dx * dx + dy * dy
-    L2 = (r_new[:, None] + sim.setup.aggregate_radius[None, near] + gap) ** 2
-    i, j = np.nonzero(d2 < L2)
-    if not len(i):
-        return 0.0
-    need = xn[j, 2] + np.sqrt(np.maximum(L2[i, j] - d2[i, j], 0.0)) - new[i, 2]
-    lift = float(need.max())
-    return lift if lower else max(0.0, lift)
-
-
 def _active(sim) -> tuple[np.ndarray, np.ndarray]:
     """(indices, centres (k, 3) m) of the active particles of world `sim`."""
     idx = np.flatnonzero(sim.active_mask())
@@ -1032,8 +1006,7 @@ class PrintScene(Layers):
         enough: a batch never lands in hard contact."""
         lo, hi = self.first_of[self.next_batch], self.first_of[self.next_batch + 1]
         new, _ = self.batch_positions(self.next_batch, tip, self.piston_top)
-        height = self.piston_top + clearance_lift(sim, new, self.b.r[lo:hi], 0.5 * self.g.h, 2.0 * self.g.a,
-                                                  active=self.active(sim))
+        height = self.piston_top + sim.clearance_lift(new, self.b.r[lo:hi], 0.5 * self.g.h, 2.0 * self.g.a)
         if height > self.bore_length - self.g.r_max - self.g.h:
             from ..errors import CaseFailure
 
@@ -1117,7 +1090,7 @@ class BlockScene(Layers):
         wall that has settled would land with a jolt that no nozzle gives."""
         sl = slice(self.first_of[k], self.first_of[k + 1])
         x = self.b.x_rel[sl] + np.array([0.0, 0.0, k * self.g.t])
-        x[:, 2] += clearance_lift(sim, x, self.b.r[sl], self.g.h, 2.0 * self.g.a, lower=True, active=self.active(sim))
+        x[:, 2] += sim.clearance_lift(x, self.b.r[sl], self.g.h, 2.0 * self.g.a, lower=True)
         return x, sl
 
     def on_event(self, sim, t: float) -> None:
