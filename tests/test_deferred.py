@@ -141,3 +141,21 @@ def test_late_work_may_not_change_the_state_or_the_walls():
         sim.deferred.run_next()
     with pytest.raises(RuntimeError, match="must not move a wall"):
         sim.deferred.run_next()
+
+
+def test_a_simulation_stepped_by_hand_leaves_no_worker_thread():
+    """The worker runs only inside run_all: stepped by hand, threaded work runs in turn, and
+    Python's switch interval is left alone."""
+    import sys
+    import threading
+
+    switch = sys.getswitchinterval()
+    sim = Simulation([_print_case(0.4, 300.0)], device="cpu", defer_host_work=True, deferred_threaded=True)
+    seen = []
+    sim.advance(5)
+    sim.worlds[0].later(lambda w: seen.append(w.steps))
+    sim.advance(5)
+    assert not sim.deferred.on_worker and sys.getswitchinterval() == switch
+    assert not any(t.name == "warpdfc-deferred" for t in threading.enumerate())
+    sim.deferred.drain()
+    assert seen == [5]

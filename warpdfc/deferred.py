@@ -66,7 +66,9 @@ class DeferredWork:
         sim: the `Simulation` whose worlds' work this is.
         enabled: queue work (True) or run it at once (False: each call of `add` runs its work
             before it returns, the order and values of a run without deferral).
-        threaded: run queued work on a worker thread (True) or in turn on the main thread.
+        threaded: run queued work on a worker thread (True) or in turn on the main thread. The
+            worker runs only between `open` and `close` (`Simulation.run_all`), so that a
+            simulation stepped by hand leaves no thread behind; outside, work runs in turn.
     """
 
     def __init__(self, sim, *, enabled: bool, threaded: bool = True):
@@ -86,6 +88,7 @@ class DeferredWork:
         self._worker_times: dict = {}  # phase -> seconds the worker spent (added to the timings at `close`)
         self._error: BaseException | None = None  # what the worker raised (raised again in the main thread)
         self._switch = None  # the switch interval to restore
+        self._open = False  # between `open` and `close`: the worker may run
 
     def __len__(self) -> int:
         return len(self._queue)
@@ -130,7 +133,7 @@ class DeferredWork:
         self._chunk = None
         with self._cv:
             chunk.sealed = True
-            if self.threaded:
+            if self.threaded and self._open:
                 self._start_worker()
                 self._cv.notify_all()
 
@@ -174,7 +177,7 @@ class DeferredWork:
         worker's part (sealed chunks), then run the rest (queued at this stop) here."""
         mine = (lambda w: True) if world is None else (lambda w: w is world)  # noqa: E731
         with self._cv:
-            if self.threaded:
+            if self._worker is not None:
                 while self._error is None and (
                         self._running is not None and mine(self._running)
                         or any(mine(w) and c.sealed for w, c, *_ in self._queue)):
@@ -192,7 +195,7 @@ class DeferredWork:
         """Run queued work (sealed chunks only) while ``busy()`` says the device still has
         steps to run; its host time is counted as hidden (in turn only: a worker runs it
         otherwise)."""
-        if self.threaded:
+        if self._worker is not None:
             return
         t0 = _time.perf_counter()
         ran = False
@@ -238,8 +241,18 @@ class DeferredWork:
             error, self._error = self._error, None
             raise error
 
+    @property
+    def on_worker(self) -> bool:
+        """Whether a worker thread runs the queued work (else it runs in turn)."""
+        return self._worker is not None
+
+    def open(self) -> None:
+        """From now on (until `close`) a worker may run the queued work, if `threaded`."""
+        self._open = True
+
     def close(self) -> None:
         """Stop the worker (after `drain`) and add its time to the simulation's timings."""
+        self._open = False
         if self._worker is not None:
             with self._cv:
                 self._stop = True

@@ -580,7 +580,7 @@ class Simulation:
             self._walls_dirty.clear()
         self.timings["prepare"] += _time.perf_counter() - t0
         t0, in_turn0 = _time.perf_counter(), self.deferred.in_turn
-        in_turn = len(self.deferred) and not self.deferred.threaded
+        in_turn = len(self.deferred) and not self.deferred.on_worker
         self.solver.advance(n_steps, while_busy=self.deferred.while_busy if in_turn else None)
         if in_turn:  # the last chunk still runs
             self.deferred.while_busy(self.solver.busy)
@@ -670,6 +670,7 @@ class Simulation:
 
         snapshots = set(snapshot_steps[1:])
         with wp.ScopedDevice(self.device):
+            deferred.open()
             try:
                 step = 0
                 run_events(events.get(0, []), 0.0)
