@@ -9,7 +9,9 @@ once the next steps are launched, reading the copies of its stop as if no step h
 - threaded (the CUDA default): a worker thread runs it while the main thread launches the
   steps and waits for the device. The main thread waits mostly inside Warp's native calls,
   which release the GIL; while the worker holds it, Python's switch interval is shortened
-  (`SWITCH_INTERVAL`) so that the main thread gets it back within a fraction of a chunk.
+  (`SWITCH_INTERVAL`) so that the main thread gets it back within a fraction of a chunk. It
+  takes new pieces only while the device steps (`resume` to `pause`), so that at a stop it does
+  not compete for the GIL with the host work the device waits for.
 - in turn: the main thread runs it between chunk launches while the device still has steps
   queued (`DeferredWork.while_busy`). The device has at most two chunks queued (the list
   rebuild flag is read a chunk behind), under 1 ms on the 64-world print sweep, so a longer
@@ -89,6 +91,7 @@ class DeferredWork:
         self._error: BaseException | None = None  # what the worker raised (raised again in the main thread)
         self._switch = None  # the switch interval to restore
         self._open = False  # between `open` and `close`: the worker may run
+        self._paused = True  # between `resume` and `pause` (the device steps): the worker works
 
     def __len__(self) -> int:
         return len(self._queue)
@@ -173,15 +176,12 @@ class DeferredWork:
         self._run(world, chunk if chunk.sealed else None, work, phase)
 
     def drain(self, world=None) -> None:
-        """Run the queued work of `world` (all worlds: None) now, in order: wait for the
-        worker's part (sealed chunks), then run the rest (queued at this stop) here."""
+        """Run the queued work of `world` (all worlds: None) now, in order: wait for the piece
+        the worker runs, if it is that world's, then run the rest here."""
         mine = (lambda w: True) if world is None else (lambda w: w is world)  # noqa: E731
         with self._cv:
-            if self._worker is not None:
-                while self._error is None and (
-                        self._running is not None and mine(self._running)
-                        or any(mine(w) and c.sealed for w, c, *_ in self._queue)):
-                    self._cv.wait()
+            while self._error is None and self._running is not None and mine(self._running):
+                self._cv.wait()
             self._raise_worker_error()
             here = [item for item in self._queue if mine(item[0])]
             if here:
@@ -218,7 +218,7 @@ class DeferredWork:
     def _work(self) -> None:
         while True:
             with self._cv:
-                while not self._stop and not (self._queue and self._queue[0][1].sealed):
+                while not self._stop and (self._paused or not (self._queue and self._queue[0][1].sealed)):
                     self._cv.wait()
                 if self._stop:
                     return
@@ -240,6 +240,18 @@ class DeferredWork:
         if self._error is not None:
             error, self._error = self._error, None
             raise error
+
+    def resume(self) -> None:
+        """The device is about to step: the worker may take queued work."""
+        with self._cv:
+            self._paused = False
+            self._cv.notify_all()
+
+    def pause(self) -> None:
+        """The device has stopped (the host works at a stop): the worker takes no new piece, so
+        that it does not compete for the GIL with the host work the device waits for."""
+        with self._cv:
+            self._paused = True
 
     @property
     def on_worker(self) -> bool:

@@ -581,9 +581,11 @@ class Simulation:
         self.timings["prepare"] += _time.perf_counter() - t0
         t0, in_turn0 = _time.perf_counter(), self.deferred.in_turn
         in_turn = len(self.deferred) and not self.deferred.on_worker
+        self.deferred.resume()
         self.solver.advance(n_steps, while_busy=self.deferred.while_busy if in_turn else None)
         if in_turn:  # the last chunk still runs
             self.deferred.while_busy(self.solver.busy)
+        self.deferred.pause()
         # deferred work run here, in turn, is not time spent advancing
         self.timings["advance"] += _time.perf_counter() - t0 - (self.deferred.in_turn - in_turn0)
 
