@@ -21,10 +21,17 @@ else  # the same function `warpdfc bench` calls, without the CLI's netCDF import
   timeout 50 $py -c "from warpdfc.simulation import bench; print(f'particle_steps_per_s={bench(\"cuda\", 1000000, 500):.6g}')" \
     2>&1 | quiet | tee "$out/bench1m.txt"
 fi
+# the bench with pair_prefetch off (the CUDA default is on; it was timed on the print sweep only, and
+# the bench read 1.71e9 on an H200 with it, against 2.54e9 on an H100 before it)
+timeout 50 $py -c "from warpdfc.simulation import bench; print(f'pair_prefetch=false particle_steps_per_s={bench(\"cuda\", 1000000, 500, solver_options={\"pair_prefetch\": False}):.6g}')" \
+  2>&1 | quiet | tee -a "$out/bench1m.txt"
 timeout 90 $py benchmarks/batch_sweep.py --device cuda:0 --scene bed --worlds 1,4,16,64,256 --alone 8 \
   --particles 5000 --duration 0.004 2>&1 | quiet | tee "$out/batch_bed.txt"
 timeout 150 $py benchmarks/batch_sweep.py --device cuda:0 --scene print --worlds 1,8,64 --alone 4 2>&1 \
   | quiet | tee "$out/batch_print.txt"
+# deferred host work (worker thread, the CUDA default) against none, the 64 worlds against 2 alone each
+timeout 110 $py benchmarks/batch_sweep.py --device cuda:0 --scene print --worlds 64 --alone 2 --defer off 2>&1 \
+  | quiet | tee "$out/batch_print_nodefer.txt"
 # per-kernel device times, the default against Solver options switched back off (overlap_flag_reads: the
 # flag read off the critical path; pair_prefetch: the next neighbour's loads first; shifted_worlds=false:
 # Warp's grouped grid for the worlds of a batch)
