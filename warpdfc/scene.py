@@ -49,6 +49,10 @@ class SceneSetup:
         events: times (s) at which `on_event(sim, t)` must run (insertion, wall motion changes).
         on_event: callback run at each event time with the `Simulation`.
         measure: per-snapshot scalar metrics: ``measure(sim) -> {name: (value, units, long_name)}``.
+            It may run after later steps were launched, on another thread (`warpdfc.deferred`):
+            it must read the state only through the World's host views (``positions``,
+            ``velocities``, ``energy_ledger``...), never ``sim.state`` or ``sim.solver``, and
+            change nothing but the scene's own records.
         finish: final metrics and error: ``finish(sim) -> (metrics dict of Quantity,
             (error, units, description) or None)``.
         max_neighbours: room in each particle's neighbour list; None lets the engine size it
