@@ -48,6 +48,15 @@ def _shear_case():
     })
 
 
+def _slump_case():
+    return validate_config({
+        "scene": {"kind": "slump", "cone": "mini", "lift_speed": 0.5, "settle_time": 0.02, "spread_time": 0.05},
+        "material": {"aggregate_radius": 0.002, "mortar_thickness": 0.001, "eta_inf": 5.0, "sigma_t": 200.0,
+                     "tau0": 100.0},
+        "solver": {"duration": 0.21, "safety": 1.0}, "output": {"interval": 0.03, "fields": []},
+    })
+
+
 class EveryOtherChunk:
     """A `Solver.busy` stand-in: True after every other call, so queued work runs one piece
     after some advances, while later steps have changed the state."""
@@ -91,8 +100,8 @@ def assert_same_results(got, want):
 
 @pytest.mark.parametrize("threaded", [False, True], ids=["in turn", "threaded"])
 @pytest.mark.parametrize("make", [lambda: [_print_case(0.4, 300.0), _print_case(0.5, 200.0)],
-                                  lambda: [_block_case()], lambda: [_shear_case()]],
-                         ids=["nozzle print, 2 worlds", "block print", "shear"])
+                                  lambda: [_block_case()], lambda: [_shear_case()], lambda: [_slump_case()]],
+                         ids=["nozzle print, 2 worlds", "block print", "shear", "slump"])
 def test_deferred_work_gives_the_values_of_work_at_its_stop(make, threaded):
     configs = make()
     plain_sim, plain, _ = _run(configs, defer=False)
