@@ -507,7 +507,7 @@ class Simulation:
         launch.launch()
         if dev is not host:
             wp.copy(host, dev, count=2)
-            wp.synchronize_stream()
+            wp.synchronize_stream(wp.get_stream(self.device))
         lift, pairs = q[ki.LIFT], q[ki.PAIRS]
         if pairs == 0:
             return 0.0
