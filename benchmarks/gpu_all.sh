@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Every GPU figure of docs/performance.md in one go, on a host with Warp importable (an estimated 4-5 min
+# Every GPU figure of docs/performance.md in one go, on a host with Warp importable (an estimated 5-6 min
 # on an H100 with an empty kernel cache; measured 2 min before the per-kernel profiles were added). The CPU reference for the agreement check comes from
 # a host whose Warp compiles CPU kernels:
 #   python benchmarks/gpu_check.py --write-reference benchmarks/ref_cpu.npz
