@@ -164,7 +164,24 @@ def test_a_simulation_stepped_by_hand_leaves_no_worker_thread():
     sim.advance(5)
     sim.worlds[0].later(lambda w: seen.append(w.steps))
     sim.advance(5)
-    assert not sim.deferred.on_worker and sys.getswitchinterval() == switch
+    assert not sim.deferred.on_worker and sys.getswitchinterval() == pytest.approx(switch)
     assert not any(t.name == "warpdfc-deferred" for t in threading.enumerate())
     sim.deferred.drain()
     assert seen == [5]
+
+
+def test_the_switch_interval_comes_back_after_overlapping_workers():
+    """Two simulations' workers overlap in time: the interval is lowered while either runs and
+    restored after the last."""
+    import sys
+
+    from warpdfc import deferred
+
+    before = sys.getswitchinterval()
+    deferred._lower_switch_interval()
+    deferred._lower_switch_interval()
+    assert sys.getswitchinterval() == pytest.approx(min(before, deferred.SWITCH_INTERVAL))
+    deferred._restore_switch_interval()
+    assert sys.getswitchinterval() == pytest.approx(min(before, deferred.SWITCH_INTERVAL))
+    deferred._restore_switch_interval()
+    assert sys.getswitchinterval() == pytest.approx(before)

@@ -40,6 +40,28 @@ from .errors import CaseFailure
 #: thread must launch a chunk of steps about every 0.4 ms on the 64-world print sweep.
 SWITCH_INTERVAL = 1.0e-4
 
+# the switch interval is the process's: lowered while any worker runs, restored after the last
+_switch_lock = threading.Lock()
+_switch_users = 0
+_switch_saved = None
+
+
+def _lower_switch_interval() -> None:
+    global _switch_users, _switch_saved
+    with _switch_lock:
+        if _switch_users == 0:
+            _switch_saved = sys.getswitchinterval()
+            sys.setswitchinterval(min(_switch_saved, SWITCH_INTERVAL))
+        _switch_users += 1
+
+
+def _restore_switch_interval() -> None:
+    global _switch_users
+    with _switch_lock:
+        _switch_users -= 1
+        if _switch_users == 0:
+            sys.setswitchinterval(_switch_saved)
+
 
 @dataclass
 class HostChunk:
@@ -89,7 +111,6 @@ class DeferredWork:
         self._stop = False
         self._worker_times: dict = {}  # phase -> seconds the worker spent (added to the timings at `close`)
         self._error: BaseException | None = None  # what the worker raised (raised again in the main thread)
-        self._switch = None  # the switch interval to restore
         self._open = False  # between `open` and `close`: the worker may run
         self._paused = True  # between `resume` and `pause` (the device steps): the worker works
 
@@ -210,8 +231,7 @@ class DeferredWork:
     def _start_worker(self) -> None:
         if self._worker is None:
             self._stop = False
-            self._switch = sys.getswitchinterval()
-            sys.setswitchinterval(min(self._switch, SWITCH_INTERVAL))
+            _lower_switch_interval()
             self._worker = threading.Thread(target=self._work, name="warpdfc-deferred", daemon=True)
             self._worker.start()
 
@@ -271,7 +291,7 @@ class DeferredWork:
                 self._cv.notify_all()
             self._worker.join()
             self._worker = None
-            sys.setswitchinterval(self._switch)
+            _restore_switch_interval()
         for phase, seconds in self._worker_times.items():
             self.sim.timings[phase] = self.sim.timings.get(phase, 0.0) + seconds
         self._worker_times = {}
