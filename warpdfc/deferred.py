@@ -162,9 +162,13 @@ class DeferredWork:
                 self._cv.notify_all()
 
     def _run(self, world, chunk: HostChunk | None, work: Callable, phase: str, times: dict | None = None) -> None:
+        """Run one piece: on its chunk's copies once the chunk is sealed; before that (still at
+        its stop, no step taken since) on the live host views."""
         if world.failure is not None:  # a world stopped since: its bookkeeping no longer matters
             return
         sim = self.sim
+        if chunk is not None and not chunk.sealed:
+            chunk = None
         t0 = _time.perf_counter()
         sim._local.frozen = chunk
         try:
@@ -194,7 +198,7 @@ class DeferredWork:
     def run_next(self) -> None:
         with self._cv:
             world, chunk, work, phase = self._queue.popleft()
-        self._run(world, chunk if chunk.sealed else None, work, phase)
+        self._run(world, chunk, work, phase)
 
     def drain(self, world=None) -> None:
         """Run the queued work of `world` (all worlds: None) now, in order: wait for the piece
@@ -208,7 +212,7 @@ class DeferredWork:
             if here:
                 self._queue = deque(item for item in self._queue if not mine(item[0]))
         for w, chunk, work, phase in here:
-            self._run(w, chunk if chunk.sealed else None, work, phase)
+            self._run(w, chunk, work, phase)
         if world is None:
             self.take_failures()  # a single world's failure is raised here at the latest
 
