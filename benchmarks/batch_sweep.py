@@ -113,6 +113,9 @@ def main():
     ap.add_argument("--defer", choices=["auto", "on", "off", "in-turn"], default="auto",
                     help="Simulation(defer_host_work=): snapshots and scene bookkeeping while the device steps "
                          "(on a worker thread; in-turn: on the main thread between chunk launches)")
+    ap.add_argument("--profile", type=int, default=0, metavar="N",
+                    help="run the largest batch under cProfile (main thread only) and print its N costliest "
+                         "functions by own time and by total time; its timings are then inflated by the profiler")
     a = ap.parse_args()
     options = solver_options(a.solver)
     SIM_OPTIONS["defer_host_work"] = {"auto": None, "on": True, "off": False, "in-turn": True}[a.defer]
@@ -129,7 +132,16 @@ def main():
 
     rows, largest = [], None
     for w in worlds:
-        results, wall, timings, sim = run_batch(cfgs[:w], a.device, options)
+        if a.profile and w == n_max:
+            import cProfile
+            import pstats
+            profiler = cProfile.Profile()
+            results, wall, timings, sim = profiler.runcall(run_batch, cfgs[:w], a.device, options)
+            print(f"profile of the {w}-world batch (main thread; wall {wall:.3f} s under the profiler):")
+            for key in ("tottime", "cumulative"):
+                pstats.Stats(profiler).sort_stats(key).print_stats(a.profile)
+        else:
+            results, wall, timings, sim = run_batch(cfgs[:w], a.device, options)
         bad = [r for r in results if isinstance(r, Exception)]
         n = sim.model.n_particles
         rate = n * sim.total_steps / wall
@@ -143,6 +155,8 @@ def main():
             largest = (results, wall, timings)
         del sim
 
+    if a.alone < 1:  # nothing to compare with
+        return
     t0 = time.perf_counter()
     alone, alone_rebuilds = [], []
     for c in cfgs[:a.alone]:

@@ -21,9 +21,9 @@ else  # the same function `warpdfc bench` calls, without the CLI's netCDF import
   timeout 50 $py -c "from warpdfc.simulation import bench; print(f'particle_steps_per_s={bench(\"cuda\", 1000000, 500):.6g}')" \
     2>&1 | quiet | tee "$out/bench1m.txt"
 fi
-# the bench with pair_prefetch off (the CUDA default is on; it was timed on the print sweep only, and
-# the bench read 1.71e9 on an H200 with it, against 2.54e9 on an H100 before it)
-timeout 50 $py -c "from warpdfc.simulation import bench; print(f'pair_prefetch=false particle_steps_per_s={bench(\"cuda\", 1000000, 500, solver_options={\"pair_prefetch\": False}):.6g}')" \
+# the bench with pair_prefetch on (the default is off since session 6: on an H200 it read 1.69e9 against 2.64e9 off;
+# it made the 64-world print steps 3 % faster)
+timeout 50 $py -c "from warpdfc.simulation import bench; print(f'pair_prefetch=true particle_steps_per_s={bench(\"cuda\", 1000000, 500, solver_options={\"pair_prefetch\": True}):.6g}')" \
   2>&1 | quiet | tee -a "$out/bench1m.txt"
 timeout 90 $py benchmarks/batch_sweep.py --device cuda:0 --scene bed --worlds 1,4,16,64,256 --alone 8 \
   --particles 5000 --duration 0.004 2>&1 | quiet | tee "$out/batch_bed.txt"
@@ -32,10 +32,10 @@ timeout 150 $py benchmarks/batch_sweep.py --device cuda:0 --scene print --worlds
 # deferred host work (worker thread, the CUDA default) against none, the 64 worlds against 2 alone each
 timeout 110 $py benchmarks/batch_sweep.py --device cuda:0 --scene print --worlds 64 --alone 2 --defer off 2>&1 \
   | quiet | tee "$out/batch_print_nodefer.txt"
-# per-kernel device times, the default against Solver options switched back off (overlap_flag_reads: the
-# flag read off the critical path; pair_prefetch: the next neighbour's loads first; shifted_worlds=false:
+# per-kernel device times, the default against one Solver option switched (overlap_flag_reads off: the
+# flag read off the critical path; pair_prefetch on: the next neighbour's loads first; shifted_worlds=false:
 # Warp's grouped grid for the worlds of a batch)
-for mode in default nooverlap:overlap_flag_reads=false noprefetch:pair_prefetch=false grouped:shifted_worlds=false; do
+for mode in default nooverlap:overlap_flag_reads=false prefetch:pair_prefetch=true grouped:shifted_worlds=false; do
   name=${mode%%:*}; opt=""; [[ $mode == *:* ]] && opt="--solver ${mode#*:}"
   (cd benchmarks && if [[ $name != grouped ]]; then timeout 60 $py batch_profile.py --scene bed --particles 1000000 \
     --steps 500 $opt 2>&1 | quiet > "$out/profile_bed_$name.txt"; fi; timeout 90 $py batch_profile.py --worlds 1,64 --at 0.5 --steps 2000 $opt 2>&1 \

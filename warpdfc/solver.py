@@ -92,9 +92,9 @@ class Solver:
         pair_block_dim: threads per block of the pair kernel.
         pair_max_registers: a cap on the pair kernel's registers per CUDA thread (None: none).
         pair_prefetch: the pair kernel loads the next neighbour's centre and radius before it
-            evaluates the current contact (`pair_kernel`'s `prefetch`). None: on CUDA (the
-            64-world print sweep on an H100: the batch's steps 3 % faster), off on the CPU
-            (not timed there).
+            evaluates the current contact (`pair_kernel`'s `prefetch`). None: off. On an H200
+            it made the 64-world print sweep's steps 3 % faster but the dense-bed bench 13 %
+            (1e5 particles) to 36 % (1e6) slower (docs/performance.md, session 6).
         shifted_worlds: with several worlds, build the neighbour grid with each world shifted by
             whole cells (`world_shifts`) and no groups, rather than as Warp's grouped grid (None:
             shifted). Worlds of a sweep occupy the same region, so in a grouped grid a cell holds
@@ -106,8 +106,7 @@ class Solver:
             request still gets its build within the same number of steps (`window`) and every
             speed limit holds as before. Results equal the default's (lists are complete either
             way and summed in index order). None: on CUDA (the 64-world print sweep on an H100:
-            a case alone 5.4 % faster; with `pair_prefetch`, on an H200, 10-12 % faster and the
-            batch's steps 7 %, docs/performance.md), off on the CPU, where the copy is
+            a case alone 5.4 % faster, docs/performance.md), off on the CPU, where the copy is
             synchronous anyway.
     """
 
@@ -155,7 +154,7 @@ class Solver:
         walls_in_pair = f.walls and (self.half_list if walls_in_pair is None else walls_in_pair)
         series_log = not cuda if series_log is None else series_log
         self._pair_block = int(pair_block_dim)
-        prefetch = cuda if pair_prefetch is None else bool(pair_prefetch)
+        prefetch = bool(pair_prefetch)  # None: off (it slows dense beds far more than it speeds prints)
         self._pair = pair_kernel(
             history=f.history, spin=f.spin, insertion=f.insertion, track_energy=f.energy, half=self.half_list,
             implicit=f.implicit_viscous, all_contacts=f.all_contacts, build_up=f.build_up, rolling=f.rolling,
