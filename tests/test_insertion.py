@@ -4,7 +4,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from test_deferred import _print_case
+from test_deferred import _print_case, assert_same_results
+from warpdfc.scene import ClearanceQuery
 from warpdfc.simulation import Simulation
 
 
@@ -67,3 +68,70 @@ def test_the_lift_sees_the_worlds_own_host_writes(sim):
     lift = world.clearance_lift(spot, [0.0015], 0.0005, 0.003)
     r = world.setup.aggregate_radius[spare]
     assert lift == pytest.approx(-0.001 + (0.0015 + r + 0.0005), rel=1e-12)
+
+
+def _random_queries(sim, rng, n):
+    """n random (world, ClearanceQuery) pairs near the worlds' active particles, some empty."""
+    out = []
+    for i in range(n):
+        world = sim.worlds[rng.integers(len(sim.worlds))]
+        x, act = world.positions(), world.active_mask()
+        k = 0 if i % 7 == 3 else int(rng.integers(1, 25))
+        centre = x[act][rng.integers(act.sum())]
+        new = centre + rng.normal(0.0, 0.003, (k, 3)) * np.array([1.0, 1.0, 0.3]) + np.array([0.0, 0.0, rng.uniform(-0.004, 0.015)])
+        out.append((world, ClearanceQuery(new, rng.uniform(0.001, 0.002, k), rng.uniform(0.0, 0.001),
+                                          rng.uniform(0.001, 0.004), bool(rng.integers(2)))))
+    return out
+
+
+def test_many_queries_in_one_launch_equal_the_numpy_lifts(sim):
+    """Queries of both worlds, of every size (none included), answered in one launch."""
+    rng = np.random.default_rng(11)
+    queries = _random_queries(sim, rng, 30)
+    got = sim._clearance_lifts(queries)
+    want = [numpy_clearance(w.positions(), w.active_mask(), w.setup.aggregate_radius, q.new, q.r_new, q.gap, q.reach,
+                            q.lower) if len(q.new) else 0.0 for w, q in queries]
+    np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-15)
+    assert sum(g > 0 for g in got) > 3 and sum(g == 0 for g in got) > 3 and any(len(q.new) == 0 for _, q in queries)
+    # the same as each asked alone (a maximum: the order of the threads does not matter)
+    assert got == [sim._clearance_lifts([pair])[0] for pair in queries]
+
+
+def test_an_answer_ahead_is_used_only_for_the_same_question_and_state(sim):
+    world = sim.worlds[0]
+    x, act = world.positions(), world.active_mask()
+    top = x[act][np.argmax(x[act, 2])]
+    q = ClearanceQuery(top[None, :] + np.array([[0.0, 0.0, 0.002]]), np.array([0.0015]), 0.0005, 0.003)
+    truth = world.clearance_lift(q.new, q.r_new, q.gap, q.reach)
+    assert truth > 0
+    world._answers = [(q, 123.0)]  # a planted answer shows whether it was taken
+    assert world.clearance_lift(q.new, q.r_new, q.gap, q.reach) == 123.0 and world._answers == []
+    world._answers = [(q, 123.0)]
+    assert world.clearance_lift(q.new, q.r_new, q.gap + 1e-4, q.reach) != 123.0  # another question
+    assert world._answers == []  # and the rest is dropped with it
+    world._answers = [(q, 123.0)]
+    spare = int(np.flatnonzero(~world.active_mask())[0])
+    world.activate([spare], np.array([[5.0, 5.0, 5.0]]))  # its world was written since
+    assert world.clearance_lift(q.new, q.r_new, q.gap, q.reach) == truth
+
+
+def test_a_print_batch_asks_each_stops_clearances_in_one_launch(monkeypatch):
+    """Two printing worlds: every insertion's clearance is answered ahead, all of a stop's in one
+    launch, and the run equals one in which each event asks its own."""
+    configs = [_print_case(0.4, 300.0), _print_case(0.5, 200.0)]
+    launches = []
+    real = Simulation._clearance_lifts
+    monkeypatch.setattr(Simulation, "_clearance_lifts", lambda self, qs: launches.append(len(qs)) or real(self, qs))
+    plain = Simulation(configs, device="cpu")
+    for world in plain.worlds:
+        world.setup.event_queries = None
+    want = plain.run_all()
+    asked_alone, launches[:] = list(launches), []
+    sim = Simulation(configs, device="cpu")
+    got = sim.run_all()
+    assert len(asked_alone) > 10 and set(asked_alone) == {1}
+    # the same questions, none asked twice (a fresh one would add to the sum), in fewer launches
+    assert sum(launches) == len(asked_alone) and max(launches) == 2 and len(launches) < len(asked_alone)
+    assert all(w._answers == [] for w in sim.worlds)
+    for g, w in zip(got, want):
+        assert_same_results(g, w)

@@ -5,18 +5,20 @@ A scene that inserts particles at an event (the print scene's batches from the p
 ready-made blocks) needs the lift at that stop, while the device waits for the host. On the host
 it cost about as much as the rest of the event: the pair distances of every new sphere with the
 active particles near it, a NumPy array of each, for every world in turn. Here one thread per
-particle of the world skips those that are inactive or too low and checks the rest against the
+particle of the world (and query) skips those that are inactive or too low and checks the rest against the
 new spheres; the largest lift needed comes back in one copy (a maximum: no order dependence).
-A query travels as one float64 array (`QUERY` layout), so that it costs one copy each way.
+Queries travel as one float64 array (the layout below), so that a stop's queries of every world
+cost one copy each way and one launch (`Simulation._clearance_lifts`).
 """
 from __future__ import annotations
 
 import warp as wp
 
-#: Layout of a query array: the results (the largest lift needed, m, -inf where none; the number
-#: of pairs that needed one), then the world's first particle and particle count, the number of
-#: new spheres, the clearance gap (m) and the height at or below which particles are left out
-#: (m), then (x, y, z, r) of each new sphere, m.
+#: Layout of a query buffer of Q queries: first, for each query, the index where its block
+#: starts; then the blocks. A block: the results (the largest lift needed, m, -inf where none;
+#: the number of pairs that needed one), then the world's first particle and particle count, the
+#: number of new spheres, the clearance gap (m) and the height at or below which particles are
+#: left out (m), then (x, y, z, r) of each new sphere, m. Offsets within a block:
 LIFT, PAIRS, FIRST, COUNT, NEW, GAP, FLOOR, SPHERES = 0, 1, 2, 3, 4, 5, 6, 7
 
 
@@ -26,23 +28,24 @@ def clearance_kernel(
     x: wp.array(dtype=wp.vec3d),
     radius: wp.array(dtype=wp.float64),  # aggregate radius of every particle, m (float64, as the host's)
     active: wp.array(dtype=wp.int32),
-    # inputs (the query) and outputs (its LIFT and PAIRS)
+    # inputs (the queries) and outputs (each block's LIFT and PAIRS)
     query: wp.array(dtype=wp.float64),
 ):
-    t = wp.tid()
-    if t >= int(query[COUNT]):
+    q, t = wp.tid()  # query q, the t-th particle of its world
+    b = int(query[q])  # its block
+    if t >= int(query[b + COUNT]):
         return
-    j = int(query[FIRST]) + t
+    j = int(query[b + FIRST]) + t
     if active[j] == 0:
         return
     xj = x[j]
-    if xj[2] <= query[FLOOR]:
+    if xj[2] <= query[b + FLOOR]:
         return
-    gap = query[GAP]
+    gap = query[b + GAP]
     best = wp.float64(0.0)
     pairs = int(0)
-    for i in range(int(query[NEW])):
-        k = SPHERES + 4 * i
+    for i in range(int(query[b + NEW])):
+        k = b + SPHERES + 4 * i
         dx = query[k] - xj[0]
         dy = query[k + 1] - xj[1]
         d2 = dx * dx + dy * dy
@@ -54,5 +57,5 @@ def clearance_kernel(
                 best = need
             pairs += 1
     if pairs > 0:
-        wp.atomic_max(query, LIFT, best)
-        wp.atomic_add(query, PAIRS, wp.float64(pairs))
+        wp.atomic_max(query, b + LIFT, best)
+        wp.atomic_add(query, b + PAIRS, wp.float64(pairs))

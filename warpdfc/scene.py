@@ -32,6 +32,23 @@ class Needs:
     insertion: bool = False
 
 
+@dataclass(eq=False)
+class ClearanceQuery:
+    """One `World.clearance_lift` question: new spheres at centres `new` (m, (k, 3)) with
+    aggregate radii `r_new` (m, (k,)), the clearance `gap` (m), the `reach` below them (m) and
+    whether the lift may be negative (`lower`). Equal when every value is the same."""
+
+    new: np.ndarray
+    r_new: np.ndarray
+    gap: float
+    reach: float
+    lower: bool = False
+
+    def __eq__(self, other) -> bool:
+        return (isinstance(other, ClearanceQuery) and (self.gap, self.reach, self.lower) == (other.gap, other.reach, other.lower)
+                and np.array_equal(self.new, other.new) and np.array_equal(self.r_new, other.r_new))
+
+
 @dataclass
 class SceneSetup:
     """Initial particles and walls of one case, in SI units.
@@ -61,6 +78,10 @@ class SceneSetup:
         measure_reads: state arrays `measure` reads through the host views beyond ``x`` and
             ``active`` (``"v"``, ``"w"``, ``"force"``, ``"energy"``), so that a deferred
             snapshot has their copies of its stop (`warpdfc.deferred`).
+        event_queries: ``event_queries(sim, t) -> [ClearanceQuery]``, the clearance queries
+            `on_event(sim, t)` will make, in order (optional). The engine answers those of every
+            world at a stop in one launch, before the events; an event that then asks something
+            else, or after writing its world's state, gets a fresh answer. It must change nothing.
     """
 
     x: np.ndarray
@@ -79,6 +100,7 @@ class SceneSetup:
     finish: Optional[Callable] = None
     max_neighbours: Optional[int] = None
     measure_reads: tuple = ()
+    event_queries: Optional[Callable] = None
 
     @property
     def n_particles(self) -> int:

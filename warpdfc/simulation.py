@@ -20,7 +20,7 @@ from .deferred import DeferredWork, HostChunk
 from .errors import CaseFailure
 from .model import build as build_model, upload_walls
 from .result import CaseResult, Quantity
-from .scene import SceneSetup
+from .scene import ClearanceQuery, SceneSetup
 from .solver import CHUNK, Solver
 from .timestep import choose_dt
 
@@ -71,6 +71,9 @@ class World:
         self.store = {name: [] for name in self.fields}
         self.wall_origin, self.wall_velocity = [], []  # per snapshot: (W, 3) m and m/s
         self.series: dict = {}
+        #: clearance queries of the current stop answered ahead, in one launch with the other
+        #: worlds' (`SceneSetup.event_queries`): [(query, lift)], in the order the event asks
+        self._answers: list = []
 
     # engine views shared by all worlds
     @property
@@ -183,9 +186,17 @@ class World:
         >= 0 unless `lower`, which also brings them down onto what is under them (a negative
         lift) when nothing is that close. Active particles lower than `reach` below the lowest
         new one are left out; 0 when no pair is within reach. On the device, for the state as
-        it stands now (this world's host writes are sent first)."""
-        return self.sim._clearance_lift(self, np.asarray(new, np.float64), np.asarray(r_new, np.float64),
-                                        float(gap), float(reach), lower)
+        it stands now (this world's host writes are sent first). A query the scene announced
+        for this stop (`SceneSetup.event_queries`) was answered ahead, with every world's, and
+        that answer is returned if nothing of this world was written since."""
+        query = ClearanceQuery(np.asarray(new, np.float64), np.asarray(r_new, np.float64), float(gap), float(reach),
+                               bool(lower))
+        if self._answers:
+            ahead, lift = self._answers.pop(0)
+            if ahead == query and self.index not in self.sim._written_worlds:
+                return lift
+            self._answers = []  # the event asks otherwise than it announced: ask afresh
+        return self.sim._clearance_lifts([(self, query)])[0]
 
     def later(self, work: Callable, reads=()) -> None:
         """Run ``work(world)`` on the host state of now, possibly while the device runs the
@@ -487,31 +498,53 @@ class Simulation:
             raise RuntimeError(f"deferred host work read {name!r}, which it did not declare (World.later reads=, "
                                "SceneSetup.measure_reads)") from None
 
-    def _clearance_lift(self, world: "World", new: np.ndarray, r_new: np.ndarray, gap: float, reach: float,
-                        lower: bool) -> float:
+    def _clearance_lifts(self, queries: list) -> list[float]:
+        """The lifts of (world, `ClearanceQuery`) pairs (`World.clearance_lift`), in one launch,
+        one copy each way and one wait, whatever their number."""
         self._not_deferred("query the device")
-        k = len(new)
-        if k == 0:
-            return 0.0
-        if world.index in self._written_worlds:
+        out = [0.0] * len(queries)
+        live = [(k, world, q) for k, (world, q) in enumerate(queries) if len(q.new)]
+        if not live:
+            return out
+        if any(world.index in self._written_worlds for _, world, _ in live):
             self._flush_writes()
-        size = ki.SPHERES + 4 * k
+        n_q = len(live)
+        starts = n_q + np.cumsum([0] + [ki.SPHERES + 4 * len(q.new) for _, _, q in live])
+        size = int(starts[-1])
         if self._query is None or self._query[0].shape[0] < size or self._query[3] is not self.state.x:
             self._make_query(size)
         host, dev, launch, _ = self._query
-        q = host.numpy()
-        q[:ki.SPHERES] = (-np.inf, 0.0, world.particles.start, world.n_particles, k, gap, float(new[:, 2].min()) - reach)
-        q[ki.SPHERES:size].reshape(k, 4)[:] = np.column_stack([new, r_new])
+        buf = host.numpy()
+        buf[:n_q] = starts[:-1]
+        for (_, world, q), b in zip(live, starts[:-1]):
+            buf[b:b + ki.SPHERES] = (-np.inf, 0.0, world.particles.start, world.n_particles, len(q.new), q.gap,
+                                     float(q.new[:, 2].min()) - q.reach)
+            buf[b + ki.SPHERES:b + ki.SPHERES + 4 * len(q.new)].reshape(-1, 4)[:] = np.column_stack([q.new, q.r_new])
         if dev is not host:
             wp.copy(dev, host, count=size)
+        launch.set_dim((n_q, max(w.n_particles for w in self.worlds)))
         launch.launch()
         if dev is not host:
-            wp.copy(host, dev, count=2)
+            wp.copy(host, dev, count=size)
             wp.synchronize_stream(wp.get_stream(self.device))
-        lift, pairs = q[ki.LIFT], q[ki.PAIRS]
-        if pairs == 0:
-            return 0.0
-        return float(lift) if lower else max(0.0, float(lift))
+        for (k, _, q), b in zip(live, starts[:-1]):
+            lift, pairs = buf[b + ki.LIFT], buf[b + ki.PAIRS]
+            out[k] = 0.0 if pairs == 0 else (float(lift) if q.lower else max(0.0, float(lift)))
+        return out
+
+    def answer_ahead(self, worlds: list, t: float) -> None:
+        """Answer the clearance queries that `worlds`' events at time `t` will make
+        (`SceneSetup.event_queries`), all in one launch; each world's event then takes its
+        answers in turn (`World.clearance_lift`). Its state is not changed."""
+        asked = []
+        for world in worlds:
+            world._answers = []
+            ask = world.setup.event_queries
+            if ask is not None and world.failure is None:
+                asked += [(world, q) for q in ask(world, t)]
+        if asked:
+            for (world, q), lift in zip(asked, self._clearance_lifts(asked)):
+                world._answers.append((q, lift))
 
     def _make_query(self, size: int) -> None:
         """The buffers and the recorded launch of clearance queries of up to `size` values
@@ -523,7 +556,7 @@ class Simulation:
         host = wp.empty(size, dtype=wp.float64, device="cpu", pinned=self.device_is_cuda)
         dev = wp.empty(size, dtype=wp.float64, device=self.device) if self.device_is_cuda else host
         s = self.state
-        launch = wp.launch(ki.clearance_kernel, dim=max(w.n_particles for w in self.worlds), device=self.device,
+        launch = wp.launch(ki.clearance_kernel, dim=(1, max(w.n_particles for w in self.worlds)), device=self.device,
                            inputs=[s.x, self._radius64, s.active, dev], record_cmd=True)
         self._query = (host, dev, launch, s.x)
 
@@ -654,12 +687,17 @@ class Simulation:
         def run_events(worlds, t):
             for world in worlds:
                 deferred.drain(world)  # its bookkeeping comes first
+            t0 = _time.perf_counter()
+            self.answer_ahead(worlds, t)  # every world's clearance queries in one launch
+            timings["events"] += _time.perf_counter() - t0
+            for world in worlds:
                 t0 = _time.perf_counter()
                 if world.failure is None:
                     try:
                         world.setup.on_event(world, t)
                     except CaseFailure as failure:  # a scene stopped its case
                         self._world_failed(world, failure)
+                world._answers = []  # answers not taken do not outlive their stop
                 timings["events"] += _time.perf_counter() - t0
 
         # what a snapshot reads: the output fields, the scene's own reads and the energy table

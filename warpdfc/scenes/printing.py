@@ -53,7 +53,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..result import Quantity
-from ..scene import Needs, SceneSetup
+from ..scene import ClearanceQuery, Needs, SceneSetup
 from ..sizes import radius_range, sample_radii
 from ..walls import WallKind, WallSpec
 
@@ -972,12 +972,10 @@ class PrintScene(Layers):
         # the tags only feed the records; the batch inserted below stays in the bore, so they
         # are the same after it (and may wait: `World.later`)
         sim.later(self.tag)
-        tip, vel, seg = self.plan.at(now, reach=0.5 * sim.dt)
+        tip, vel, seg, due = self._batch_due(sim)
         b = self.b
-        k_ext = self.next_batch - b.n_prefill
-        half_step = 0.5 * sim.dt
-        if seg.extruding and k_ext < len(b.times) and now >= b.times[k_ext] - half_step:
-            self.cycle = k_ext + 1
+        if due:
+            self.cycle = self.next_batch - b.n_prefill + 1
             self.cycle_top[self.cycle] = self._insertion_height(sim, tip)
             x, sl = self.batch_positions(self.next_batch, tip, self.cycle_top[self.cycle])
             v = np.tile(vel + np.array([0.0, 0.0, -b.speeds[self.cycle]]), (sl.stop - sl.start, 1))
@@ -998,15 +996,31 @@ class PrintScene(Layers):
             if prev.kind == "pass" and prev.layer not in self.tops_done and now - prev.t1 < 2 * sim.dt + 1e-12:
                 sim.later(lambda world, k=prev.layer: self.record_tops(world, k, now))
 
+    def _batch_due(self, sim):
+        """(tip, its velocity, the plan's segment, whether the next batch goes in) at this stop."""
+        tip, vel, seg = self.plan.at(sim.time, reach=0.5 * sim.dt)
+        k_ext = self.next_batch - self.b.n_prefill
+        due = seg.extruding and k_ext < len(self.b.times) and sim.time >= self.b.times[k_ext] - 0.5 * sim.dt
+        return tip, vel, seg, due
+
+    def event_queries(self, sim, t: float) -> list:
+        """The clearance query of this stop's batch, if one goes in (`_insertion_height`)."""
+        tip, _, _, due = self._batch_due(sim)
+        return [self._insertion_query(tip)] if due else []
+
+    def _insertion_query(self, tip) -> ClearanceQuery:
+        lo, hi = self.first_of[self.next_batch], self.first_of[self.next_batch + 1]
+        new, _ = self.batch_positions(self.next_batch, tip, self.piston_top)
+        return ClearanceQuery(new, self.b.r[lo:hi], 0.5 * self.g.h, 2.0 * self.g.a)
+
     def _insertion_height(self, sim, tip) -> float:
         """Piston height above the tip for the next batch: the top of the stroke, or higher where
         a particle of the new batch would come closer to one already there than halfway into the
         soft mortar range (``r_i + r_j + h/2``; the extrusion pressure squeezes the top of the
         column into the piston's padding). The new batch (and the piston) are then raised just
         enough: a batch never lands in hard contact."""
-        lo, hi = self.first_of[self.next_batch], self.first_of[self.next_batch + 1]
-        new, _ = self.batch_positions(self.next_batch, tip, self.piston_top)
-        height = self.piston_top + sim.clearance_lift(new, self.b.r[lo:hi], 0.5 * self.g.h, 2.0 * self.g.a)
+        q = self._insertion_query(tip)
+        height = self.piston_top + sim.clearance_lift(q.new, q.r_new, q.gap, q.reach)
         if height > self.bore_length - self.g.r_max - self.g.h:
             from ..errors import CaseFailure
 
@@ -1181,7 +1195,8 @@ def build(cfg: dict, rng: np.random.Generator) -> SceneSetup:
         x=x, aggregate_radius=b.r.copy(), mortar_thickness=np.full(n, g.h), density=b.rho_s, v=v, active=active,
         walls=walls, needs=Needs(spin=spins(cfg), orientation=spins(cfg) and "q" in cfg["output"]["fields"], hard_contacts=True,
                                  insertion=True),
-        bounds=bounds, events=events, on_event=scene.on_event, measure=scene.measure, finish=scene.finish,
+        bounds=bounds, events=events, on_event=scene.on_event, event_queries=scene.event_queries,
+        measure=scene.measure, finish=scene.finish,
         max_neighbours=NEIGHBOUR_CAPACITY,
     )
     setup.scene = scene  # for tests and scripts
