@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from test_deferred import _print_case, assert_same_results
+from test_deferred import _block_case, _print_case, assert_same_results
 from warpdfc.scene import ClearanceQuery
 from warpdfc.simulation import Simulation
 
@@ -115,10 +115,17 @@ def test_an_answer_ahead_is_used_only_for_the_same_question_and_state(sim):
     assert world.clearance_lift(q.new, q.r_new, q.gap, q.reach) == truth
 
 
-def test_a_print_batch_asks_each_stops_clearances_in_one_launch(monkeypatch):
+def _block_cases():
+    one = _block_case()
+    return [one, {**one, "material": {**one["material"], "tau0": 200.0}}]
+
+
+@pytest.mark.parametrize("make", [lambda: [_print_case(0.4, 300.0), _print_case(0.5, 200.0)], _block_cases],
+                         ids=["nozzle print", "block print"])
+def test_a_print_batch_asks_each_stops_clearances_in_one_launch(monkeypatch, make):
     """Two printing worlds: every insertion's clearance is answered ahead, all of a stop's in one
     launch, and the run equals one in which each event asks its own."""
-    configs = [_print_case(0.4, 300.0), _print_case(0.5, 200.0)]
+    configs = make()
     launches = []
     real = Simulation._clearance_lifts
     monkeypatch.setattr(Simulation, "_clearance_lifts", lambda self, qs: launches.append(len(qs)) or real(self, qs))
@@ -129,7 +136,7 @@ def test_a_print_batch_asks_each_stops_clearances_in_one_launch(monkeypatch):
     asked_alone, launches[:] = list(launches), []
     sim = Simulation(configs, device="cpu")
     got = sim.run_all()
-    assert len(asked_alone) > 10 and set(asked_alone) == {1}
+    assert len(asked_alone) >= 4 and set(asked_alone) == {1}
     # the same questions, none asked twice (a fresh one would add to the sum), in fewer launches
     assert sum(launches) == len(asked_alone) and max(launches) == 2 and len(launches) < len(asked_alone)
     assert all(w._answers == [] for w in sim.worlds)

@@ -1103,13 +1103,24 @@ class BlockScene(Layers):
         is under it. A printer's nozzle keeps to its path, but a block dropped from there onto a
         wall that has settled would land with a jolt that no nozzle gives."""
         sl = slice(self.first_of[k], self.first_of[k + 1])
-        x = self.b.x_rel[sl] + np.array([0.0, 0.0, k * self.g.t])
-        x[:, 2] += sim.clearance_lift(x, self.b.r[sl], self.g.h, 2.0 * self.g.a, lower=True)
-        return x, sl
+        q = self._block_query(k)
+        return q.new + np.array([0.0, 0.0, sim.clearance_lift(q.new, q.r_new, q.gap, q.reach, lower=True)]), sl
+
+    def _block_query(self, k: int) -> ClearanceQuery:
+        sl = slice(self.first_of[k], self.first_of[k + 1])
+        return ClearanceQuery(self.b.x_rel[sl] + np.array([0.0, 0.0, k * self.g.t]), self.b.r[sl], self.g.h,
+                              2.0 * self.g.a, lower=True)
+
+    def _block_due(self, sim) -> bool:
+        return self.next_layer < self.g.layers and sim.time >= self.next_layer * self.g.T_cycle - 0.5 * sim.dt
+
+    def event_queries(self, sim, t: float) -> list:
+        """The clearance query of the block this stop puts down, if any (`block_positions`)."""
+        return [self._block_query(self.next_layer)] if self._block_due(sim) and self.failure is None else []
 
     def on_event(self, sim, t: float) -> None:
-        k, g = self.next_layer, self.g
-        if k >= g.layers or sim.time < k * g.T_cycle - 0.5 * sim.dt:
+        k = self.next_layer
+        if not self._block_due(sim):
             return
         self.watch(sim)  # a failure under the k layers already there counts before block k loads them
         if self.failure is not None:
@@ -1159,6 +1170,7 @@ def build_blocks(cfg: dict, rng: np.random.Generator) -> SceneSetup:
         needs=Needs(spin=spins(cfg), orientation=spins(cfg) and "q" in cfg["output"]["fields"], hard_contacts=True,
                     insertion=True),
         bounds=bounds, events=[k * g.T_cycle for k in range(g.layers)], on_event=scene.on_event,
+        event_queries=scene.event_queries,
         measure=scene.measure, finish=scene.finish, max_neighbours=NEIGHBOUR_CAPACITY,
     )
     setup.scene = scene  # for tests and scripts
