@@ -8,7 +8,9 @@ Runs the W-world print sweep of benchmarks/batch_sweep.py on the CPU up to the f
 at or after FRACTION of the duration (stopped before that stop's events run), then for each
 world times its pending on_event and one snapshot REPEATS times, restoring the scene's and the
 simulation's host state after each call; the solver version is bumped before each call, so
-every call sees a new chunk (as in a run: host copies and per-chunk caches are made again)."""
+every call sees a new chunk (as in a run: host copies and per-chunk caches are made again).
+Last, the events of the whole stop, each world asking its own clearance query against all of
+them answered in one launch first."""
 import copy, math, os, sys, time, pickle
 import numpy as np, warp as wp
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
@@ -97,14 +99,19 @@ def restore(w, s):
 
 
 def timeit(w, call):
-    s = save(w)
+    """Median and least ms of `call` over the repeats; `w`: a world, or a list whose states are
+    all saved and restored around each repeat."""
+    ws = w if isinstance(w, list) else [w]
+    w = ws[0]
+    s = [save(v) for v in ws]
     ts = []
     prof = None
     if os.environ.get("PROF"):
         import cProfile
         prof = cProfile.Profile()
     for _ in range(reps):
-        restore(w, s)
+        for v, sv in zip(ws, s):
+            restore(v, sv)
         sim.solver.version += 1  # a new chunk
         sim.solver._clock_at = sim.solver.version  # the clock is the same (no steps were taken)
         sim.world_table()  # shared by all worlds of a chunk: not a per-world cost
@@ -114,7 +121,8 @@ def timeit(w, call):
         if prof: prof.disable()
         ts.append(time.perf_counter() - t0)
         sim.deferred.drain()  # what was queued (DEFER=1) is not part of the call's time
-    restore(w, s)
+    for v, sv in zip(ws, s):
+        restore(v, sv)
     if prof and w.index == 0:
         import pstats
         print("=" * 30, call)
@@ -134,3 +142,20 @@ with wp.ScopedDevice("cpu"):
         medm, lom = timeit(w, lambda: w.setup.measure(w))
         line += f"  [measure {medm:.3f} ms]"
         print(line)
+
+    # the whole stop's events: each world asking its own clearance, against every world's
+    # answered in one launch first (`Simulation.answer_ahead`, what run_all does)
+    at_stop = [w for w in sim.worlds if id(w) in pending]
+
+    def stop(ahead):
+        if ahead:
+            sim.answer_ahead(at_stop, target * dt)
+        for w in at_stop:
+            w.setup.on_event(w, target * dt)
+            w._answers = []
+
+    if at_stop:
+        for ahead in (False, True):
+            med, lo = timeit(at_stop, lambda: stop(ahead))
+            print(f"the stop's events, {len(at_stop)} worlds, {'answered ahead' if ahead else 'each asks alone'}: "
+                  f"{med:.3f} ms (min {lo:.3f}), {med / len(at_stop):.3f} ms a world-event")
