@@ -6,7 +6,8 @@
 #   bash benchmarks/gpu_all.sh OUTDIR
 # Each part has its own time limit, so that one that hangs leaves the others' results.
 set -u
-out=${1:-.}
+mkdir -p "${1:-.}"
+out=$(cd "${1:-.}" && pwd)  # absolute: some parts run in benchmarks/
 mkdir -p "$out"
 export PYTHONUNBUFFERED=1
 py=${PYTHON:-python3}

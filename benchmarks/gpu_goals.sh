@@ -6,9 +6,9 @@
 #     own process with its own warm-up and its own 2 cases alone; the median speed-up (goal 20x).
 #   bash benchmarks/gpu_goals.sh OUTDIR [REPEATS]
 set -u
-out=${1:-.}
 repeats=${2:-3}
-mkdir -p "$out"
+mkdir -p "${1:-.}"
+out=$(cd "${1:-.}" && pwd)  # absolute: the sweeps run in benchmarks/
 export PYTHONUNBUFFERED=1
 py=${PYTHON:-python3}
 quiet() { grep -v "^Module\|^Warp CUDA"; }
