@@ -8,7 +8,6 @@
 set -u
 mkdir -p "${1:-.}"
 out=$(cd "${1:-.}" && pwd)  # absolute: some parts run in benchmarks/
-mkdir -p "$out"
 export PYTHONUNBUFFERED=1
 py=${PYTHON:-python3}
 quiet() { grep -v "^Module\|^Warp CUDA"; }

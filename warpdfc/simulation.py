@@ -189,8 +189,11 @@ class World:
         it stands now (this world's host writes are sent first). A query the scene announced
         for this stop (`SceneSetup.event_queries`) was answered ahead, with every world's, and
         that answer is returned if nothing of this world was written since."""
-        query = ClearanceQuery(np.asarray(new, np.float64), np.asarray(r_new, np.float64), float(gap), float(reach),
-                               bool(lower))
+        return self.clearance(ClearanceQuery(np.asarray(new, np.float64), np.asarray(r_new, np.float64), float(gap),
+                                             float(reach), bool(lower)))
+
+    def clearance(self, query: ClearanceQuery) -> float:
+        """`clearance_lift` of a `ClearanceQuery` (what a scene announces in `event_queries`)."""
         if self._answers:
             ahead, lift = self._answers.pop(0)
             if ahead == query and self.index not in self.sim._written_worlds:
@@ -411,6 +414,7 @@ class Simulation:
         self._written_worlds: set = set()  # worlds with host writes not sent yet
         self._radius64 = None  # aggregate radii in float64 on the device, made at the first clearance query
         self._query = None  # (host buffer, device buffer, recorded launch, positions it reads): `_make_query`
+        self._widest_world = max(w.n_particles for w in self.worlds)  # a query's threads per world
         self._pending: dict = {}  # state array -> [(rows, values)] written by the host, not yet sent
         # what the per-world table needs beyond the state, in float64 as the host had it
         w64 = lambda a: wp.array(np.ascontiguousarray(a, np.float64), dtype=wp.vec3d, device=device)  # noqa: E731
@@ -522,7 +526,7 @@ class Simulation:
             buf[b + ki.SPHERES:b + ki.SPHERES + 4 * len(q.new)].reshape(-1, 4)[:] = np.column_stack([q.new, q.r_new])
         if dev is not host:
             wp.copy(dev, host, count=size)
-        launch.set_dim((n_q, max(w.n_particles for w in self.worlds)))
+        launch.set_dim((n_q, self._widest_world))
         launch.launch()
         if dev is not host:
             wp.copy(host, dev, count=size)
@@ -556,7 +560,7 @@ class Simulation:
         host = wp.empty(size, dtype=wp.float64, device="cpu", pinned=self.device_is_cuda)
         dev = wp.empty(size, dtype=wp.float64, device=self.device) if self.device_is_cuda else host
         s = self.state
-        launch = wp.launch(ki.clearance_kernel, dim=(1, max(w.n_particles for w in self.worlds)), device=self.device,
+        launch = wp.launch(ki.clearance_kernel, dim=(1, self._widest_world), device=self.device,
                            inputs=[s.x, self._radius64, s.active, dev], record_cmd=True)
         self._query = (host, dev, launch, s.x)
 

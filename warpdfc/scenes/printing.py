@@ -1019,8 +1019,7 @@ class PrintScene(Layers):
         soft mortar range (``r_i + r_j + h/2``; the extrusion pressure squeezes the top of the
         column into the piston's padding). The new batch (and the piston) are then raised just
         enough: a batch never lands in hard contact."""
-        q = self._insertion_query(tip)
-        height = self.piston_top + sim.clearance_lift(q.new, q.r_new, q.gap, q.reach)
+        height = self.piston_top + sim.clearance(self._insertion_query(tip))
         if height > self.bore_length - self.g.r_max - self.g.h:
             from ..errors import CaseFailure
 
@@ -1104,7 +1103,7 @@ class BlockScene(Layers):
         wall that has settled would land with a jolt that no nozzle gives."""
         sl = slice(self.first_of[k], self.first_of[k + 1])
         q = self._block_query(k)
-        return q.new + np.array([0.0, 0.0, sim.clearance_lift(q.new, q.r_new, q.gap, q.reach, lower=True)]), sl
+        return q.new + np.array([0.0, 0.0, sim.clearance(q)]), sl
 
     def _block_query(self, k: int) -> ClearanceQuery:
         sl = slice(self.first_of[k], self.first_of[k + 1])
