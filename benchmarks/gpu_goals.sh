@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The two GPU goals of the performance issue, each as the issue measures it, in one go (about
 # 3.5 min on an H200 with a warm kernel cache; run from the repository root):
-#   - the 1M-particle bench (three repeats after warm-up inside `bench`; goal 2e9 particle-steps/s);
+#   - `warpdfc bench --device cuda --particles 1000000` (three repeats after warm-up; goal 2e9);
 #   - the 64-case print sweep batched against case by case, REPEATS times (default 3), each in its
 #     own process with its own warm-up and its own 2 cases alone; the median speed-up (goal 20x).
 #   bash benchmarks/gpu_goals.sh OUTDIR [REPEATS]
@@ -18,8 +18,8 @@ for k in $(seq 1 "$repeats"); do
     > "$out/print_sweep_$k.txt")
   grep '^speed-up' "$out/print_sweep_$k.txt" | sed "s/^/sweep $k: /"
 done
-timeout 60 $py -c "from warpdfc.simulation import bench; print(f'1M bench particle_steps_per_s={bench(\"cuda\", 1000000, 500):.6g}')" \
-  2>&1 | quiet | tail -2 | tee "$out/bench1m.txt"
+# The issue's own command line (the console script is `python3 -m warpdfc` where not installed).
+timeout 90 $py -m warpdfc bench --device cuda --particles 1000000 2>&1 | quiet | tail -2 | tee "$out/bench1m.txt"
 $py - "$out" "$repeats" <<'PY'
 import re, statistics, sys
 out, n = sys.argv[1], int(sys.argv[2])
