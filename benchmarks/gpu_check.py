@@ -31,14 +31,20 @@ def positions_after(dev: str, steps: int = 2000) -> np.ndarray:
     return sim.positions()
 
 
+def _nbytes(a: wp.array) -> int:
+    # elements times their size, not `capacity`: the CPU's slot tables are transposed views,
+    # whose capacity Warp reports as one row's (64 B for a 16-slot neighbour table)
+    return a.size * wp.types.type_size_in_bytes(a.dtype)
+
+
 def array_bytes(sim) -> int:
     """Bytes of the model's and state's arrays and of the per-world table's inputs."""
     total = 0
     for obj in (sim.model, sim.state):
         for v in vars(obj).values():
             if isinstance(v, wp.array):
-                total += v.capacity
-    return total + sum(a.capacity for a in sim._table_inputs.values())
+                total += _nbytes(v)
+    return total + sum(_nbytes(a) for a in sim._table_inputs.values())
 
 
 def pool_bytes(dev: str) -> int | None:
