@@ -1009,9 +1009,8 @@ class PrintScene(Layers):
         return [self._insertion_query(tip)] if due else []
 
     def _insertion_query(self, tip) -> ClearanceQuery:
-        lo, hi = self.first_of[self.next_batch], self.first_of[self.next_batch + 1]
-        new, _ = self.batch_positions(self.next_batch, tip, self.piston_top)
-        return ClearanceQuery(new, self.b.r[lo:hi], 0.5 * self.g.h, 2.0 * self.g.a)
+        new, sl = self.batch_positions(self.next_batch, tip, self.piston_top)
+        return ClearanceQuery(new, self.b.r[sl], 0.5 * self.g.h, 2.0 * self.g.a)
 
     def _insertion_height(self, sim, tip) -> float:
         """Piston height above the tip for the next batch: the top of the stroke, or higher where
