@@ -24,9 +24,9 @@ import time
 import numpy as np
 import warp as wp
 
-from warpdfc.config import validate_config
-from warpdfc.simulation import Simulation
-from warpdfc.timestep import choose_dt
+from warpdfc.validation.sweep import validate_config
+from warpdfc.run.simulation import Simulation
+from warpdfc.physics.stability import choose_dt
 from warpdfc import scenes
 
 

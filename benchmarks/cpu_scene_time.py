@@ -16,10 +16,10 @@ import time
 
 import warp as wp
 
-import warpdfc.solver as solver
-from warpdfc import simulation
-from warpdfc.config import load_config
-from warpdfc.sweep import expand_sweep
+import warpdfc.engine.solver as solver
+from warpdfc.run import simulation
+from warpdfc.validation.sweep import load_config
+from warpdfc.validation.sweep import expand_sweep
 
 
 class _Stop(Exception):

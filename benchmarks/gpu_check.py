@@ -19,7 +19,8 @@ import time
 import numpy as np
 import warp as wp
 
-from warpdfc.simulation import Simulation, bench_config
+from warpdfc.run.simulation import Simulation
+from warpdfc.study.bench import bench_config
 
 
 def positions_after(dev: str, steps: int = 2000) -> np.ndarray:

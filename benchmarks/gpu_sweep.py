@@ -1,5 +1,5 @@
 """Run the cases of a sweep config on a GPU host that has Warp but not netCDF4/xarray: each
-case through `warpdfc.simulation.run_case` in its own process (cases in parallel share the GPU),
+case through `warpdfc.run.simulation.run_case` in its own process (cases in parallel share the GPU),
 printing one table row per case and writing all rows as JSON. The lead's GPU runs of process
 studies (particle-size convergence, buildability maps) use it; at home, `warpdfc run` does the
 same with netCDF output.
@@ -23,7 +23,7 @@ sys.path.insert(0, str(ROOT))
 def _run(args):
     index, params, config, device = args
     from warpdfc.errors import CaseFailure
-    from warpdfc.simulation import run_case
+    from warpdfc.run.simulation import run_case
 
     t0 = time.perf_counter()
     try:
@@ -38,8 +38,8 @@ def _run(args):
 
 
 def main(argv=None) -> int:
-    from warpdfc.config import load_config
-    from warpdfc.sweep import expand_sweep
+    from warpdfc.validation.sweep import load_config
+    from warpdfc.validation.sweep import expand_sweep
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("config")

@@ -15,7 +15,7 @@ import copy, math, os, sys, time, pickle
 import numpy as np, warp as wp
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from batch_sweep import configs
-from warpdfc.simulation import Simulation, World
+from warpdfc.run.simulation import Simulation
 
 wp.config.log_level = 30
 wp.init()

@@ -9,11 +9,10 @@ from __future__ import annotations
 import argparse
 import time
 
-import numpy as np
 import warp as wp
 
-from warpdfc.config import validate_config
-from warpdfc.simulation import Simulation
+from warpdfc.validation.sweep import validate_config
+from warpdfc.run.simulation import Simulation
 
 
 def main():

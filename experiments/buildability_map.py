@@ -14,6 +14,7 @@ adapt.
 from __future__ import annotations
 
 import json
+from pathlib import Path
 import math
 import sys
 

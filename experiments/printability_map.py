@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from warpdfc.output import summary_table
+from warpdfc.study.output import summary_table
 
 
 def coord_for(ds: xr.Dataset, key: str):

@@ -9,7 +9,7 @@ treatment (``solver.integrator`` x ``solver.viscous``), with the observed order 
 Each argument is a sweep's output folder (or its ``sweep.nc``). Cases are grouped by their time
 treatment and by every swept parameter except the refinement parameter, which is ``solver.dt``
 when it is swept, else ``material.aggregate_radius`` (a particle-size study), and the keys zipped
-with it (``material.mortar_thickness`` shrinking with the radius): `warpdfc.convergence`, which
+with it (``material.mortar_thickness`` shrinking with the radius): `warpdfc.study.convergence`, which
 also writes the same finest-case error and local order of the scene's metric into ``sweep.nc``
 (``error_vs_finest``, ``observed_order``). Per case the error is measured
 
@@ -24,16 +24,16 @@ also writes the same finest-case error and local order of the scene's metric int
   metric of sweep.nc (``--metric error`` takes each case's own ``error`` as it is, for scenes
   whose error already is against an analytic answer, e.g. the mass balance of a printed strand).
   A particle-size study has no common particles to compare: it takes the scene's convergence
-  metric (`warpdfc.convergence.CONVERGENCE_METRIC`, e.g. the print strand's width) unless
+  metric (`warpdfc.study.convergence.CONVERGENCE_METRIC`, e.g. the print strand's width) unless
   ``--metric`` names another, and draws the scene's own ``error`` beside it.
 
 The **observed order** comes from successive differences ``d_k = q(s_k) - q(s_k+1)`` of
 neighbouring refinements, which the finest case's own error does not bias: the local order of
 three refinements solves ``(s_k^p - s_k+1^p) / (s_k+1^p - s_k+2^p) = d_k / d_k+1``
-(`warpdfc.convergence.observed_order`; ``log(d_k / d_k+1) / log(s_k / s_k+1)`` for a constant
+(`warpdfc.study.convergence.observed_order`; ``log(d_k / d_k+1) / log(s_k / s_k+1)`` for a constant
 ratio; none where a scalar's differences change sign); the fitted order is the least-squares fit
 of the same model over the differences above the round-off floor
-(`warpdfc.convergence.fitted_order`; the slope of ``log d`` against ``log s`` for a constant
+(`warpdfc.study.convergence.fitted_order`; the slope of ``log d`` against ``log s`` for a constant
 ratio). With positions, that floor is ``FLOOR_FACTOR * eps32 * v_max * T`` (velocities are
 float32: a step's velocity is rounded by ``eps32 |v|``; over the run that moves a position by up
 to about ``eps32 v_max T``).
@@ -54,7 +54,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from warpdfc import convergence
+from warpdfc.study import convergence
 
 #: A particle whose final speed is below this (m/s) counts as at rest.
 REST_SPEED = 1e-6

@@ -21,7 +21,7 @@ def _warp_cpu():
 
 def engine_config(material=None, solver=None, output=None):
     """A resolved config (bed scene as a placeholder: tests hand their own SceneSetup)."""
-    from warpdfc.config import validate_config
+    from warpdfc.validation.sweep import validate_config
 
     cfg = {
         "name": "test",
@@ -35,7 +35,7 @@ def engine_config(material=None, solver=None, output=None):
 
 
 def make_setup(x, r, h, *, v=None, w=None, walls=(), density=2300.0, spin=True, hard_contacts=True):
-    from warpdfc.scene import Needs, SceneSetup
+    from warpdfc.scenes.base import Needs, SceneSetup
 
     x = np.atleast_2d(np.asarray(x, float))
     n = len(x)

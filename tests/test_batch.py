@@ -16,7 +16,7 @@ def _bed(tau0, eta_inf, n=60, dt=None):
 
 
 def test_each_world_of_a_batch_equals_its_case_run_alone():
-    from warpdfc.simulation import Simulation
+    from warpdfc.run.simulation import Simulation
 
     configs = [_bed(50.0, 20.0), _bed(400.0, 40.0, n=45), _bed(0.0, 10.0)]
     batch = Simulation(configs, device="cpu")
@@ -35,7 +35,7 @@ def test_each_world_of_a_batch_equals_its_case_run_alone():
 
 def test_a_failing_world_does_not_stop_the_others():
     from warpdfc.errors import CaseFailure
-    from warpdfc.simulation import Simulation
+    from warpdfc.run.simulation import Simulation
 
     ok = _bed(100.0, 20.0)
     bad = _bed(100.0, 20.0)
@@ -56,8 +56,8 @@ def test_print_worlds_with_their_own_events_equal_their_cases_run_alone():
     events; with two nozzle speeds the worlds have events at different steps. Every world's
     snapshots, series and metrics equal its case run alone (the writes and wall uploads of one
     world reach only its rows)."""
-    from warpdfc.config import validate_config
-    from warpdfc.simulation import Simulation
+    from warpdfc.validation.sweep import validate_config
+    from warpdfc.run.simulation import Simulation
 
     def case(nozzle_speed, tau0):
         return validate_config({
@@ -94,8 +94,8 @@ def test_shifted_grid_lists_equal_the_grouped_grid_lists(zero_shifts):
     get exactly the lists of Warp's grouped grid, and still do with every shift zero (all worlds
     then hash to the same cells: the shifts only spread the work, the world test keeps lists
     apart)."""
-    from warpdfc.simulation import Simulation
-    from warpdfc.solver import Solver, world_shifts
+    from warpdfc.run.simulation import Simulation
+    from warpdfc.engine.solver import Solver, world_shifts
 
     configs = [_bed(50.0, 20.0), _bed(400.0, 40.0, n=45), _bed(0.0, 10.0)]
     sim = Simulation(configs, device="cpu")
@@ -123,8 +123,8 @@ def test_shifted_grid_lists_equal_the_grouped_grid_lists(zero_shifts):
 def test_wall_uploads_rewrite_only_the_changed_worlds_rows():
     """`upload_walls` writes a changed world's rows from its specs (every field, float32 where
     the kernels read float32) and leaves the other worlds' device rows alone."""
-    from warpdfc.model import upload_walls
-    from warpdfc.simulation import Simulation
+    from warpdfc.engine.model import upload_walls
+    from warpdfc.run.simulation import Simulation
 
     configs = [_bed(50.0, 20.0), _bed(400.0, 40.0, n=45)]
     sim = Simulation(configs, device="cpu")

@@ -13,7 +13,7 @@ import math
 import numpy as np
 import pytest
 
-from warpdfc.config import validate_config
+from warpdfc.validation.sweep import validate_config
 from warpdfc.errors import InputError
 from warpdfc.scenes import printing
 from warpdfc.scenes.printing import block_planes, creep_rate, failed, geometry, linear_build_up, roussel_layers
@@ -154,7 +154,7 @@ def test_a_nozzle_print_reports_its_cycle_time():
 
 
 def run_block(scene=None, material=None):
-    from warpdfc.simulation import run_case
+    from warpdfc.run.simulation import run_case
 
     return run_case(block_config(scene, material), device="cpu")
 

@@ -15,18 +15,21 @@ import xarray as xr
 import yaml
 
 import warpdfc
+import warpdfc.run
+import warpdfc.study
 from test_runner import BUG_TAU0, FAIL_TAU0, GRID, fake_run_case, write_config
-from warpdfc import cli, runner
+from warpdfc import cli
+from warpdfc.study import executors, jobs, runner
 
-REAL_RESOLVE_DEVICE = runner.resolve_device  # before the fixture replaces it
-REAL_USABLE_CORES = runner.usable_cores
+REAL_RESOLVE_DEVICE = jobs.resolve_device  # before the fixture replaces it
+REAL_USABLE_CORES = executors.usable_cores
 
 
 @pytest.fixture(autouse=True)
 def fake_engine(monkeypatch, tmp_path):
     monkeypatch.setattr(runner, "run_case", fake_run_case)
-    monkeypatch.setattr(runner, "resolve_device", lambda name: "cpu" if name in ("auto", "cpu") else name)
-    monkeypatch.setattr(runner, "usable_cores", lambda: 1)  # one process unless a test asks for more
+    monkeypatch.setattr(jobs, "resolve_device", lambda name: "cpu" if name in ("auto", "cpu") else name)
+    monkeypatch.setattr(executors, "usable_cores", lambda: 1)  # one process unless a test asks for more
     monkeypatch.chdir(tmp_path)  # the default results/<name> lands here
 
 
@@ -61,15 +64,15 @@ def test_run_default_out_dir_and_exit_0(tmp_path, capsys):
 def test_a_cpu_sweep_uses_every_usable_core_by_default(tmp_path, monkeypatch):
     """Without --workers, the local executor runs a CPU sweep on one process per usable core
     (at most one per case); on a GPU, with --workers, or with --executor batch, as asked or 1."""
-    monkeypatch.setattr(runner, "usable_cores", REAL_USABLE_CORES)
+    monkeypatch.setattr(executors, "usable_cores", REAL_USABLE_CORES)
     monkeypatch.setattr(os, "sched_getaffinity", lambda pid: {0, 1, 2, 3}, raising=False)
-    assert runner.usable_cores() == 4
-    assert [runner.default_workers("local", "cpu", n) for n in (1, 3, 9)] == [1, 3, 4]
-    assert runner.default_workers("local", "cuda:0", 9) == runner.default_workers("batch", "cpu", 9) == 1
+    assert executors.usable_cores() == 4
+    assert [executors.default_workers("local", "cpu", n) for n in (1, 3, 9)] == [1, 3, 4]
+    assert executors.default_workers("local", "cuda:0", 9) == executors.default_workers("batch", "cpu", 9) == 1
     config = write_config(tmp_path, grid={"material.tau0": [10.0, 20.0, 30.0]})
     pools = []
-    real_pool = runner.ProcessPoolExecutor
-    monkeypatch.setattr(runner, "ProcessPoolExecutor", lambda **kw: pools.append(kw["max_workers"]) or real_pool(**kw))
+    real_pool = executors.ProcessPoolExecutor
+    monkeypatch.setattr(executors, "ProcessPoolExecutor", lambda **kw: pools.append(kw["max_workers"]) or real_pool(**kw))
     runs = [([], 3, [3]), (["--workers", "1"], 1, []), (["--device", "cuda:1"], 1, []), (["--executor", "batch"], 1, [])]
     for k, (args, workers, pool) in enumerate(runs):
         out = tmp_path / f"o{k}"
@@ -207,9 +210,9 @@ def test_an_unavailable_device_is_bad_input(tmp_path, capsys, monkeypatch):
         raise ValueError(f"Invalid device identifier: {name}")
 
     fake = types.SimpleNamespace(resolve_device=no_such_device)
-    monkeypatch.setitem(sys.modules, "warpdfc.simulation", fake)
-    monkeypatch.setattr(warpdfc, "simulation", fake, raising=False)
-    monkeypatch.setattr(runner, "resolve_device", REAL_RESOLVE_DEVICE)
+    monkeypatch.setitem(sys.modules, "warpdfc.run.simulation", fake)
+    monkeypatch.setattr(warpdfc.run, "simulation", fake, raising=False)
+    monkeypatch.setattr(jobs, "resolve_device", REAL_RESOLVE_DEVICE)
     config = write_config(tmp_path)
     before = listing(tmp_path)
     assert main("run", config, "--device", "cuda:7") == 2
@@ -237,9 +240,10 @@ def fake_simulation(monkeypatch):
         print("bench: warming up")
         return 1234567.891
 
-    fake = types.SimpleNamespace(bench=bench, resolve_device=lambda name: "cpu")
-    monkeypatch.setitem(sys.modules, "warpdfc.simulation", fake)
-    monkeypatch.setattr(warpdfc, "simulation", fake, raising=False)
+    fake = types.SimpleNamespace(bench=bench)
+    monkeypatch.setitem(sys.modules, "warpdfc.study.bench", fake)
+    monkeypatch.setattr(warpdfc.study, "bench", fake, raising=False)
+    monkeypatch.setattr(jobs, "resolve_device", lambda name: "cpu")
     return calls
 
 
@@ -270,8 +274,8 @@ def test_python_dash_m_validate(tmp_path):
     assert not (tmp_path / "results").exists()
 
 
-@pytest.mark.skipif(importlib.util.find_spec("warpdfc.simulation") is None,
-                    reason="the engine (warpdfc.simulation) is not written yet")
+@pytest.mark.skipif(importlib.util.find_spec("warpdfc.run.simulation") is None,
+                    reason="the engine (warpdfc.run.simulation) is not written yet")
 def test_end_to_end_on_the_real_engine(tmp_path):
     """`python -m warpdfc run` of a tiny `particles` scene on the CPU, then --resume."""
     config = write_config(tmp_path, zip={"material.tau0": [50.0, 500.0], "material.n": [0.8, 1.2]})

@@ -4,18 +4,17 @@ from __future__ import annotations
 import copy
 import math
 import re
-import sys
-import types
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from warpdfc.config import (
-    MATERIAL, aggregate_radius_range, dump_config, load_config, long_name_of, parse_override,
-    radius_distribution, set_dotted, units_of, validate_config,
-)
+from warpdfc.config.keys import MATERIAL, aggregate_radius_range, long_name_of, radius_distribution, units_of
+from warpdfc.config.loading import dump_config, parse_override
+from warpdfc.validation.sweep import load_config, validate_config
+from warpdfc.config.schema import set_dotted
 from warpdfc.errors import InputError
+from warpdfc.validation import case as validation_case
 
 CONTRACT = Path(__file__).resolve().parents[1] / ".." / "shared" / "CONTRACT.md"
 CONTRACT_CANDIDATES = [Path("/work/shared/CONTRACT.md"), CONTRACT]
@@ -25,8 +24,8 @@ PRINT = {"scene": {"kind": "print"}}
 
 @pytest.fixture(autouse=True)
 def _no_scene_checks(monkeypatch):
-    """Test the schema alone: stand in an empty `warpdfc.scenes` (no check_scene hook)."""
-    monkeypatch.setitem(sys.modules, "warpdfc.scenes", types.ModuleType("warpdfc.scenes"))
+    """Test the schema alone: no scene checks (`warpdfc.validation.case.check_scene`)."""
+    monkeypatch.setattr(validation_case, "check_scene", lambda cfg: None)
 
 
 def _print(**sections):
@@ -173,7 +172,7 @@ def test_parse_override(item, key, value):
 def test_rest_strain_defaults_to_zero_and_sweeps(tmp_path):
     """``material.rest_strain`` (1): 0 by default (t_rest restarts at the first flowing step),
     settable with --set and sweepable like any material number, also as a wall override."""
-    from warpdfc.sweep import expand_sweep
+    from warpdfc.validation.sweep import expand_sweep
 
     assert validate_config(PRINT)["material"]["rest_strain"] == 0.0
     path = _write(tmp_path, "scene: {kind: print}\nmaterial: {A_thix: 100}\n")
@@ -412,19 +411,14 @@ def test_units_and_long_names():
 # --- the scenes hook --------------------------------------------------------------------------
 
 def test_scene_hook_called(monkeypatch):
-    import importlib
-
     seen = []
-    fake = types.ModuleType("warpdfc.scenes")
 
     def check_scene(cfg):
         seen.append(cfg["scene"]["kind"])
         if cfg["scene"]["layers"] > 5:
             raise InputError("scene.layers", cfg["scene"]["layers"], "must be <= 5 here")
 
-    fake.check_scene = check_scene
-    monkeypatch.setitem(sys.modules, "warpdfc.scenes", fake)
-    assert importlib.import_module("warpdfc.scenes") is fake
+    monkeypatch.setattr(validation_case, "check_scene", check_scene)
     validate_config(PRINT)
     assert seen == ["print"]
     with pytest.raises(InputError, match="scene.layers"):

@@ -51,13 +51,13 @@ def _work_precision():
 
 
 def _plane():
-    from warpdfc.walls import WallKind, WallSpec
+    from warpdfc.walls.base import WallKind, WallSpec
 
     return WallSpec(kind=WallKind.PLANE, origin=np.zeros(3), axis=np.array([0.0, 0.0, 1.0]), padding=PAD)
 
 
 def _settle(dt, integrator, viscous, duration, interval):
-    from warpdfc.simulation import Simulation
+    from warpdfc.run.simulation import Simulation
 
     cfg = engine_config(material=MAT, output={"interval": interval, "fields": ["x", "v"]},
                         solver={"dt": dt, "integrator": integrator, "viscous": viscous, "duration": duration,
@@ -187,8 +187,8 @@ def test_work_precision_uses_the_analytic_height_once_at_rest(tmp_path):
 def test_unstable_fixed_dt_trips_the_guard_through_the_cli(tmp_path):
     """A stiff mortar bed at a fixed step 100 times its stable bound, forced past the dt check:
     the run exits 1, the failed case records its cause and step, the stable case runs."""
-    from warpdfc.config import validate_config
-    from warpdfc.timestep import bounds_for
+    from warpdfc.validation.sweep import validate_config
+    from warpdfc.physics.stability import bounds_for
 
     base = {
         "name": "guard",

@@ -1,5 +1,5 @@
 """Convergence in particle size: error against the finest case and the observed order
-(`warpdfc.convergence`, written into sweep.nc by the runner) and the work-precision diagram of
+(`warpdfc.study.convergence`, written into sweep.nc by the runner) and the work-precision diagram of
 a size sweep (``experiments/work_precision.py``).
 
 No scene converges in particle size at sizes a CPU test affords: the print strand of
@@ -22,7 +22,7 @@ import pytest
 import xarray as xr
 import yaml
 
-from warpdfc import convergence, output
+from warpdfc.study import convergence, output
 
 ROOT = Path(__file__).resolve().parents[1]
 #: The radii of configs/convergence-print-size.yaml (ratios 1.14, 1.17, 1.2, 1.25: not constant).

@@ -22,13 +22,14 @@ pytest.importorskip("distributed")
 
 from test_runner import (BUG_TAU0, FAIL_TAU0, fake_run_case, no_temporaries, strip_wall_time,  # noqa: E402
                          write_config)
-from warpdfc import cli, executors_dask, runner  # noqa: E402
-from warpdfc.config import load_config  # noqa: E402
-from warpdfc.errors import InputError  # noqa: E402
-from warpdfc.result import Quantity  # noqa: E402
-from warpdfc.executors_dask import (ClusterPlan, assign_devices, plan_cluster, select_gpus,  # noqa: E402
-                                    visible_gpus, worker_device)
-from warpdfc.sweep import expand_sweep  # noqa: E402
+from warpdfc import cli
+from warpdfc.study import dask as executors_dask
+from warpdfc.study import executors, jobs, runner
+from warpdfc.validation.sweep import load_config
+from warpdfc.errors import InputError
+from warpdfc.result import Quantity
+from warpdfc.study.dask import ClusterPlan, assign_devices, plan_cluster, select_gpus, visible_gpus, worker_device
+from warpdfc.validation.sweep import expand_sweep
 
 SWEEP = {"grid": {"material.tau0": [10.0, 20.0, 30.0, 40.0]}}
 KILLED_TAU0 = 20.0  # the case whose worker dies on its first try
@@ -339,7 +340,7 @@ def test_dask_without_distributed_is_bad_input(monkeypatch):
     real = importlib.util.find_spec
     monkeypatch.setattr(importlib.util, "find_spec", lambda name, *a: None if name == "distributed" else real(name, *a))
     with pytest.raises(InputError, match=r"pip install 'warpdfc\[dask\]'"):
-        runner.check_executor("dask", 1, None)
+        executors.check_executor("dask", 1, None)
 
 
 # --- the real engine --------------------------------------------------------------------------
@@ -355,7 +356,7 @@ sys.exit(rc)
 """
 
 
-@pytest.mark.skipif(importlib.util.find_spec("warpdfc.simulation") is None, reason="no engine")
+@pytest.mark.skipif(importlib.util.find_spec("warpdfc.run.simulation") is None, reason="no engine")
 def test_the_client_never_initialises_warp(tmp_path):
     """`warpdfc run --executor dask` on the real engine: the cases run on the workers, and the
     client process never starts Warp's runtime, so it never creates a CUDA context."""
@@ -371,7 +372,7 @@ def test_the_client_never_initialises_warp(tmp_path):
         assert list(ds["status"].values) == ["ok"] and ds["steps"].values[0] > 0
 
 
-@pytest.mark.skipif(importlib.util.find_spec("warpdfc.simulation") is None, reason="no engine")
+@pytest.mark.skipif(importlib.util.find_spec("warpdfc.run.simulation") is None, reason="no engine")
 def test_real_engine_on_two_workers_equals_local(tmp_path, cluster):
     """The tiny `particles` sweep of test_cli's end-to-end test, on the 2-worker cluster."""
     cfg, cases = sweep_of(tmp_path, {"zip": {"material.tau0": [50.0, 500.0], "material.n": [0.8, 1.2]}})

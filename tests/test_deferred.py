@@ -1,4 +1,4 @@
-"""Deferred host work (`warpdfc.deferred`): snapshots and scene bookkeeping that run after the
+"""Deferred host work (`warpdfc.run.deferred`): snapshots and scene bookkeeping that run after the
 next steps were launched give the values of running them at their stop, bit for bit.
 
 In turn on the CPU, nothing would run while the device steps (the host runs the steps), so the
@@ -10,8 +10,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from warpdfc.config import validate_config
-from warpdfc.simulation import Simulation
+from warpdfc.validation.sweep import validate_config
+from warpdfc.run.simulation import Simulation
 
 
 def _print_case(nozzle_speed, tau0, **scene):
@@ -175,7 +175,7 @@ def test_the_switch_interval_comes_back_after_overlapping_workers():
     restored after the last."""
     import sys
 
-    from warpdfc import deferred
+    from warpdfc.run import deferred
 
     before = sys.getswitchinterval()
     deferred._lower_switch_interval()

@@ -13,14 +13,14 @@ MAT = dict(E_Nm=5e4, E_Na=1e8, alpha_a=0.25, beta=0.5, kappa0=100, sigma_t=2500,
 
 
 def _sim(setup, material=MAT, **solver):
-    from warpdfc.simulation import Simulation
+    from warpdfc.run.simulation import Simulation
 
     cfg = engine_config(material=material, solver=solver)
     return Simulation(cfg, device="cpu", setup=setup)
 
 
 def _plane(point=(0, 0, 0), normal=(0, 0, 1), padding=1e-3, velocity=(0, 0, 0)):
-    from warpdfc.walls import WallKind, WallSpec
+    from warpdfc.walls.base import WallKind, WallSpec
 
     n = np.asarray(normal, float)
     return WallSpec(kind=WallKind.PLANE, origin=np.asarray(point, float), axis=n / np.linalg.norm(n),
@@ -176,7 +176,7 @@ def test_speed_look_ahead_keeps_a_small_skin_fresh(monkeypatch):
     with the quarter-skin trigger alone the list goes stale and the guard stops the case."""
     import test_convergence as tc
 
-    import warpdfc.solver as solver
+    import warpdfc.engine.solver as solver
     from warpdfc.errors import CaseFailure
 
     monkeypatch.setattr(solver, "CPU_SMALL_SKIN_PARTICLES", 1)
@@ -215,7 +215,7 @@ def test_nan_guard_trips_on_unstable_step():
 
 def test_fixed_dt_above_stable_bound_is_refused():
     from warpdfc.errors import InputError
-    from warpdfc.timestep import bounds_for
+    from warpdfc.physics.stability import bounds_for
 
     with pytest.raises(InputError, match=r"solver.dt: got 0.001; must be <= .* the stable bound"):
         engine_config(material=MAT, solver={"dt": 1e-3})  # config validation refuses it
@@ -227,7 +227,7 @@ def test_moving_wall_culling_misses_no_contact(monkeypatch):
     """Moving walls are culled per particle within a margin, and the list is rebuilt before a
     wall travels that far: a plate sweeping through resting particles (which alone would never
     ask for a rebuild) meets every one of them exactly as without culling."""
-    import warpdfc.solver as solver_mod
+    import warpdfc.engine.solver as solver_mod
 
     r, h = 2e-3, 1.5e-3
     # far apart from each other, and all beyond the first near-wall masks: nothing moves until the plate comes
@@ -251,7 +251,7 @@ def test_moving_wall_culling_misses_no_contact(monkeypatch):
 def _short_print(interval: float) -> dict:
     """A one-layer print of 0.044 s (about 300 particles inserted from a moving nozzle and
     piston, many list builds), positions stored every `interval` s."""
-    from warpdfc.config import validate_config
+    from warpdfc.validation.sweep import validate_config
 
     return validate_config({
         "name": "short-print", "seed": 1,
@@ -271,8 +271,8 @@ def test_wall_kernel_over_the_near_wall_list_equals_the_per_particle_kernel(scen
     and both agree with the CPU's choices (walls inside the pair kernel, series strains) to
     float32 round-off. A settling box (6 fixed faces) and a print (insertions, a moving nozzle
     and piston)."""
-    from warpdfc.config import validate_config
-    from warpdfc.simulation import Simulation
+    from warpdfc.validation.sweep import validate_config
+    from warpdfc.run.simulation import Simulation
 
     if scene == "box":
         cfg = validate_config({"name": "walls", "scene": {"kind": "bed", "particles": 300},
@@ -305,7 +305,7 @@ def test_prefetching_pair_kernel_steps_exactly_like_the_plain_one(cuda_path):
     a print (insertions, moving walls, hard contacts) steps to the same positions, with the
     CPU's kernel choices and with CUDA's (walls in a kernel of their own, `wp.log` strains; the
     CPU keeps its half list)."""
-    from warpdfc.simulation import Simulation
+    from warpdfc.run.simulation import Simulation
 
     cfg = _short_print(interval=0.022)
     base = {"walls_in_pair": False, "series_log": False} if cuda_path else {}
@@ -318,8 +318,8 @@ def test_prefetching_pair_kernel_steps_exactly_like_the_plain_one(cuda_path):
 def test_step_kernels_are_loaded_before_the_run_clock_starts():
     """A case's `wall_time` leaves out kernel compilation: making the solver loads every kernel
     of the step (compiled or from the cache), so none is loaded during the run."""
-    from warpdfc.config import validate_config
-    from warpdfc.simulation import Simulation
+    from warpdfc.validation.sweep import validate_config
+    from warpdfc.run.simulation import Simulation
 
     cfg = validate_config({"name": "load", "scene": {"kind": "bed", "particles": 50},
                            "solver": {"duration": 1e-4}, "output": {"interval": 1e-4, "fields": []}})
@@ -337,7 +337,7 @@ def test_flag_reads_overlapped_with_the_next_chunk_step_alike():
     of the default: a plate sweeping through resting particles (builds for the wall's travel)
     and a print (insertions, moving nozzle and piston, builds for the particles' moves), and
     neither list went stale (the guard would have stopped the print)."""
-    from warpdfc.simulation import Simulation
+    from warpdfc.run.simulation import Simulation
 
     r, h = 2e-3, 1.5e-3
     x = np.array([[0.02 * k, 0.0, 0.007 + 0.0015 * k] for k in range(8)])
@@ -369,7 +369,7 @@ def test_list_kept_fresh_just_below_the_speed_limit(overlap):
     steps) never outrun it, with the flag read at once or while the next chunk runs: their
     requests (the look-ahead one, from half that speed on, comes first) get a build in time.
     With the flags never read the list goes stale (checked by hand)."""
-    from warpdfc.simulation import Simulation
+    from warpdfc.run.simulation import Simulation
 
     r, h = 2e-3, 1.5e-3
     dt = 1e-6

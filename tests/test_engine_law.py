@@ -24,7 +24,7 @@ DT = 1e-6
 
 
 def _sim(setup, material):
-    from warpdfc.simulation import Simulation
+    from warpdfc.run.simulation import Simulation
 
     cfg = engine_config(material=material, solver={"dt": DT, "check_dt": False})
     return Simulation(cfg, device="cpu", setup=setup)
@@ -128,7 +128,7 @@ def _closest_cone_point(P, A, B):
 
 def _wall_geometry(spec, x):
     """Distance to the core surface and unit normal particle -> wall, by plain geometry."""
-    from warpdfc.walls import WallKind
+    from warpdfc.walls.base import WallKind
 
     a = np.asarray(spec.axis, float)
     d = x - spec.origin
@@ -160,7 +160,7 @@ def _wall_geometry(spec, x):
 
 
 def _wall_cases():
-    from warpdfc.walls import WallKind, WallSpec
+    from warpdfc.walls.base import WallKind, WallSpec
 
     return {
         "plane": WallSpec(kind=WallKind.PLANE, origin=np.array([0.1, -0.2, -0.3]),
@@ -202,7 +202,7 @@ def test_wall_law_matches_numpy_reference(wall_name):
         L = rng.uniform(*{"tension": (L0 * 1.01, (r + h + p) * 0.99), "soft": (r * 1.01, L0 * 0.99),
                           "hard": (r * 0.95, r * 0.995)}[regime])
         # a point at distance L from the core surface: walk from a surface point along the normal
-        from warpdfc.walls import WallKind
+        from warpdfc.walls.base import WallKind
         if spec.kind == WallKind.PLANE:
             t1 = np.cross(spec.axis, [1, 0, 0])
             pt = spec.origin + rng.uniform(-0.02, 0.02) * t1 / np.linalg.norm(t1)
@@ -267,7 +267,7 @@ def test_log_ratio_matches_float64_log(squared):
     would be of order 1)."""
     import warp as wp
 
-    from warpdfc.law import half_log_ratio, log_ratio
+    from warpdfc.physics.law import half_log_ratio, log_ratio
 
     @wp.kernel
     def eval_log_ratio(a: wp.array(dtype=wp.float32), b: wp.array(dtype=wp.float32),

@@ -15,9 +15,10 @@ import yaml
 meshio = pytest.importorskip("meshio")
 
 from test_runner import FAIL_TAU0, fake_run_case, write_config  # noqa: E402
-from warpdfc import cli, export, runner  # noqa: E402
-from warpdfc.config import load_config  # noqa: E402
-from warpdfc.sweep import expand_sweep  # noqa: E402
+from warpdfc import cli, export
+from warpdfc.study import runner
+from warpdfc.validation.sweep import load_config
+from warpdfc.validation.sweep import expand_sweep
 
 WALLS = [
     {"type": "plane", "point": [0, 0, 0], "normal": [0, 0, 1], "velocity": [0, 0, 0.5]},
@@ -167,7 +168,7 @@ def test_a_scene_that_steers_its_walls_gets_none(tmp_path, monkeypatch, capsys):
     assert "walls not exported" in capsys.readouterr().err
 
 
-@pytest.mark.skipif(importlib.util.find_spec("warpdfc.simulation") is None, reason="no engine")
+@pytest.mark.skipif(importlib.util.find_spec("warpdfc.run.simulation") is None, reason="no engine")
 def test_a_real_case(tmp_path):
     case = run_case_file(tmp_path, engine=None)
     listed = export.read_pvd(export.export_vtk(case, tmp_path / "vtk"))
@@ -294,7 +295,7 @@ def test_combine_cases_with_recorded_walls(tmp_path):
             assert mf["wall_origin"].shape[:2] == (2, len(mf["time"]))
 
 
-@pytest.mark.skipif(importlib.util.find_spec("warpdfc.simulation") is None, reason="no engine")
+@pytest.mark.skipif(importlib.util.find_spec("warpdfc.run.simulation") is None, reason="no engine")
 def test_a_real_case_with_a_moving_wall(tmp_path):
     """The engine records the plane under the particles, moving away at 0.5 m/s, where it is."""
     def moving_plane(cfg):

@@ -10,12 +10,10 @@ of the engine (float32 velocity increments, step counts, the radii the step is b
 """
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
 import numpy as np
 import pytest
-import yaml
 
 import reference_dfc as ref
 from extreme import matrix
@@ -54,7 +52,8 @@ def test_extreme_matrix_slow(name):
 
 
 def test_the_matrix_spans_the_ranges_of_the_issue():
-    from warpdfc.config import aggregate_radius_range, load_config
+    from warpdfc.config.keys import aggregate_radius_range
+    from warpdfc.validation.sweep import load_config
 
     assert len(ALL) >= 30
     assert set(FAST) <= set(ALL)
@@ -136,8 +135,8 @@ def test_float32_floor_of_the_step_is_real():
     1 m/s and 1.5e-8 s, 1.2 spacings); just above the floor the error is within the 5 % the
     limit promises."""
     from conftest import engine_config, make_setup
-    from warpdfc.limits import float32_floor_dt
-    from warpdfc.simulation import Simulation
+    from warpdfc.validation.limits import float32_floor_dt
+    from warpdfc.run.simulation import Simulation
 
     def gravity_error(v0, dt, n=2000):
         with matrix._limits_off():  # the limit itself would refuse the first step
@@ -154,8 +153,8 @@ def test_float32_floor_of_the_step_is_real():
         assert gravity_error(v0, below) > 0.15, v0
         assert gravity_error(v0, 1.2 * floor) < 0.05, v0
     # the matrix's wall at 1 m/s in an explicit eta_inf = 1e3 Pa s mortar runs below its floor
-    from warpdfc.config import load_config
-    from warpdfc.timestep import choose_dt
+    from warpdfc.validation.sweep import load_config
+    from warpdfc.physics.stability import choose_dt
 
     with matrix._limits_off():
         cfg = load_config(HERE / "wall_1ms_eta_1e3.yaml")
@@ -163,9 +162,9 @@ def test_float32_floor_of_the_step_is_real():
 
 
 def test_step_count_refusal_counts_right():
-    from warpdfc.config import load_config
-    from warpdfc.timestep import choose_dt
-    from warpdfc.limits import MAX_STEPS
+    from warpdfc.validation.sweep import load_config
+    from warpdfc.physics.stability import choose_dt
+    from warpdfc.validation.limits import MAX_STEPS
 
     with matrix._limits_off():
         cfg = load_config(HERE / "e_na_1e11_long.yaml")
@@ -178,9 +177,9 @@ def test_step_count_refusal_counts_right():
 def test_the_step_of_a_particle_file_is_made_for_its_smallest_particle():
     """``material.aggregate_radius`` (2 mm here) does not size a particles file's particles: the
     step follows the file's smallest (0.5 mm), as with the matching config."""
-    from warpdfc.config import load_config
+    from warpdfc.validation.sweep import load_config
     from warpdfc.scenes import step_traits
-    from warpdfc.timestep import choose_dt
+    from warpdfc.physics.stability import choose_dt
 
     mismatch = load_config(HERE / "ratio10_radius_mismatch.yaml")
     right = load_config(HERE / "ratio10.yaml")
@@ -193,7 +192,7 @@ def test_the_step_of_a_particle_file_is_made_for_its_smallest_particle():
 
 
 def test_close_pairs_equals_brute_force():
-    from warpdfc.limits import close_pairs
+    from warpdfc.validation.limits import close_pairs
 
     rng = np.random.default_rng(4)
     x = rng.uniform(-0.03, 0.02, (700, 3))

@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 from test_deferred import _block_case, _print_case, assert_same_results
-from warpdfc.scene import ClearanceQuery
-from warpdfc.simulation import Simulation
+from warpdfc.scenes.base import ClearanceQuery
+from warpdfc.run.simulation import Simulation
 
 
 def numpy_clearance(x, active, r, new, r_new, gap, reach, lower=False):

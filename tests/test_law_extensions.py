@@ -4,7 +4,6 @@ random stored history (tangential strain, time at rest and the strain flowed sin
 spring)."""
 from __future__ import annotations
 
-import math
 
 import numpy as np
 import pytest
@@ -39,7 +38,7 @@ def _inertia(r, h):
 
 
 def _sim(setup, material):
-    from warpdfc.simulation import Simulation
+    from warpdfc.run.simulation import Simulation
 
     cfg = engine_config(material=material, solver={"dt": DT, "check_dt": False})
     return Simulation(cfg, device="cpu", setup=setup)
@@ -215,7 +214,7 @@ def test_pair_extensions_match_numpy_reference(name):
 @pytest.mark.parametrize("name", list(EXTENDED))
 def test_wall_extensions_match_numpy_reference(name):
     """Particles on a padded plane, each with stored wall history, in every regime."""
-    from warpdfc.walls import WallKind, WallSpec
+    from warpdfc.walls.base import WallKind, WallSpec
 
     material = EXTENDED[name]
     axis = np.array([0.1, -0.2, 1.0]) / np.linalg.norm([0.1, -0.2, 1.0])

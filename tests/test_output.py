@@ -12,7 +12,7 @@ import xarray as xr
 import yaml
 
 from test_runner import GRID, fake_run_case, run, sweep_of
-from warpdfc import output, runner
+from warpdfc.study import output, runner
 
 
 @pytest.fixture(autouse=True)

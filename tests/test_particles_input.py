@@ -81,9 +81,9 @@ def test_good_particle_file_runs(tmp_path, capsys):
 def test_auto_step_follows_the_radii_of_the_particles_file(tmp_path):
     """The stable step is set by the smallest particle in the file, not by
     ``material.aggregate_radius`` (which the particles scene does not use for sizes)."""
-    from warpdfc.config import load_config
-    from warpdfc.simulation import Simulation
-    from warpdfc.timestep import choose_dt
+    from warpdfc.validation.sweep import load_config
+    from warpdfc.run.simulation import Simulation
+    from warpdfc.physics.stability import choose_dt
 
     small = _good()
     small["r"][2] = 0.0005  # one small particle in the file; the config says 1.5 mm

@@ -13,11 +13,11 @@ import math
 import numpy as np
 import pytest
 
-from warpdfc.config import validate_config
+from warpdfc.validation.sweep import validate_config
 from warpdfc.errors import InputError
 from warpdfc.scenes import printing
 from warpdfc.scenes.printing import batch_patterns, cut, cuts, geometry, ring_pattern, sections, slab_fraction
-from warpdfc.walls import WallKind, WallSpec
+from warpdfc.walls.base import WallKind, WallSpec
 
 # a printable mortar at a coarse resolution (see docs/scenes-print.md): contact yield stress
 # 300 Pa >= rho g t / sqrt(3) = 104 Pa (Roussel) for t = 8 mm, a stiff mortar so the column in
@@ -224,7 +224,7 @@ _RUNS: dict = {}
 
 def run(**scene):
     """Run a print case once per session (the checks below share them)."""
-    from warpdfc.simulation import Simulation
+    from warpdfc.run.simulation import Simulation
 
     key = tuple(sorted(scene.items()))
     if key not in _RUNS:

@@ -19,12 +19,12 @@ import pytest
 import xarray as xr
 import yaml
 
-from warpdfc import output, runner
-from warpdfc.config import load_config
+from warpdfc.study import executors, jobs, output, runner
+from warpdfc.validation.sweep import load_config
 from warpdfc.errors import CaseFailure, InputError
-from warpdfc.progress import Progress
+from warpdfc.study.progress import Progress
 from warpdfc.result import CaseResult, Quantity
-from warpdfc.sweep import expand_sweep
+from warpdfc.validation.sweep import expand_sweep
 
 N_FAKE = 4
 FAIL_TAU0 = 666.0  # the fake engine raises CaseFailure for this yield stress
@@ -32,7 +32,7 @@ BUG_TAU0 = 777.0  # ... and a plain ValueError (an engine bug) for this one
 
 
 def fake_run_case(config, *, device, progress=None):
-    """A deterministic stand-in for `warpdfc.simulation.run_case`; WARPDFC_FAKE_DELAY=s sleeps."""
+    """A deterministic stand-in for `warpdfc.run.simulation.run_case`; WARPDFC_FAKE_DELAY=s sleeps."""
     tau0 = config["material"]["tau0"]
     n_exp = config["material"]["n"]
     if tau0 == FAIL_TAU0:
@@ -91,7 +91,7 @@ GRID = {"zip": {"material.tau0": [50.0, 500.0], "material.n": [0.8, 1.2]}}
 def fake_engine(monkeypatch):
     """Every test here runs the fake engine; none needs Warp."""
     monkeypatch.setattr(runner, "run_case", fake_run_case)
-    monkeypatch.setattr(runner, "resolve_device", lambda name: "cpu" if name in ("auto", "cpu") else name)
+    monkeypatch.setattr(jobs, "resolve_device", lambda name: "cpu" if name in ("auto", "cpu") else name)
 
 
 def sweep_of(tmp_path, sweep=GRID, overrides=()):
@@ -302,7 +302,7 @@ def test_stale_temporaries_of_dead_processes_are_removed(tmp_path):
 
 def test_unavailable_executors_are_refused(tmp_path):
     cfg, cases = sweep_of(tmp_path)
-    for name in runner.UNAVAILABLE_EXECUTORS:  # none now that dask runs (tests/test_dask.py)
+    for name in executors.UNAVAILABLE_EXECUTORS:  # none now that dask runs (tests/test_dask.py)
         with pytest.raises(InputError, match=f"--executor {name} is not available yet"):
             runner.run_sweep(cfg, cases, tmp_path / "out", device="cpu", executor=name)
     for kw in ({"executor": "slurm"}, {"workers": 0}, {"scheduler": "tcp://x:8786"}):
@@ -333,12 +333,12 @@ def test_worker_processes_give_the_same_results(tmp_path):
 
 def test_run_job_survives_a_failing_write(tmp_path, monkeypatch):
     cfg, cases = sweep_of(tmp_path, sweep={})
-    job = runner.Job(cases[0].id, cases[0].config, str(tmp_path / "x.nc"), "cpu", {})
+    job = jobs.Job(cases[0].id, cases[0].config, str(tmp_path / "x.nc"), "cpu", {})
     def full_disk(ds, path):
         raise OSError(28, "No space left on device")
 
     monkeypatch.setattr(output, "write_netcdf", full_disk)
-    summary = runner.run_job(job, fake_run_case)
+    summary = jobs.run_job(job, fake_run_case)
     assert summary["status"].startswith("failed: OSError") and "No space left" in summary["status"]
     assert not (tmp_path / "x.nc").exists()
 
@@ -396,9 +396,10 @@ KILLED_RUN = textwrap.dedent("""
     import sys
     sys.path.insert(0, {tests!r})
     import test_runner
-    from warpdfc import cli, runner
+    from warpdfc import cli
+    from warpdfc.study import jobs, runner
     runner.run_case = test_runner.fake_run_case
-    runner.resolve_device = lambda name: "cpu"
+    jobs.resolve_device = lambda name: "cpu"
     sys.exit(cli.main(sys.argv[1:]))
 """)
 

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from warpdfc.config import validate_config
+from warpdfc.validation.sweep import validate_config
 from warpdfc.errors import InputError
 from warpdfc.scenes import shear
 
@@ -157,8 +157,8 @@ def test_calibration_inverts_a_linear_assembly_law():
 
 def _run(args):
     rate, tau0, eta = args
-    from warpdfc.output import case_dataset
-    from warpdfc.simulation import run_case
+    from warpdfc.study.output import case_dataset
+    from warpdfc.run.simulation import run_case
 
     cfg = _cfg(rate, tau0, eta)
     res = run_case(cfg, device="cpu")

@@ -29,8 +29,8 @@ def _material(mu, mu_roll):
 def _incline(theta_deg, mu, mu_roll, duration):
     """A particle at rest at its equilibrium gap on the plane z = 0, gravity tilted by theta
     about y (downhill is +x). Returns (simulation, gap, samples of (t, x, v_x))."""
-    from warpdfc.simulation import Simulation
-    from warpdfc.walls import WallKind, WallSpec
+    from warpdfc.run.simulation import Simulation
+    from warpdfc.walls.base import WallKind, WallSpec
 
     th = math.radians(theta_deg)
     mat = _material(mu, mu_roll)
@@ -100,7 +100,7 @@ def test_rolls_above_its_angle_with_the_analytic_acceleration():
 def _pair(material, *, dt):
     """Two very heavy particles (they do not move measurably) whose mortar bridge is stretched
     beyond its tensile strength, so the normal force is the strength times the contact area."""
-    from warpdfc.simulation import Simulation
+    from warpdfc.run.simulation import Simulation
 
     Rsum = 2 * (R_AGG + H)
     L0 = Rsum - H
@@ -241,9 +241,9 @@ def test_without_a_critical_strain_the_first_flowing_step_restarts_the_build_up(
 def test_stiff_friction_or_rolling_lowers_the_stable_step(extra, fixed_dt):
     """The spring (or damper) of the new contact terms enters the elastic bound: `dt: auto`
     shrinks below the plain material's, and the old step is refused."""
-    from warpdfc.config import validate_config
+    from warpdfc.validation.sweep import validate_config
     from warpdfc.errors import InputError
-    from warpdfc.timestep import bounds_for
+    from warpdfc.physics.stability import bounds_for
 
     base = {"scene": {"kind": "bed", "particles": 8}, "solver": {"duration": 0.01}, "output": {"interval": 0.01}}
     plain = bounds_for(validate_config(base))["bound"]

@@ -9,7 +9,7 @@ from concurrent.futures import ProcessPoolExecutor
 import numpy as np
 import pytest
 
-from warpdfc.config import validate_config
+from warpdfc.validation.sweep import validate_config
 from warpdfc.errors import InputError
 from warpdfc.scenes import slump
 
@@ -105,8 +105,8 @@ def test_check_refuses_particles_too_large_for_the_cone():
 
 
 def _lift(tau0):
-    from warpdfc.output import case_dataset
-    from warpdfc.simulation import run_case
+    from warpdfc.study.output import case_dataset
+    from warpdfc.run.simulation import run_case
 
     cfg = _cfg(tau0)
     res = run_case(cfg, device="cpu")

@@ -16,7 +16,7 @@ def _bed_config(eta_inf, viscous, **solver):
 
 
 def test_time_step_does_not_shrink_with_viscosity_when_implicit():
-    from warpdfc.timestep import choose_dt
+    from warpdfc.physics.stability import choose_dt
 
     implicit = [choose_dt(_bed_config(eta, "implicit")) for eta in (10.0, 100.0, 1e3, 1e4)]
     explicit = [choose_dt(_bed_config(eta, "explicit")) for eta in (10.0, 100.0, 1e3, 1e4)]
@@ -26,7 +26,7 @@ def test_time_step_does_not_shrink_with_viscosity_when_implicit():
 
 
 def test_implicit_settling_matches_explicit():
-    from warpdfc.simulation import Simulation
+    from warpdfc.run.simulation import Simulation
 
     explicit = Simulation(_bed_config(100.0, "explicit"), device="cpu").run()
     implicit = Simulation(_bed_config(100.0, "implicit"), device="cpu").run()
@@ -41,7 +41,7 @@ def test_implicit_settling_matches_explicit():
 
 
 def test_implicit_is_stable_for_very_viscous_mortar():
-    from warpdfc.simulation import Simulation
+    from warpdfc.run.simulation import Simulation
 
     res = Simulation(_bed_config(1e4, "implicit"), device="cpu").run()  # eta0 = 1e6 Pa s
     assert np.isfinite(res.fields["x"]).all()
@@ -52,8 +52,8 @@ def test_creep_rate_equals_the_explicit_one():
     """A particle without spin dragged along a padded plane by a tilted gravity in a Newtonian
     mortar (tau0 = 0): its terminal slip velocity is set by the viscous stress alone, so the
     implicit treatment must give the explicit value."""
-    from warpdfc.simulation import Simulation
-    from warpdfc.walls import WallKind, WallSpec
+    from warpdfc.run.simulation import Simulation
+    from warpdfc.walls.base import WallKind, WallSpec
 
     r, h, p = 2e-3, 1.5e-3, 1e-3
     plane = WallSpec(kind=WallKind.PLANE, origin=np.zeros(3), axis=np.array([0.0, 0.0, 1.0]), padding=p)

@@ -2,20 +2,19 @@
 from __future__ import annotations
 
 import copy
-import sys
-import types
 
 import pytest
 
-from warpdfc.config import load_config, validate_config
+from warpdfc.validation.sweep import load_config, validate_config
 from warpdfc.errors import InputError
-from warpdfc.sweep import Case, case_id, case_table, expand_sweep, param_keys
+from warpdfc.validation.sweep import Case, case_id, case_table, expand_sweep, param_keys
+from warpdfc.validation import case as validation_case
 
 
 @pytest.fixture(autouse=True)
 def _no_scene_checks(monkeypatch):
-    """Test the sweep alone: stand in an empty `warpdfc.scenes` (no check_scene hook)."""
-    monkeypatch.setitem(sys.modules, "warpdfc.scenes", types.ModuleType("warpdfc.scenes"))
+    """Test the sweep alone: no scene checks (`warpdfc.validation.case.check_scene`)."""
+    monkeypatch.setattr(validation_case, "check_scene", lambda cfg: None)
 
 
 def _cfg(sweep=None, **extra):
@@ -205,8 +204,6 @@ def test_sweep_combination_can_fix_base_cross_check():
 
 def test_scene_hook_runs_per_case(monkeypatch):
     seen = []
-    fake = types.ModuleType("warpdfc.scenes")
-    fake.check_scene = lambda cfg: seen.append(cfg["material"]["tau0"])
-    monkeypatch.setitem(sys.modules, "warpdfc.scenes", fake)
+    monkeypatch.setattr(validation_case, "check_scene", lambda cfg: seen.append(cfg["material"]["tau0"]))
     expand_sweep(_cfg({"grid": {"material.tau0": [50, 400]}}))
     assert seen == [50.0, 400.0]

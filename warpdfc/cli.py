@@ -10,6 +10,7 @@ import re
 import sys
 
 from warpdfc.errors import InputError
+from warpdfc.validation.sweep import case_table, expand_sweep, load_config
 
 DEVICE = re.compile(r"auto|cpu|cuda(:\d+)?")
 DEVICES_ALLOWED = "auto, cpu, cuda or cuda:N"
@@ -77,9 +78,6 @@ def _check_device(value):
 
 def _load(args):
     """The resolved config and its cases; raises InputError for anything invalid."""
-    from warpdfc.config import load_config
-    from warpdfc.sweep import expand_sweep
-
     overrides = list(args.overrides)
     if getattr(args, "device", None) is not None:
         overrides.append(f"device={args.device}")
@@ -88,17 +86,18 @@ def _load(args):
 
 
 def _run(args) -> int:
-    from warpdfc import runner
-    from warpdfc.sweep import case_table
+    # the study layer is imported here, not at the top: it loads xarray and netCDF, which
+    # `warpdfc validate` does not need
+    from warpdfc.study import executors, jobs, runner
 
     _check_device(args.device)
     workers = 1 if args.workers is None else args.workers
-    runner.check_executor(args.executor, workers, args.scheduler)
+    executors.check_executor(args.executor, workers, args.scheduler)
     cfg, cases = _load(args)
     out = args.out if args.out is not None else f"results/{cfg['name']}"
     if args.dry_run:
         if args.workers is None:
-            workers = runner.default_workers(args.executor, str(cfg["device"]), len(cases))
+            workers = executors.default_workers(args.executor, str(cfg["device"]), len(cases))
         plan = runner.prepare(cfg, cases, out, device=str(cfg.get("device")), resume=args.resume,
                               executor=args.executor, workers=workers, scheduler=args.scheduler)
         print(case_table(cases))
@@ -107,34 +106,32 @@ def _run(args) -> int:
         return 0
     if args.executor == "dask":
         # the device is decided without initialising CUDA here (the workers use the GPUs)
-        from warpdfc import executors_dask
+        from warpdfc.study import dask as executors_dask
 
         cluster = executors_dask.plan_cluster(cfg["device"], args.workers, args.scheduler)
         device, workers = cluster.device, cluster.workers
     else:
-        device = runner.resolve_device(cfg["device"])
+        device = jobs.resolve_device(cfg["device"])
         if args.workers is None:  # all cores for a CPU sweep
-            workers = runner.default_workers(args.executor, device, len(cases))
+            workers = executors.default_workers(args.executor, device, len(cases))
     return runner.run_sweep(cfg, cases, out, device=device, resume=args.resume, executor=args.executor,
                             workers=workers, scheduler=args.scheduler, quiet=args.quiet)
 
 
 def _validate(args) -> int:
-    from warpdfc.sweep import case_table
-
     _, cases = _load(args)
     print(case_table(cases))
     return 0
 
 
 def _bench(args) -> int:
-    from warpdfc import runner, simulation
+    from warpdfc.study import bench, jobs
 
     _check_device(args.device)
     for key, value in (("--particles", args.particles), ("--steps", args.steps)):
         if value < 1:
             raise InputError(key, value, "an integer >= 1")
-    rate = simulation.bench(runner.resolve_device(args.device), args.particles, args.steps)
+    rate = bench.bench(jobs.resolve_device(args.device), args.particles, args.steps)
     print(f"particle_steps_per_s={rate:.6g}", flush=True)
     return 0
 

@@ -18,7 +18,7 @@ Written into OUTDIR (created if needed), every file atomically:
     cylinder of infinite length is cut at the particles' extent along its axis). Cell arrays:
     ``wall`` (index in the scene's wall list) and ``padding`` (m). Walls come from the case
     file's ``wall_*`` variables (``wall_origin`` at each snapshot, ``wall_kind``, ``wall_axis``,
-    ...; see `warpdfc.output`), so walls that a scene steers at run time (``print``, ``slump``,
+    ...; see `warpdfc.study.output`), so walls that a scene steers at run time (``print``, ``slump``,
     ``shear``) are drawn where they were. An older file without them: from the resolved config
     in its ``config`` attribute: for the ``particles`` scene from ``scene.walls`` (moving with
     their constant ``velocity``); for the built-in scenes from the scene's own setup, when the
@@ -44,7 +44,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from warpdfc import output
+from warpdfc.study import output
 from warpdfc.errors import InputError
 
 #: Point-array names of the case file's per-particle fields; others keep their variable names.

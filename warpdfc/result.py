@@ -17,7 +17,7 @@ class Quantity:
 
 @dataclass
 class CaseResult:
-    """Output of `warpdfc.simulation.run_case`.
+    """Output of `warpdfc.run.simulation.run_case`.
 
     Attributes:
         times: snapshot times ``k * output.interval`` from 0, seconds, shape (T,).

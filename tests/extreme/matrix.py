@@ -182,7 +182,7 @@ def header(path: Path) -> tuple[str, str]:
 
 def parameters(cfg: dict) -> str:
     """The matrix's axes for one resolved config, compactly."""
-    from warpdfc.config import aggregate_radius_range
+    from warpdfc.config.keys import aggregate_radius_range
 
     m, s, sc = cfg["material"], cfg["solver"], cfg["scene"]
     lo, hi = aggregate_radius_range(m)
@@ -264,7 +264,7 @@ class Monitor:
         return ke
 
     def sample(self) -> None:
-        from warpdfc.walls import WallKind
+        from warpdfc.walls.base import WallKind
 
         world = self.world
         act = world.active_mask()
@@ -338,7 +338,7 @@ def penetration_now(sim) -> float:
 
 @contextlib.contextmanager
 def _limits_off():
-    from warpdfc import limits
+    from warpdfc.validation import limits
 
     with mock.patch.object(limits, "check_limits", lambda cfg, **traits: None):
         yield
@@ -346,8 +346,9 @@ def _limits_off():
 
 def run_config(path, *, limits: bool = True) -> Outcome:
     """Load, run and judge one matrix config on the CPU."""
-    import warpdfc.simulation as simulation
-    from warpdfc.config import load_config
+    import warpdfc.run.simulation as simulation
+    from warpdfc.physics.tolerances import CHUNK
+    from warpdfc.validation.sweep import load_config
     from warpdfc.errors import CaseFailure, InputError
 
     path = Path(path)
@@ -368,7 +369,7 @@ def run_config(path, *, limits: bool = True) -> Outcome:
     out.parameters = parameters(cfg)
     sim = simulation.Simulation(cfg, device="cpu")
     out.dt, out.n_particles = sim.dt, sim.model.n_particles
-    every = max(simulation.CHUNK, int(math.ceil(sim.total_steps / MAX_SAMPLES / simulation.CHUNK)) * simulation.CHUNK)
+    every = max(CHUNK, int(math.ceil(sim.total_steps / MAX_SAMPLES / CHUNK)) * CHUNK)
     mon = Monitor(sim)
     mon.sample()
     t0 = time.perf_counter()

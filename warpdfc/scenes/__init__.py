@@ -6,8 +6,9 @@ import importlib
 
 import numpy as np
 
-from ..errors import InputError
-from ..scene import SceneSetup
+from warpdfc.errors import InputError
+from warpdfc.physics.sizes import radius_range
+from warpdfc.scenes.base import SceneSetup
 
 #: scene.kind -> module name in this package.
 KINDS = {"particles": "particles", "bed": "bed", "print": "printing", "slump": "slump", "shear": "shear"}
@@ -27,7 +28,7 @@ def scene_module(kind: str):
 def step_traits(cfg: dict) -> dict:
     """What the time-step bound needs to know of a case's scene before it is built: whether
     it has walls, whether particle spin is integrated and its smallest aggregate radius
-    (``walls=``, ``spin=``, ``aggregate_radius=`` of `warpdfc.timestep.choose_dt`), the same
+    (``walls=``, ``spin=``, ``aggregate_radius=`` of `warpdfc.physics.stability.choose_dt`), the same
     values `Simulation` takes from the built scene. A scene module may define ``spins(cfg)``
     (default: spin) and ``smallest_radius(cfg)`` (default: the smallest radius that
     ``material.aggregate_radius`` allows)."""
@@ -38,23 +39,8 @@ def step_traits(cfg: dict) -> dict:
     if hasattr(module, "smallest_radius"):
         r_min = float(module.smallest_radius(cfg))
     else:
-        from ..sizes import radius_range
-
         r_min = float(radius_range(cfg["material"]["aggregate_radius"])[0])
     return {"walls": walls, "spin": bool(spin), "aggregate_radius": r_min}
-
-
-def check_scene(cfg: dict) -> None:
-    """Checks run by config validation before anything is run (scene inputs, time step)."""
-    module = scene_module(cfg["scene"]["kind"])
-    if hasattr(module, "check"):
-        module.check(cfg)
-    from ..limits import check_limits
-    from ..timestep import check_dt
-
-    traits = step_traits(cfg)
-    check_dt(cfg, **traits)
-    check_limits(cfg, **traits)
 
 
 def build(cfg: dict, rng: np.random.Generator | None = None) -> SceneSetup:

@@ -12,9 +12,9 @@ import math
 
 import numpy as np
 
-from ..scene import Needs, SceneSetup
-from ..sizes import radius_range
-from ..walls import WallKind, WallSpec
+from warpdfc.scenes.base import Needs, SceneSetup
+from warpdfc.physics.sizes import radius_range
+from warpdfc.walls.base import WallKind, WallSpec
 
 
 def lattice(n: int, spacing: float, aspect: float) -> np.ndarray:

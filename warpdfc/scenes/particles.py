@@ -2,7 +2,7 @@
 radii m, optional ``v`` [N,3] m/s and ``w`` [N,3] 1/s) and the walls listed in ``scene.walls``.
 
 Uses: pair kernel, wall kernel (when walls are given), spin, hard-contact history.
-Error estimate: relative energy-balance residual (see `warpdfc.simulation`).
+Error estimate: relative energy-balance residual (see `warpdfc.run.simulation`).
 """
 from __future__ import annotations
 
@@ -11,9 +11,9 @@ import zipfile
 
 import numpy as np
 
-from ..errors import InputError
-from ..scene import Needs, SceneSetup
-from ..walls import WallSpec
+from warpdfc.errors import InputError
+from warpdfc.scenes.base import Needs, SceneSetup
+from warpdfc.walls.base import WallSpec
 
 
 def load_npz(path: str) -> dict:

@@ -51,11 +51,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import InputError
-from ..result import Quantity
-from ..scene import ClearanceQuery, Needs, SceneSetup
-from ..sizes import radius_range, sample_radii
-from ..walls import WallKind, WallSpec
+from warpdfc.errors import InputError
+from warpdfc.result import Quantity
+from warpdfc.scenes.base import ClearanceQuery, Needs, SceneSetup
+from warpdfc.physics.sizes import radius_range, sample_radii
+from warpdfc.walls.base import WallKind, WallSpec
 
 HAS_WALLS = True
 
@@ -1020,7 +1020,7 @@ class PrintScene(Layers):
         enough: a batch never lands in hard contact."""
         height = self.piston_top + sim.clearance(self._insertion_query(tip))
         if height > self.bore_length - self.g.r_max - self.g.h:
-            from ..errors import CaseFailure
+            from warpdfc.errors import CaseFailure
 
             raise CaseFailure(
                 f"the material column in the nozzle is compressed by more than two batch spacings "

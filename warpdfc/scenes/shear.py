@@ -73,12 +73,12 @@ import math
 
 import numpy as np
 
-from ..errors import InputError
-from ..result import Quantity
-from ..scene import Needs, SceneSetup
-from ..sizes import radius_range, sample_radii
-from ..walls import WallKind, WallSpec
-from .slump import fcc_lattice
+from warpdfc.errors import InputError
+from warpdfc.result import Quantity
+from warpdfc.scenes.base import Needs, SceneSetup
+from warpdfc.physics.sizes import radius_range, sample_radii
+from warpdfc.walls.base import WallKind, WallSpec
+from warpdfc.scenes.slump import fcc_lattice
 
 #: Wall indices in `SceneSetup.walls` (then the end walls, the side walls and the ribs).
 BOTTOM, TOP = 0, 1

@@ -49,11 +49,11 @@ import math
 
 import numpy as np
 
-from ..errors import InputError
-from ..result import Quantity
-from ..scene import Needs, SceneSetup
-from ..sizes import radius_range, sample_radii
-from ..walls import WallKind, WallSpec
+from warpdfc.errors import InputError
+from warpdfc.result import Quantity
+from warpdfc.scenes.base import Needs, SceneSetup
+from warpdfc.physics.sizes import radius_range, sample_radii
+from warpdfc.walls.base import WallKind, WallSpec
 
 #: Cone dimensions (bottom diameter, top diameter, height), m.
 CONES = {"mini": (0.038, 0.019, 0.057), "abrams": (0.200, 0.100, 0.300)}

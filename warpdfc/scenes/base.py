@@ -1,7 +1,7 @@
 """What a scene hands to the engine: particles, walls, what it needs, and its hooks.
 
 A scene (one module per kind in `warpdfc.scenes`) turns the config into a `SceneSetup`. The
-engine (`warpdfc.solver.Features.decide`) reads `SceneSetup.needs` and the material to decide
+engine (`warpdfc.engine.solver.Features.decide`) reads `SceneSetup.needs` and the material to decide
 which kernels and arrays to build; nothing else in the engine looks at the scene kind.
 """
 from __future__ import annotations
@@ -11,7 +11,7 @@ from typing import Callable, Optional
 
 import numpy as np
 
-from .walls import WallSpec
+from warpdfc.walls.base import WallSpec
 
 
 @dataclass
@@ -66,7 +66,7 @@ class SceneSetup:
         events: times (s) at which `on_event(sim, t)` must run (insertion, wall motion changes).
         on_event: callback run at each event time with the `Simulation`.
         measure: per-snapshot scalar metrics: ``measure(sim) -> {name: (value, units, long_name)}``.
-            It may run after later steps were launched, on another thread (`warpdfc.deferred`):
+            It may run after later steps were launched, on another thread (`warpdfc.run.deferred`):
             it must read the state only through the World's host views (``positions``,
             ``velocities``, ``energy_ledger``...), never ``sim.state`` or ``sim.solver``, and
             change nothing but the scene's own records.
@@ -77,7 +77,7 @@ class SceneSetup:
             should say how dense it will get).
         measure_reads: state arrays `measure` reads through the host views beyond ``x`` and
             ``active`` (``"v"``, ``"w"``, ``"force"``, ``"energy"``), so that a deferred
-            snapshot has their copies of its stop (`warpdfc.deferred`).
+            snapshot has their copies of its stop (`warpdfc.run.deferred`).
         event_queries: ``event_queries(sim, t) -> [ClearanceQuery]``, the clearance queries
             `on_event(sim, t)` will make, in order (optional). The engine answers those of every
             world at a stop in one launch, before the events; an event that then asks something

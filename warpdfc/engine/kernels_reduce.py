@@ -15,7 +15,7 @@ from typing import Any
 
 import warp as wp
 
-#: Columns of the per-world table (`warpdfc.simulation.Simulation.world_table`).
+#: Columns of the per-world table (`warpdfc.run.simulation.Simulation.world_table`).
 KINETIC = 0  # J, translation and spin, active particles
 GRAVITATIONAL = 1  # J, -sum m x.g over the active particles
 DISSIPATED = 2  # J, energy bookkeeping (zero without it)

@@ -1,7 +1,7 @@
-"""Config loading and validation: a declarative schema of every key, its default, range and units.
+"""The config keys: a declarative table of every key, its default, range and units.
 
-The user-facing entry points are `load_config` (YAML file plus ``--set KEY=VALUE`` overrides) and
-`validate_config` (a dict). Both return the fully resolved config: every default filled in, plain
+The user-facing entry points, `warpdfc.validation.load_config` (YAML file plus ``--set KEY=VALUE``
+overrides) and `warpdfc.validation.validate_config` (a dict), both return the fully resolved config: every default filled in, plain
 dicts, lists, floats, ints, bools, strings and None, in schema key order. Resolving is idempotent:
 ``validate_config(validate_config(c)) == validate_config(c)``. Keys whose default is ``null``
 (``scene.walls[i].padding``, ``scene.lattice_spacing``, ``material.sigma_t``, ...) stay ``None``
@@ -16,237 +16,12 @@ Adding a key is one line in the tables below (`MATERIAL`, `SOLVER`, `OUTPUT`, `S
 """
 from __future__ import annotations
 
-import copy
-import difflib
-import importlib
-import math
-import numbers
 import os
-import re
-from dataclasses import dataclass
-from typing import Any, Callable
 
-import yaml
-
-from .errors import InputError
-
-__all__ = [
-    "Spec", "REQUIRED", "load_config", "validate_config", "parse_override", "apply_overrides",
-    "key_spec", "units_of", "long_name_of", "get_dotted", "set_dotted", "dump_config",
-    "radius_distribution", "aggregate_radius_range", "make_error",
-    "TOP", "MATERIAL", "SOLVER", "OUTPUT", "SCENES", "WALLS", "WALL_COMMON", "WALL_MATERIAL_KEYS",
-]
-
-
-# --------------------------------------------------------------------------------------------
-# errors
-
-
-def make_error(key: str, value: Any, allowed: str, message: str | None = None) -> InputError:
-    """An `InputError`; `message` (one line) replaces the default ``key: got value; allowed``."""
-    err = InputError(key, value, allowed)
-    if message is not None:
-        err.args = (" ".join(str(message).split()),)
-    return err
-
-
-def _missing(key: str, allowed: str) -> InputError:
-    return make_error(key, None, allowed, f"{key}: missing (required); {allowed}")
-
-
-def _unknown(key: str, where: str, allowed_keys) -> InputError:
-    allowed_keys = list(allowed_keys)
-    name = key.rsplit(".", 1)[-1]
-    text = f"allowed keys in {where}: {', '.join(allowed_keys)}" if where else \
-        f"allowed top-level keys: {', '.join(allowed_keys)}"
-    close = difflib.get_close_matches(name, allowed_keys, n=1)
-    hint = f"; did you mean {close[0]}?" if close else ""
-    return make_error(key, name, text, f"{key}: unknown key; {text}{hint}")
-
-
-# --------------------------------------------------------------------------------------------
-# the schema
-
-
-class _Required:
-    def __repr__(self):
-        return "REQUIRED"
-
-
-REQUIRED = _Required()
-"""Marks a key without a default: it must be given."""
-
-
-@dataclass(frozen=True)
-class Spec:
-    """One config key.
-
-    Attributes:
-        default: the value used when the key is absent (`REQUIRED`: it must be given).
-        check: ``check(value, key) -> normalised value``; raises `InputError` naming `key`.
-        allowed: what is accepted, in words (``must be a number >= 0 (Pa)``).
-        units: UDUNITS string for netCDF (``"1"`` dimensionless, ``""`` for non-numbers).
-        long_name: a short human name, for netCDF ``long_name``.
-        doc: longer explanation.
-    """
-
-    default: Any
-    check: Callable[[Any, str], Any]
-    allowed: str
-    units: str = ""
-    long_name: str = ""
-    doc: str = ""
-
-    def validate(self, value: Any, key: str) -> Any:
-        return self.check(value, key)
-
-
-def _is_number(v) -> bool:
-    return isinstance(v, numbers.Real) and not isinstance(v, bool) and type(v).__name__ != "bool_"
-
-
-def _bounds_text(gt, ge, lt, le) -> str:
-    parts = []
-    if gt is not None:
-        parts.append(f"> {gt:g}")
-    if ge is not None:
-        parts.append(f">= {ge:g}")
-    if lt is not None:
-        parts.append(f"< {lt:g}")
-    if le is not None:
-        parts.append(f"<= {le:g}")
-    return " and ".join(parts)
-
-
-def _in_bounds(f, gt, ge, lt, le) -> bool:
-    return ((gt is None or f > gt) and (ge is None or f >= ge)
-            and (lt is None or f < lt) and (le is None or f <= le))
-
-
-def _units_suffix(units: str) -> str:
-    return f" ({units})" if units and units != "1" else ""
-
-
-def num(default, units="1", long_name="", doc="", *, gt=None, ge=None, lt=None, le=None,
-        null: str | None = None, literals: tuple = (), finite=True) -> Spec:
-    """A float. `null`: None is accepted and means this (in words); `literals`: accepted strings
-    (``"auto"``); `finite=False` lets +-inf through (NaN never)."""
-    b = _bounds_text(gt, ge, lt, le)
-    what = "a number" + (f" {b}" if b else "")
-    alts = [repr(s) for s in literals] + ([f"null ({null})"] if null else [])
-    allowed = "must be " + " or ".join(alts + [what]) + _units_suffix(units)
-
-    def check(v, key):
-        if v is None and null:
-            return None
-        if isinstance(v, str) and v in literals:
-            return v
-        if not _is_number(v):
-            raise make_error(key, v, allowed)
-        f = float(v)
-        if math.isnan(f) or (finite and math.isinf(f)) or not _in_bounds(f, gt, ge, lt, le):
-            raise make_error(key, v, allowed)
-        return f
-
-    return Spec(default, check, allowed, units, long_name, doc)
-
-
-def integer(default, units="1", long_name="", doc="", *, ge=None, le=None) -> Spec:
-    """An int (an integral float such as ``1e4`` is accepted and converted)."""
-    b = _bounds_text(None, ge, None, le)
-    allowed = "must be an integer" + (f" {b}" if b else "") + _units_suffix(units)
-
-    def check(v, key):
-        if not _is_number(v) or not math.isfinite(float(v)) or float(v) != int(v):
-            raise make_error(key, v, allowed)
-        i = int(v)
-        if not _in_bounds(i, None, ge, None, le):
-            raise make_error(key, v, allowed)
-        return i
-
-    return Spec(default, check, allowed, units, long_name, doc)
-
-
-def flag(default, long_name="", doc="") -> Spec:
-    allowed = "must be true or false"
-
-    def check(v, key):
-        if not isinstance(v, bool):
-            raise make_error(key, v, allowed)
-        return v
-
-    return Spec(default, check, allowed, "", long_name, doc)
-
-
-def choice(default, choices, long_name="", doc="") -> Spec:
-    choices = tuple(choices)
-    allowed = "must be one of " + ", ".join(choices)
-
-    def check(v, key):
-        if not isinstance(v, str) or v not in choices:
-            raise make_error(key, v, allowed)
-        return v
-
-    return Spec(default, check, allowed, "", long_name, doc)
-
-
-def text(default, pattern: str, describe: str, long_name="", doc="") -> Spec:
-    rx = re.compile(pattern)
-    allowed = f"must be {describe}"
-
-    def check(v, key):
-        if not isinstance(v, str) or not rx.fullmatch(v):
-            raise make_error(key, v, allowed)
-        return v
-
-    return Spec(default, check, allowed, "", long_name, doc)
-
-
-def vec3(default, units="1", long_name="", doc="", *, nonzero=False, normalise=False) -> Spec:
-    allowed = "must be a list of 3 finite numbers" + (", not all zero" if nonzero else "") \
-        + _units_suffix(units)
-
-    def check(v, key):
-        if not isinstance(v, (list, tuple)) or len(v) != 3 or not all(_is_number(c) for c in v):
-            raise make_error(key, v, allowed)
-        out = [float(c) for c in v]
-        if not all(math.isfinite(c) for c in out):
-            raise make_error(key, v, allowed)
-        n = math.sqrt(sum(c * c for c in out))
-        if nonzero and n == 0.0:
-            raise make_error(key, v, allowed)
-        if normalise and abs(n - 1.0) > 1e-12:  # idempotent: a unit vector is kept as is
-            out = [c / n for c in out]
-        return out
-
-    return Spec(default, check, allowed, units, long_name, doc)
-
-
-def custom(default, check, allowed, units="", long_name="", doc="") -> Spec:
-    return Spec(default, check, allowed, units, long_name, doc)
-
-
-@dataclass(frozen=True)
-class GroupSpec(Spec):
-    """A key whose value is null (the feature is off) or a mapping with its own keys (`fields`);
-    its sub-keys are dotted keys too (``material.static_friction.mu``)."""
-
-    fields: dict = None
-
-
-def group(fields: dict[str, Spec], long_name="", doc="", *, off: str) -> GroupSpec:
-    """A null-or-mapping key (null means `off`, in words), each field validated by its `Spec`."""
-    allowed = f"must be null ({off}) or a mapping with keys " + ", ".join(fields)
-
-    def check(v, key):
-        if v is None:
-            return None
-        if not isinstance(v, dict):
-            raise make_error(key, v, allowed)
-        return _section(v, key, fields)
-
-    return GroupSpec(None, check, allowed, "", long_name, doc, fields)
-
+from warpdfc.errors import InputError
+from warpdfc.physics.material import WALL_MATERIAL_KEYS
+from warpdfc.config.schema import (GroupSpec, REQUIRED, Spec, _is_number, _missing, _section, _unknown, choice, custom, flag,
+                            group, integer, make_error, num, text, vec3)
 
 # --- material -------------------------------------------------------------------------------
 
@@ -330,8 +105,6 @@ MATERIAL: dict[str, Spec] = {
             "tensile strength scaled by 1 + lambda; a new contact inherits its particles' mean"),
 }
 
-WALL_MATERIAL_KEYS = ("E_Nm", "E_Na", "alpha_a", "sigma_t", "tau0", "eta_inf", "n", "A_thix", "rest_rate",
-                      "rest_strain", "static_friction", "rolling", "thixotropy")
 
 # --- walls ----------------------------------------------------------------------------------
 
@@ -584,30 +357,6 @@ SECTIONS: dict[str, dict[str, Spec]] = {"material": MATERIAL, "solver": SOLVER, 
 TOP_KEYS = ("name", "device", "seed", "material", "scene", "solver", "output", "sweep")
 
 
-# --------------------------------------------------------------------------------------------
-# validation
-
-
-def _section(v, key, specs: dict[str, Spec], where: str | None = None) -> dict:
-    """Validate mapping `v` against `specs`: no unknown keys, required ones present,
-    defaults filled (deep-copied), result in schema order."""
-    if v is None:
-        v = {}
-    if not isinstance(v, dict):
-        raise make_error(key, v, "must be a mapping with keys " + ", ".join(specs))
-    for k in v:
-        if not isinstance(k, str) or k not in specs:
-            raise _unknown(f"{key}.{k}", where or key, specs)
-    out = {}
-    for k, spec in specs.items():
-        if k in v:
-            out[k] = spec.check(v[k], f"{key}.{k}")
-        elif spec.default is REQUIRED:
-            raise _missing(f"{key}.{k}", spec.allowed)
-        else:
-            out[k] = spec.check(copy.deepcopy(spec.default), f"{key}.{k}")
-    return out
-
 
 def _scene(v) -> dict:
     if v is None:
@@ -621,9 +370,10 @@ def _scene(v) -> dict:
     return _section(v, "scene", {"kind": SCENE_KIND, **SCENES[kind]}, f"scene (kind {kind})")
 
 
-def _resolve(cfg, cross: bool = True) -> dict:
-    """Schema-validate a config without its sweep; `cross`: also the cross-key checks and the
-    scenes hook."""
+
+def resolve(cfg) -> dict:
+    """Schema-validate a config without its sweep: known keys, types and ranges, defaults
+    filled (the checks across keys and the scenes' own are `warpdfc.validation`'s)."""
     if not isinstance(cfg, dict):
         raise make_error("config", cfg, "must be a mapping of config sections")
     for k in cfg:
@@ -637,58 +387,8 @@ def _resolve(cfg, cross: bool = True) -> dict:
             out[k] = _section(cfg.get(k), k, SECTIONS[k])
         elif k == "scene":
             out[k] = _scene(cfg.get("scene"))
-    if cross:
-        _cross_checks(out)
-        _scene_hook(out)
     return out
 
-
-def _cross_checks(cfg: dict) -> None:
-    sc = cfg["scene"]
-    if sc["kind"] == "print":
-        tmax = sc["nozzle_diameter"] * math.sqrt(sc["extrusion_speed"] / sc["nozzle_speed"])
-        if sc["layer_height"] > tmax:
-            raise make_error(
-                "scene.layer_height", sc["layer_height"],
-                f"must be <= nozzle_diameter * sqrt(extrusion_speed / nozzle_speed) = "
-                f"{tmax:.6g} m (the diameter of a round strand of the extruded area)")
-    if cfg["output"]["interval"] > cfg["solver"]["duration"]:
-        raise make_error("output.interval", cfg["output"]["interval"],
-                         f"must be > 0 and <= solver.duration = {cfg['solver']['duration']:g} "
-                         f"(s)")
-
-
-def _scene_hook(cfg: dict) -> None:
-    """Call ``warpdfc.scenes.check_scene(cfg)`` if that module and function exist."""
-    try:
-        scenes = importlib.import_module("warpdfc.scenes")
-    except ModuleNotFoundError as e:
-        if e.name in ("warpdfc.scenes",):
-            return
-        raise
-    fn = getattr(scenes, "check_scene", None)
-    if callable(fn):
-        fn(cfg)
-
-
-def validate_config(cfg: dict) -> dict:
-    """Validate a config dict and return it fully resolved (defaults filled, a new dict).
-
-    With a ``sweep`` section, the sweep's structure and every case it expands to are validated
-    too (cross-key checks are made per case, not on the base), and the resolved config keeps
-    the normalised ``sweep``. An empty or null ``sweep`` is dropped.
-    """
-    if isinstance(cfg, dict) and cfg.get("sweep") not in (None, {}):
-        from .sweep import expand_sweep, normalize_sweep
-
-        base = _resolve({k: v for k, v in cfg.items() if k != "sweep"}, cross=False)
-        sweep = normalize_sweep(cfg["sweep"], base)
-        if sweep:
-            expand_sweep({**base, "sweep": sweep})
-            return {**base, "sweep": sweep}
-        return _resolve(base)
-    return _resolve({k: v for k, v in cfg.items() if k != "sweep"} if isinstance(cfg, dict)
-                    else cfg)
 
 
 # --------------------------------------------------------------------------------------------
@@ -760,173 +460,6 @@ def long_name_of(dotted: str) -> str:
     """Human name of a dotted key (``"shear yield stress"``). KeyError for an unknown key."""
     return _all_specs(dotted).long_name or dotted
 
-
-def get_dotted(cfg: dict, dotted: str, default: Any = REQUIRED) -> Any:
-    node = cfg
-    for p in dotted.split("."):
-        if not isinstance(node, dict) or p not in node:
-            if default is REQUIRED:
-                raise KeyError(dotted)
-            return default
-        node = node[p]
-    return node
-
-
-def set_dotted(cfg: dict, dotted: str, value: Any) -> None:
-    """Set ``cfg[a][b] = value`` for ``"a.b"``, creating (or replacing null) parents."""
-    parts = dotted.split(".")
-    node = cfg
-    for p in parts[:-1]:
-        if not isinstance(node.get(p), dict):
-            node[p] = {}
-        node = node[p]
-    node[parts[-1]] = value
-
-
-# --------------------------------------------------------------------------------------------
-# YAML and overrides
-
-
-class _Loader(yaml.SafeLoader):
-    """SafeLoader that reads ``1e-6`` as a float (YAML 1.2) and refuses duplicate keys."""
-
-    def construct_mapping(self, node, deep=False):
-        seen = set()
-        for key_node, _ in node.value:
-            try:
-                key = self.construct_object(key_node, deep=True)
-                dup = key in seen
-                seen.add(key)
-            except TypeError:
-                continue
-            if dup:
-                raise yaml.constructor.ConstructorError(
-                    None, None, f"duplicate key {key!r}", key_node.start_mark)
-        return super().construct_mapping(node, deep)
-
-
-_Loader.add_implicit_resolver(
-    "tag:yaml.org,2002:float",
-    re.compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
-    list("-+0123456789"))
-
-
-def _yaml_problem(e: Exception) -> str:
-    mark = getattr(e, "problem_mark", None) or getattr(e, "context_mark", None)
-    problem = getattr(e, "problem", None) or str(e)
-    where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
-    return " ".join(f"{problem}{where}".split())
-
-
-def parse_override(item: str) -> tuple[str, Any]:
-    """``"material.tau0=200"`` -> ``("material.tau0", 200)``; VALUE is a YAML value
-    (``auto``, ``null``, ``[0,0,-9.81]``, ``{distribution: uniform, min: 1e-3, max: 3e-3}``)."""
-    allowed = "must be KEY=VALUE, e.g. material.tau0=200"
-    if not isinstance(item, str) or "=" not in item:
-        raise make_error("--set", item, allowed)
-    key, _, raw = item.partition("=")
-    key = key.strip()
-    if not key or any(c.isspace() for c in key):
-        raise make_error("--set", item, allowed)
-    try:
-        value = yaml.load(raw, Loader=_Loader) if raw.strip() else None
-    except yaml.YAMLError as e:
-        raise make_error(f"--set {key}", raw, "must be a YAML value",
-                         f"--set {key}: got {raw!r}; must be a YAML value "
-                         f"({_yaml_problem(e)})") from None
-    return key, value
-
-
-def apply_overrides(cfg: dict, overrides=()) -> dict:
-    """Apply ``KEY=VALUE`` strings to a copy of raw config `cfg` (no validation of values)."""
-    cfg = copy.deepcopy(cfg)
-    for item in overrides or ():
-        key, value = parse_override(item)
-        if key.split(".")[0] == "sweep":
-            raise make_error(f"--set {key}", value, "--set cannot change the sweep",
-                             f"--set {key}: unknown key; --set takes config keys, not sweep "
-                             f"entries (edit the sweep in the file)")
-        key_spec(cfg, key, errkey=f"--set {key}")
-        set_dotted(cfg, key, value)
-    return cfg
-
-
-_PATH_KEYS = ("scene.file",)
-
-
-def _rebase_paths(cfg: dict, base: str) -> None:
-    """Make relative paths (``scene.file``, also as sweep values) relative to `base`."""
-    def fix(p):
-        return os.path.join(base, p) if isinstance(p, str) and not os.path.isabs(p) else p
-
-    sc = cfg.get("scene")
-    if isinstance(sc, dict) and "file" in sc:
-        sc["file"] = fix(sc["file"])
-    sw = cfg.get("sweep")
-    if not isinstance(sw, dict):
-        return
-    for block in ("grid", "zip"):
-        b = sw.get(block)
-        if isinstance(b, dict):
-            for k in _PATH_KEYS:
-                if isinstance(b.get(k), list):
-                    b[k] = [fix(p) for p in b[k]]
-    if isinstance(sw.get("cases"), list):
-        for c in sw["cases"]:
-            if isinstance(c, dict):
-                for k in _PATH_KEYS:
-                    if k in c:
-                        c[k] = fix(c[k])
-
-
-def load_config(path: str, overrides=()) -> dict:
-    """Read YAML file `path`, apply ``--set`` `overrides` (``["material.tau0=200", ...]``),
-    validate (sweep cases included) and return the resolved config.
-
-    Relative data-file paths (``scene.file``) are taken relative to the config file's
-    directory and resolved to absolute paths.
-    """
-    path = os.fspath(path)
-    try:
-        with open(path, encoding="utf-8") as fh:
-            raw = yaml.load(fh, Loader=_Loader)
-    except OSError as e:
-        raise make_error(path, None, "must be a readable YAML config file",
-                         f"{path}: cannot read config file ({e.strerror or e}); "
-                         f"must be a readable YAML config file") from None
-    except UnicodeDecodeError as e:
-        raise make_error(path, None, "must be UTF-8 text",
-                         f"{path}: not UTF-8 text ({e.reason}); must be a YAML config file") \
-            from None
-    except yaml.YAMLError as e:
-        raise make_error(path, None, "must be valid YAML",
-                         f"{path}: invalid YAML ({_yaml_problem(e)}); must be a YAML mapping "
-                         f"of config keys") from None
-    if not isinstance(raw, dict):
-        got = "an empty file" if raw is None else f"a {type(raw).__name__}"
-        raise make_error(path, raw, "must be a YAML mapping of config keys",
-                         f"{path}: got {got}; must be a YAML mapping of config keys "
-                         f"(name, device, seed, material, scene, solver, output, sweep)")
-    raw = apply_overrides(raw, overrides)
-    _rebase_paths(raw, os.path.dirname(os.path.abspath(path)))
-    return validate_config(raw)
-
-
-class _Dumper(yaml.SafeDumper):
-    """Block mappings; lists of scalars in flow style (``gravity: [0.0, 0.0, -9.81]``)."""
-
-    def represent_list(self, data):
-        flow = all(not isinstance(x, (dict, list, tuple)) for x in data)
-        return self.represent_sequence("tag:yaml.org,2002:seq", data, flow_style=flow)
-
-
-_Dumper.add_representer(list, _Dumper.represent_list)
-_Dumper.add_representer(tuple, _Dumper.represent_list)
-
-
-def dump_config(cfg: dict) -> str:
-    """YAML text of a (resolved) config, in its key order; `load_config` reads it back."""
-    return yaml.dump(cfg, Dumper=_Dumper, sort_keys=False, default_flow_style=False, width=100)
 
 
 # --------------------------------------------------------------------------------------------

@@ -34,7 +34,7 @@ from typing import Callable
 
 import numpy as np
 
-from .errors import CaseFailure
+from warpdfc.errors import CaseFailure
 
 #: Python's thread switch interval while a worker runs deferred work, s (default 5 ms): the main
 #: thread must launch a chunk of steps about every 0.4 ms on the 64-world print sweep.

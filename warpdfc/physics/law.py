@@ -6,9 +6,10 @@ vector, all of which are O(1e-3 .. 1) quantities that float32 represents well.
 """
 from __future__ import annotations
 
-import math
 
 import warp as wp
+
+from warpdfc.physics.material import thixotropy_parameters
 
 #: Stand-in for "no tensile cap" (``sigma_t: null``) and "no Coulomb cap" (``mu_a: null``).
 NO_CAP = 3.0e38
@@ -103,12 +104,6 @@ def make_material(params: dict) -> Material:
     return m
 
 
-def thixotropy_parameters(params: dict) -> tuple[float, float, float, float]:
-    """``(T, m, beta_f, lambda0)`` of a material's ``thixotropy`` (s, 1, 1, 1; all 0 without)."""
-    thix = params.get("thixotropy")
-    if thix is None:
-        return 0.0, 0.0, 0.0, 0.0
-    return float(thix["T"]), float(thix["m"]), float(thix["beta_f"]), float(thix["lambda0"])
 
 
 @wp.func
@@ -315,15 +310,8 @@ def rolling_moment(mat: Material, spring: wp.vec3d, w_rel: wp.vec3f, e_N: wp.vec
     return wp.vec3f(m_spring) - d * w_r, m_spring, d * wp.dot(w_r, w_r)
 
 
-def outer_radius(aggregate_radius, mortar_thickness):
-    """Outer radius ``R = r + h`` of a coated particle, m."""
-    return aggregate_radius + mortar_thickness
 
 
-def particle_mass(density, R):
-    """Mass ``rho 4/3 pi R^3`` (kg) and rotational inertia ``2/5 m R^2`` (kg m^2)."""
-    m = density * 4.0 / 3.0 * math.pi * R**3
-    return m, 0.4 * m * R**2
 
 
 @wp.func

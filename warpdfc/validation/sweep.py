@@ -17,10 +17,14 @@ import itertools
 import json
 from dataclasses import dataclass, field
 
-from .config import _resolve, get_dotted, key_spec, make_error, set_dotted, validate_config
-from .errors import InputError
+from warpdfc.config.keys import key_spec, resolve
+from warpdfc.config.loading import read_config
+from warpdfc.config.schema import get_dotted, make_error, set_dotted
+from warpdfc.errors import InputError
+from warpdfc.validation.case import validate_case
 
-__all__ = ["Case", "expand_sweep", "normalize_sweep", "case_id", "case_table", "param_keys"]
+__all__ = ["Case", "expand_sweep", "normalize_sweep", "case_id", "case_table", "param_keys", "validate_config",
+           "load_config"]
 
 BLOCKS = ("grid", "zip", "cases")
 ID_LENGTH = 10
@@ -152,7 +156,7 @@ def _fmt(v) -> str:
 
 
 def expand_sweep(cfg: dict) -> list[Case]:
-    """Expand a config (raw or resolved) into its cases, each validated with `validate_config`.
+    """Expand a config (raw or resolved) into its cases, each validated with `validate_case`.
 
     No sweep: one case with empty params. Raises `InputError` for a bad sweep, for a case that
     is invalid (the message names the case's swept values) and for two cases that resolve to
@@ -160,7 +164,7 @@ def expand_sweep(cfg: dict) -> list[Case]:
     """
     if not isinstance(cfg, dict):
         raise make_error("config", cfg, "must be a mapping of config sections")
-    base = _resolve({k: v for k, v in cfg.items() if k != "sweep"}, cross=False)
+    base = resolve({k: v for k, v in cfg.items() if k != "sweep"})
     sweep = normalize_sweep(cfg.get("sweep"), base)
 
     grid = sweep.get("grid", {})
@@ -183,7 +187,7 @@ def expand_sweep(cfg: dict) -> list[Case]:
         for k, v in assign.items():
             set_dotted(raw, k, copy.deepcopy(v))
         try:
-            resolved = validate_config(raw)
+            resolved = validate_case(raw)
         except InputError as e:
             where = ", ".join(f"{k}={_fmt(v)}" for k, v in assign.items())
             ctx = f" (in sweep case {i + 1} of {n}: {where})" if where else ""
@@ -217,3 +221,28 @@ def case_table(cases: list[Case]) -> str:
     widths = [max(len(r[j]) for r in rows) for j in range(len(rows[0]))]
     return "\n".join("  ".join(cell.ljust(w) for cell, w in zip(r, widths)).rstrip()
                      for r in rows)
+
+
+def validate_config(cfg: dict) -> dict:
+    """Validate a config dict and return it fully resolved (defaults filled, a new dict).
+
+    With a ``sweep`` section, the sweep's structure and every case it expands to are validated
+    too (cross-key checks are made per case, not on the base), and the resolved config keeps
+    the normalised ``sweep``. An empty or null ``sweep`` is dropped.
+    """
+    if isinstance(cfg, dict) and cfg.get("sweep") not in (None, {}):
+        base = resolve({k: v for k, v in cfg.items() if k != "sweep"})
+        sweep = normalize_sweep(cfg["sweep"], base)
+        if sweep:
+            expand_sweep({**base, "sweep": sweep})
+            return {**base, "sweep": sweep}
+        return validate_case(base)
+    return validate_case({k: v for k, v in cfg.items() if k != "sweep"} if isinstance(cfg, dict)
+                         else cfg)
+
+
+def load_config(path: str, overrides=()) -> dict:
+    """Read YAML file `path`, apply ``--set`` `overrides` (``["material.tau0=200", ...]``),
+    validate (sweep cases included) and return the resolved config. Relative data-file paths
+    (``scene.file``) are taken relative to the config file's directory."""
+    return validate_config(read_config(path, overrides))

@@ -1,5 +1,5 @@
 """Device side of inserting particles: how far up a set of new spheres must go to clear the
-active particles of their world (`warpdfc.simulation.World.clearance_lift`).
+active particles of their world (`warpdfc.run.simulation.World.clearance_lift`).
 
 A scene that inserts particles at an event (the print scene's batches from the piston, its
 ready-made blocks) needs the lift at that stop, while the device waits for the host. On the host

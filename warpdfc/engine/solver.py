@@ -5,49 +5,20 @@ The step is captured once in a graph and replayed (`wp.ScopedCapture`), on CUDA 
 """
 from __future__ import annotations
 
-import math
 from typing import Callable
 
 import numpy as np
 import warp as wp
 
-from .kernels_contact import (neighbour_kernel, pair_kernel, shift_positions_kernel, structure_mean_kernel,
-                              wall_cull_kernel, wall_kernel)
-from .kernels_integrate import integrate_kernel, verlet_kick_kernel
-from .model import Model, State, resize_history, slot_table
+from warpdfc.engine.kernels_contact import (neighbour_kernel, pair_kernel, shift_positions_kernel,
+                                            structure_mean_kernel, wall_cull_kernel, wall_kernel)
+from warpdfc.engine.kernels_integrate import integrate_kernel, verlet_kick_kernel
+from warpdfc.engine.model import Model, State, resize_history, slot_table
+from warpdfc.physics.tolerances import (CHUNK, CPU_CHUNK, CPU_SKIN_FRACTION, CPU_SMALL_SKIN_PARTICLES, LOOK_AHEAD_CHUNKS,
+                                  SKIN_FRACTION, WALL_MARGIN_SKINS)
 
 #: Largest number of hash-grid cells per axis (the grid wraps beyond ``dims * cell``).
 MAX_GRID_DIM = 128
-#: Verlet skin as a fraction of the largest outer diameter (but see `CPU_SKIN_FRACTION`). A
-#: particle that has moved a quarter of it asks for a rebuild (and one that its speed would take
-#: past half of it within two chunks, see `kernels_integrate`); the list stays exact until one
-#: has moved half of it. Larger skins rebuild less often but check more candidates a step.
-SKIN_FRACTION = 0.1
-#: Steps per graph replay (but see `CPU_CHUNK`); the rebuild flag is read between chunks. Between
-#: a rebuild request (a quarter skin) and a stale list (half a skin) a particle must cover a
-#: quarter skin within one chunk: with typical 1e-6 s steps and 7 mm particles that is > 15 m/s,
-#: beyond the guard. The limits (`warpdfc.limits`) use SKIN_FRACTION / CHUNK, the speed at which
-#: a particle covers a quarter skin in a chunk, which the CPU's smaller skin and chunk share.
-CHUNK = 10
-#: How far (in skins) a moving wall may travel between list builds; within it the near-wall
-#: masks keep a moving wall's contacts, beyond it the solver rebuilds.
-WALL_MARGIN_SKINS = 1.0
-#: On the CPU, from `CPU_SMALL_SKIN_PARTICLES` particles on: half the skin and half the chunk
-#: (the same speed covers a quarter skin in a chunk: same limits, same guard). On the dense bench
-#: bed the step is then 12 % cheaper (3.1 instead of 4.9 list entries a particle) and a rebuild
-#: 47 % cheaper. A flowing scene rebuilds twice as often and reads the flag twice as often, fixed
-#: host costs that small scenes notice: the 266-particle print and 297-particle slump took 3 %
-#: and 8 % more CPU time with the smaller skin, the 6,341-particle slump the same, the 32,000-
-#: particle bench 12 % less (docs/performance.md, benchmarks/cpu_scene_time.py). Not measured on
-#: CUDA, where a shorter chunk also doubles the host synchronisations of batched small cases.
-CPU_SKIN_FRACTION = 0.05
-CPU_CHUNK = 5
-CPU_SMALL_SKIN_PARTICLES = 5000
-#: A particle asks for a rebuild when its speed would take it past half the skin within this
-#: many chunks (besides at a quarter skin): the rebuild then comes a chunk before the list could
-#: go stale. With the CPU's smaller skin and a coarse step (a settling particle at 1.25e-4 s,
-#: tests/test_engine_dynamics.py) the quarter-skin trigger alone let the list go stale.
-LOOK_AHEAD_CHUNKS = 2.0
 
 
 #: Per-axis steps of the R2 low-discrepancy sequence (powers of 1/phi_3, phi_3 = 1.22074... the
@@ -78,7 +49,7 @@ class Solver:
     """Time stepping for one model (one or many worlds).
 
     Args:
-        model, state: from `warpdfc.model.build`.
+        model, state: from `warpdfc.engine.model.build`.
         extent: size (m) of the region the particles occupy, per axis, to size the grid.
         use_graph: capture the step in a graph (CUDA graph, or Warp's CPU graph).
         min_neighbours: give every neighbour list room for at least this many.
@@ -374,7 +345,7 @@ class Solver:
         `while_busy`: called after each chunk is launched as ``while_busy(busy)``, where
         ``busy()`` says whether the device still runs the chunks before it (the latest chunk,
         if it is the only one not read), so that the host can do other work meanwhile
-        (`warpdfc.deferred`); only with `overlap_flag_reads` on CUDA, where launches do not
+        (`warpdfc.run.deferred`); only with `overlap_flag_reads` on CUDA, where launches do not
         wait for the device."""
         self.version += 1
         first = True
@@ -471,77 +442,3 @@ class Solver:
     def history_overflow(self, world: int = 0) -> int:
         """Hard contacts of `world` that found no free history slot (0: none)."""
         return int(self.state.overflow.numpy()[world])
-
-
-def stable_dt_bounds(
-    *,
-    aggregate_radius: float,
-    mortar_thickness: float,
-    density: float,
-    material: dict,
-    coordination: int,
-    spin: bool = True,
-    wall_padding: float | None = None,
-    implicit_viscous: bool = False,
-) -> dict:
-    """Explicit stability bounds (s) of the model page for the smallest particle.
-
-    Pairs are taken at the hard-contact threshold ``L = 2 r`` (largest stiffness before the
-    aggregates touch: E_Na acts there), walls at ``L = r``; a particle with `coordination`
-    contacts sees that many times the stiffness. Tangential modes use the effective mass that
-    includes rotation (``1/m_t = 1/m_i + 1/m_j + a_i^2/j_i + a_j^2/j_j``), which is 3.5 times
-    smaller than the normal one for equal particles and so often rules.
-
-    Static friction adds a tangential spring ``k_t A / L``; rolling resistance a rotational
-    spring ``k`` and damper ``d = 2 xi sqrt(j* k)`` on the pair inertia ``j* = j/2`` (``j`` at a
-    wall), which count in the elastic bound (the implicit viscous treatment does not cover them).
-
-    Returns a dict with ``elastic``, ``viscous`` and ``bound`` (their minimum, or the elastic
-    bound alone when the viscous stresses are implicit).
-    """
-    r, h = float(aggregate_radius), float(mortar_thickness)
-    R = r + h
-    m = density * 4.0 / 3.0 * math.pi * R**3
-    j = 0.4 * m * R**2
-    eta0 = float(material["kappa0"]) * float(material["eta_inf"])
-    beta = float(material["beta"])
-    E_a = float(material["E_Na"])
-    alpha = float(material["alpha_a"])
-    Z = float(coordination)
-
-    contacts = []
-    # particle pair at L = 2r
-    L = 2.0 * r
-    a = L / 2.0
-    area = math.pi * max(R * R - a * a, 0.0)
-    m_n = m / 2.0
-    m_t = 1.0 / (2.0 / m + (2.0 * a * a / j if spin else 0.0))
-    contacts.append((L, area, m_n, m_t))
-    if wall_padding is not None:
-        L = r
-        a = L - wall_padding
-        area = math.pi * (R * R if a < 0 else max(R * R - a * a, 0.0))
-        contacts.append((L, area, m, 1.0 / (1.0 / m + (a * a / j if spin else 0.0))))
-
-    friction = material.get("static_friction")
-    rolling = material.get("rolling") if spin else None
-    elastic, viscous = math.inf, math.inf
-    for L, area, m_n, m_t in contacts:
-        k_n = Z * E_a * area / L
-        elastic = min(elastic, 2.0 * math.sqrt(m_n / k_n))
-        if alpha > 0:
-            elastic = min(elastic, 2.0 * math.sqrt(m_t / (alpha * k_n)))
-        if friction is not None:
-            elastic = min(elastic, 2.0 * math.sqrt(m_t / (Z * float(friction["k_t"]) * area / L)))
-        c_n = Z * beta * eta0 * area / L
-        c_t = Z * eta0 * area / L
-        viscous = min(viscous, 2.0 * m_n / c_n, 2.0 * m_t / c_t)
-    if rolling is not None:
-        k_r = float(rolling["k"])
-        for j_star in ((j / 2.0, j) if wall_padding is not None else (j / 2.0,)):
-            elastic = min(elastic, 2.0 * math.sqrt(j_star / (Z * k_r)))
-            d_r = 2.0 * float(rolling["damping_ratio"]) * math.sqrt(j_star * k_r)
-            if d_r > 0:
-                elastic = min(elastic, 2.0 * j_star / (Z * d_r))
-    return {"elastic": elastic, "viscous": viscous,
-            "bound": elastic if implicit_viscous else min(elastic, viscous)}

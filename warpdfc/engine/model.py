@@ -13,10 +13,10 @@ from dataclasses import dataclass
 import numpy as np
 import warp as wp
 
-from .law import Material, make_material, particle_mass, thixotropy_parameters
-from .config import WALL_MATERIAL_KEYS
-from .scene import SceneSetup
-from .walls import BOX_FACES, Wall, WallKind, write_wall_rows
+from warpdfc.physics.law import Material, make_material
+from warpdfc.physics.material import particle_mass, thixotropy_parameters, wall_material
+from warpdfc.walls.base import BOX_FACES, WallKind, write_wall_rows
+from warpdfc.walls.device import Wall
 
 #: Contact history slots per particle when only hard contacts keep history (``solver.history_slots:
 #: auto``); when every contact keeps one, the slots match the neighbour-list capacity instead.
@@ -63,7 +63,7 @@ class Features:
     thixotropy: bool = False
 
     @staticmethod
-    def decide(setups: list[SceneSetup], materials: list[dict], *, energy: bool = True,
+    def decide(setups: list, materials: list[dict], *, energy: bool = True,
                integrator: str = "symplectic_euler", viscous: str = "explicit") -> "Features":
         needs = setups[0].needs
         every = [m for m in materials] + [wall_material(m, w.material) for m, s in zip(materials, setups)
@@ -240,14 +240,9 @@ def slot_table(slots: int, n: int, dtype, device, fill=0) -> wp.array:
     return wp.full((n, slots), fill, dtype=dtype, device=device).transpose()
 
 
-def wall_material(mortar: dict, overrides: dict) -> dict:
-    merged = dict(mortar)
-    merged.update({k: v for k, v in overrides.items() if k in WALL_MATERIAL_KEYS})
-    return merged
-
 
 def build(
-    setups: list[SceneSetup],
+    setups: list,
     materials: list[dict],
     gravities: list,
     dt: float,
@@ -259,7 +254,9 @@ def build(
     integrator: str = "symplectic_euler",
     viscous: str = "explicit",
 ) -> tuple[Model, State]:
-    """Model and State for one world per setup (all setups of the same scene kind).
+    """Model and State for one world per setup (all setups of the same scene kind). A setup is
+    what a scene hands over (`warpdfc.scenes.base.SceneSetup`: particles, walls, needs); the
+    engine reads those fields only and does not import the scenes.
 
     `history_slots`: contact history slots per particle; None (``auto``): `HARD_CONTACT_SLOTS`,
     or, when every contact keeps history, as many as the neighbour list holds (the solver sizes

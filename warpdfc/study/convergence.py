@@ -187,7 +187,7 @@ def annotate(ds, config: dict) -> None:
     convergence study of a scene that has a convergence metric; otherwise leave it unchanged.
 
     Args:
-        ds: the ``sweep.nc`` dataset (`warpdfc.output.sweep_dataset`).
+        ds: the ``sweep.nc`` dataset (`warpdfc.study.output.sweep_dataset`).
         config: the sweep's resolved config (its ``scene.kind`` and ``sweep`` section).
     """
     metric = CONVERGENCE_METRIC.get(str((config.get("scene") or {}).get("kind")))

@@ -5,7 +5,7 @@ The list holds, per particle, the neighbours within a skin of contact; it is reb
 when some particle has moved more than half the skin (in slow concrete flows, every few
 thousand steps), which is what makes a step cheap. Both force kernels are gathers: one thread per particle sums the forces on its own particle, so no
 atomics are needed and results do not depend on thread order. Every pair is evaluated twice, once
-from each side, with the same law (`warpdfc.law.dfc_stress`); action-reaction holds to float32
+from each side, with the same law (`warpdfc.physics.law.dfc_stress`); action-reaction holds to float32
 round-off. Contact history is private to the thread that owns the particle: particle i keeps, in
 K fixed slots, the neighbour id, the stored tangential strain and the step at which the slot was
 last used (and, when the material asks for them, the time at rest of structural build-up and the
@@ -16,7 +16,7 @@ contact does (`all_contacts`).
 Per-particle tables (neighbour list, history slots) are indexed ``[slot, particle]``; on GPUs they
 are stored slot-major, so that neighbouring threads read neighbouring addresses (coalesced), on
 the CPU particle-major, so that the one thread that walks a particle's slots reads one or two
-cache lines (`warpdfc.model.slot_table`).
+cache lines (`warpdfc.engine.model.slot_table`).
 
 Kernels are specialised at compile time (`wp.static`) for the features a scene needs, so a scene
 without history or spin compiles and launches none of that code. `pair_kernel` and `wall_kernel`
@@ -28,9 +28,9 @@ import functools
 
 import warp as wp
 
-from .law import (Material, dfc_stress, half_log_ratio, log_ratio, rest_since, rest_since_strained, rolling_moment,
-                  structure_step, viscous_tensors)
-from .walls import Wall, wall_contact
+from warpdfc.physics.law import (Material, dfc_stress, half_log_ratio, log_ratio, rest_since, rest_since_strained,
+                                 rolling_moment, structure_step, viscous_tensors)
+from warpdfc.walls.device import BOX, Wall, wall_contact
 
 PI = wp.constant(3.14159265358979)
 #: A slot's step stamp before first use: older than any previous step.
@@ -147,7 +147,7 @@ def pair_kernel(*, history: bool, spin: bool, insertion: bool, track_energy: boo
 
     `all_contacts`: every contact keeps a history slot (for static friction, build-up and
     rolling), not only hard ones. `build_up`: slots carry the time at rest; with `rest_strain`
-    also the strain accumulated while flowing (`warpdfc.law.rest_since_strained`). `rolling`: slots
+    also the strain accumulated while flowing (`warpdfc.physics.law.rest_since_strained`). `rolling`: slots
     carry the rolling-resistance spring (needs `spin`). `thixotropy`: slots carry
     the structural parameter lambda; a new contact takes the mean lambda of its two particles'
     contacts of the step before (`structure_mean`), and each particle sums its contacts' new
@@ -524,7 +524,7 @@ def wall_cull_kernel(*, box_faces: int, insertion: bool = False, compact: bool =
             wall = walls[wid * walls_per_world + k]
             faces = int(1)
             if wp.static(box_faces > 1):
-                if wall.kind == 3 and wall.inside == 1:
+                if wall.kind == BOX and wall.inside == 1:
                     faces = 6
             moving = wp.length(wall.velocity) > 0.0
             reach = R + wall.padding + skin
@@ -609,7 +609,7 @@ def wall_contacts_func(*, history: bool, spin: bool, track_energy: bool, box_fac
             wall = walls[wid * walls_per_world + k]
             faces = int(1)
             if wp.static(box_faces > 1):
-                if wall.kind == 3 and wall.inside == 1:
+                if wall.kind == BOX and wall.inside == 1:
                     faces = 6
             for face in range(faces):
                 if not every:

@@ -13,20 +13,15 @@ it in `EXECUTORS`. ``local`` runs cases one after another in this process, or wi
 in a pool of spawned processes, one whole case per process at a time (Warp on CPU runs a case on
 one thread). ``batch`` runs all cases that can share a launch as one multi-world simulation.
 ``dask`` runs each case as a task on a Dask distributed cluster, a `LocalCluster` or an existing
-scheduler, and writes the results here as they come back (`warpdfc.executors_dask`).
+scheduler, and writes the results here as they come back (`warpdfc.study.dask`).
 """
 from __future__ import annotations
 
 import datetime
 import importlib.metadata
 import importlib.util
-import multiprocessing
-import os
 import platform
 import subprocess
-import time
-import traceback
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -34,207 +29,13 @@ import numpy as np
 import xarray as xr
 import yaml
 
-from warpdfc import convergence, output
-from warpdfc.errors import CaseFailure, InputError
-from warpdfc.progress import Progress
-
-UNAVAILABLE_EXECUTORS = ()
-
-
-def run_case(config: dict, *, device: str, progress=None):
-    """Run one case on the engine (imported on first use, so the CLI starts without Warp)."""
-    from warpdfc import simulation
-
-    return simulation.run_case(config, device=device, progress=progress)
-
-
-def resolve_device(name: str) -> str:
-    """The Warp device for a config/CLI device name (``auto`` -> ``cuda:0`` or ``cpu``).
-
-    Raises InputError (key ``device``) for a device this machine does not have.
-    """
-    from warpdfc import simulation
-
-    try:
-        return simulation.resolve_device(name)
-    except (ValueError, RuntimeError) as exc:
-        raise InputError("device", name, f"a device of this machine ({' '.join(str(exc).split())}); "
-                                         "auto, cpu, cuda or cuda:N") from None
-
-
-# ---------------------------------------------------------------------------------------------
-# one case
-
-
-@dataclass(frozen=True)
-class Job:
-    """One case to run: everything a worker process needs, picklable."""
-
-    case_id: str
-    config: dict
-    path: str
-    device: str
-    meta: dict
-
-    @property
-    def duration(self) -> float:
-        return float((self.config.get("solver") or {}).get("duration") or 0.0)
-
-
-def failure_status(exc: BaseException) -> str:
-    """``failed: <Type>: <message>`` on one line."""
-    message = " ".join(str(exc).split())
-    return f"failed: {type(exc).__name__}: {message}" if message else f"failed: {type(exc).__name__}"
-
-
-def run_job(job: Job, engine=None, progress=None) -> dict:
-    """Run one case and write ``cases/<id>.nc``; return its sweep row (`output.case_summary`).
-
-    Never raises for a failure of the case: any exception of the engine or of writing its file
-    becomes the row's status (and a file holding only the failure, when that can be written).
-    """
-    engine = engine or run_case
-    start = time.perf_counter()
-    try:
-        outcome = engine(job.config, device=job.device, progress=progress)
-    except Exception as exc:
-        outcome = exc
-    return record_outcome(job, outcome, start)
-
-
-def record_outcome(job: Job, outcome, start: float) -> dict:
-    """Write the case file of `job` for `outcome` (a CaseResult, the exception that stopped the
-    case, or a case dataset made elsewhere: `failed_dataset` on a Dask worker) and return its
-    sweep row; never raises."""
-    try:
-        if isinstance(outcome, BaseException):
-            raise outcome
-        if isinstance(outcome, xr.Dataset):
-            ds = outcome
-        else:
-            ds = output.case_dataset(outcome, job.case_id, job.config, job.meta)
-        output.write_netcdf(ds, job.path)
-        return output.case_summary(ds)
-    except Exception as exc:
-        ds = failed_dataset(job, exc, start)
-        try:
-            output.write_netcdf(ds, job.path)
-        except Exception:  # the row in sweep.nc still records the failure
-            pass
-        return output.case_summary(ds)
-
-
-def failed_dataset(job: Job, exc: BaseException, start: float) -> xr.Dataset:
-    """The case file of `job` stopped by `exc` (call it while handling `exc`: an unexpected
-    exception's traceback is kept); picklable, so a worker process can hand it back."""
-    failure = isinstance(exc, CaseFailure)
-    return output.failed_case_dataset(
-        job.case_id, job.config, job.meta, status=failure_status(exc),
-        wall_time=time.perf_counter() - start, steps=exc.step if failure else output.INT_FILL,
-        traceback=None if failure else traceback.format_exc())
-
-
-# ---------------------------------------------------------------------------------------------
-# executors
-
-
-def local(jobs, *, engine, workers, scheduler, progress):
-    """Run `jobs` here, one after another, or in `workers` spawned processes."""
-    if workers <= 1 or len(jobs) <= 1:
-        for job in jobs:
-            progress.start_case(job.case_id, job.duration)
-            yield job, run_job(job, engine, progress.step)
-        return
-    pool = ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=multiprocessing.get_context("spawn"))
-    try:
-        futures = {pool.submit(run_job, job, engine): job for job in jobs}
-        for future in as_completed(futures):
-            job = futures[future]
-            try:
-                summary = future.result()
-            except Exception as exc:  # the worker process died (killed, out of memory, crash)
-                summary = output.pending_summary(failure_status(exc))
-            yield job, summary
-    finally:
-        pool.shutdown(wait=True, cancel_futures=True)
-
-
-def usable_cores() -> int:
-    """CPU cores this process may run on (its affinity set where the OS tells it)."""
-    try:
-        return len(os.sched_getaffinity(0)) or 1
-    except (AttributeError, OSError):  # not Linux
-        return os.cpu_count() or 1
-
-
-def default_workers(executor: str, device: str, n_cases: int) -> int:
-    """``--workers`` when not given: for the ``local`` executor on the CPU, one process per
-    usable core (at most one per case), since Warp runs a CPU case on one thread; on a GPU, and
-    for the other executors, 1 (``dask`` decides its own, `executors_dask.plan_cluster`)."""
-    if executor == "local" and device == "cpu":
-        return max(1, min(usable_cores(), n_cases))
-    return 1
-
-
-def batch_key(job: Job) -> tuple:
-    """Cases with equal keys can share one multi-world launch (see `warpdfc.simulation.Simulation`)."""
-    c = job.config
-    sol = c["solver"]
-    return (job.device, c["scene"]["kind"], sol["duration"], sol["integrator"], sol["history_slots"],
-            c["output"]["interval"], len(c["scene"].get("walls") or []))
-
-
-def batch(jobs, *, engine, workers, scheduler, progress):
-    """Run the cases that share a scene kind (and duration, output interval, ...) as one
-    multi-world simulation each: one launch per kernel for all of them. Every case still gets
-    its own file and row; a case that fails at run time is recorded and the others go on."""
-    from warpdfc.simulation import run_batch
-
-    groups: dict = {}
-    for job in jobs:
-        groups.setdefault(batch_key(job), []).append(job)
-    for group in groups.values():
-        progress.start_case(f"batch of {len(group)}" if len(group) > 1 else group[0].case_id, group[0].duration)
-        start = time.perf_counter()
-        try:
-            outcomes = run_batch([j.config for j in group], device=group[0].device, progress=progress.step)
-        except Exception as exc:  # the whole launch failed (e.g. out of memory): every case records it
-            outcomes = [exc] * len(group)
-        for job, outcome in zip(group, outcomes):
-            yield job, record_outcome(job, outcome, start)
-
-
-def dask(jobs, *, engine, workers, scheduler, progress):
-    """Run `jobs` as tasks of a Dask cluster: a `LocalCluster` of `workers` processes, or the
-    one at `scheduler`; the files are written here (`warpdfc.executors_dask.run_on_dask`)."""
-    from warpdfc import executors_dask
-
-    yield from executors_dask.run_on_dask(jobs, engine=engine, workers=workers, scheduler=scheduler,
-                                          progress=progress)
-
-
-EXECUTORS = {"local": local, "batch": batch, "dask": dask}
-
-
-def check_executor(name: str, workers: int, scheduler: str | None):
-    """Raise InputError unless `name`, `workers` and `scheduler` can run."""
-    if name in UNAVAILABLE_EXECUTORS:
-        raise InputError("--executor", name, f"--executor {name} is not available yet; allowed: "
-                         + ", ".join(EXECUTORS))
-    if name not in EXECUTORS:
-        raise InputError("--executor", name, "one of " + ", ".join(EXECUTORS))
-    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
-        raise InputError("--workers", workers, "an integer >= 1")
-    if scheduler is not None and name != "dask":
-        raise InputError("--scheduler", scheduler, "only with --executor dask")
-    if name == "dask":
-        if importlib.util.find_spec("distributed") is None:
-            raise InputError("--executor", name, "needs Dask distributed, an optional extra: "
-                                                 "pip install 'warpdfc[dask]'")
-        if scheduler is not None and (not isinstance(scheduler, str) or not scheduler.strip()):
-            raise InputError("--scheduler", scheduler, "a dask scheduler address (tcp://HOST:8786) "
-                                                       "or the path of a scheduler file")
-
+from warpdfc.config.keys import long_name_of, units_of
+from warpdfc.errors import InputError
+from warpdfc.study import convergence, output
+from warpdfc.study.executors import EXECUTORS, check_executor
+from warpdfc.study.jobs import Job, run_case
+from warpdfc.study.progress import Progress
+from warpdfc.validation.sweep import param_keys
 
 # ---------------------------------------------------------------------------------------------
 # run metadata
@@ -325,22 +126,19 @@ def prepare(config: dict, cases: list, out, *, device: str, resume=False, execut
 
     Args:
         config: the resolved, validated config (``device`` already as asked for).
-        cases: `warpdfc.sweep.expand_sweep(config)`.
+        cases: `warpdfc.validation.sweep.expand_sweep(config)`.
         out: the results directory.
         device: the resolved Warp device.
         resume: keep the finished cases of an earlier run into `out` (whose config must equal).
     """
-    from warpdfc import config as config_module
-    from warpdfc import sweep
-
     check_executor(executor, workers, scheduler)
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise InputError("--out", str(out), "a directory (or a path that does not exist yet)")
-    keys = list(sweep.param_keys(cases))
+    keys = list(param_keys(cases))
     plan = Plan(config=config, cases=list(cases), out=out, device=device, resume=resume, executor=executor,
                 workers=workers, scheduler=scheduler, param_keys=keys,
-                param_meta={k: (config_module.units_of(k), config_module.long_name_of(k)) for k in keys})
+                param_meta={k: (units_of(k), long_name_of(k)) for k in keys})
     if not resume:
         return plan
     manifest_path = out / "manifest.yaml"

@@ -1,7 +1,7 @@
 """Pre-run checks of inputs the engine cannot run sensibly (extreme parameters), each refused
 with an `InputError` that names the bound violated and what to change. Called by config
-validation (`warpdfc.scenes.check_scene`) before anything runs, after the scene's own checks
-and the fixed-step check (`warpdfc.timestep.check_dt`).
+validation (`warpdfc.validation.case.check_scene`) before anything runs, after the scene's own checks
+and the fixed-step check (`warpdfc.physics.stability.check_dt`).
 
 Each check guards against a failure seen on the extreme matrix (``tests/extreme/``,
 ``docs/stability.md``), with the numbers in its message:
@@ -34,7 +34,13 @@ import math
 
 import numpy as np
 
-from .errors import InputError
+from warpdfc.errors import InputError
+from warpdfc.physics.law_np import pair_elastic_energy, viscosity
+from warpdfc.physics.sizes import radius_range
+from warpdfc.physics.stability import bounds_for, choose_dt, stable_dt_bounds
+from warpdfc.physics.tolerances import CHUNK, RUNAWAY_SPEED, SKIN_FRACTION, list_speed_limit
+from warpdfc.scenes import step_traits
+from warpdfc.scenes.particles import load_npz
 
 #: Most time steps one case may take (duration / dt).
 MAX_STEPS = 1.0e8
@@ -54,8 +60,6 @@ def check_limits(cfg: dict, *, walls: bool = True, spin: bool = True, aggregate_
     """Raise `InputError` for a case outside what the engine supports. `walls`, `spin` and
     `aggregate_radius` are the scene's (`warpdfc.scenes.step_traits`), so the step checked is
     the one that will run."""
-    from .timestep import choose_dt
-
     dt = choose_dt(cfg, walls=walls, spin=spin, aggregate_radius=aggregate_radius)
     data = _particle_file(cfg)
     check_step_count(cfg, dt)
@@ -71,22 +75,16 @@ def check_limits(cfg: dict, *, walls: bool = True, spin: bool = True, aggregate_
 
 
 def _has_walls(cfg: dict) -> bool:
-    from .scenes import step_traits
-
     return step_traits(cfg)["walls"]
 
 
 def _particle_file(cfg: dict):
     if cfg["scene"]["kind"] != "particles":
         return None
-    from .scenes.particles import load_npz
-
     return load_npz(cfg["scene"]["file"])
 
 
 def _radii(cfg: dict, data) -> tuple[float, float]:
-    from .sizes import radius_range
-
     if data is not None:
         return float(data["r"].min()), float(data["r"].max())
     return radius_range(cfg["material"]["aggregate_radius"])
@@ -97,9 +95,6 @@ def _dt_words(cfg: dict, dt: float) -> str:
 
 
 def _ruling_bound(cfg: dict) -> str:
-    from .timestep import bounds_for
-
-    from .scenes import step_traits
 
     b = bounds_for(cfg, **step_traits(cfg))
     if cfg["solver"]["viscous"] == "explicit" and b["viscous"] < b["elastic"]:
@@ -160,8 +155,6 @@ def check_soft_contact_bound(cfg: dict, dt: float) -> None:
                                                if (w.get("material") or {}).get("E_Nm") is not None])
     if stiffest_nm <= float(mat["E_Na"]) or not cfg["solver"].get("check_dt", True):
         return
-    from .solver import stable_dt_bounds
-    from .sizes import radius_range
 
     h = float(mat["mortar_thickness"])
     b = stable_dt_bounds(aggregate_radius=radius_range(mat["aggregate_radius"])[0], mortar_thickness=h,
@@ -232,10 +225,8 @@ def check_start_overlaps(cfg: dict, data, dt: float) -> None:
         m = float(cfg["material"]["density"]) * 4.0 / 3.0 * math.pi * (r + h) ** 3
         v = np.sqrt(2.0 * per / m)
         p = int(np.argmax(v))
-        from .simulation import RUNAWAY_SPEED
-        from .solver import CHUNK, SKIN_FRACTION
 
-        follow = SKIN_FRACTION * 2.0 * (float(r.max()) + h) / (4.0 * CHUNK * dt)
+        follow = list_speed_limit(float(r.max()) + h, dt)
         limit = min(RUNAWAY_SPEED, follow)
         if v[p] > limit:
             raise InputError(
@@ -246,8 +237,6 @@ def check_start_overlaps(cfg: dict, data, dt: float) -> None:
                 f" start the particles further apart (the energy grows with E_Na = {float(cfg['material']['E_Na']):.3g} "
                 f"Pa and the square of the overlap)")
     elif sc["kind"] == "bed":
-        from .sizes import radius_range
-
         r = radius_range(cfg["material"]["aggregate_radius"])[1]
         h = float(cfg["material"]["mortar_thickness"])
         spacing = float(sc.get("lattice_spacing") or (2 * r + h))
@@ -264,34 +253,8 @@ def check_start_overlaps(cfg: dict, data, dt: float) -> None:
                 f"leaves little room); lower scene.jitter or raise the spacing")
 
 
-def _normal_stress(eps, eps_a, mat):
-    s = float(mat["E_Nm"]) * eps
-    if mat.get("sigma_t") is not None:
-        s = np.where(eps >= 0, np.minimum(s, float(mat["sigma_t"])), s)
-    return np.where(eps < eps_a, float(mat["E_Nm"]) * eps_a + float(mat["E_Na"]) * (eps - eps_a), s)
 
 
-def pair_elastic_energy(L, ri, rj, h, mat) -> np.ndarray:
-    """Elastic energy (J) stored in compressed pairs at distance L (equal mortar h): the model
-    page's normal force ``-A(L) s_N(L)`` integrated from L to the zero-stress distance L0 (0 for
-    pairs at or beyond L0); Gauss-Legendre on the hard and the soft piece."""
-    L, ri, rj = (np.asarray(a, float) for a in (L, ri, rj))
-    Ri, Rj = ri + h, rj + h
-    L0 = Ri + Rj - h
-    nodes, weights = np.polynomial.legendre.leggauss(16)
-
-    def force(Lq):
-        a = (Ri * Ri - Rj * Rj + Lq * Lq) / (2.0 * Lq)
-        A = math.pi * np.maximum(Ri * Ri - a * a, 0.0)
-        return -A * _normal_stress(np.log(Lq / L0), np.log((ri + rj) / L0), mat)
-
-    total = np.zeros_like(L)
-    for lo, hi in ((np.minimum(L, ri + rj), ri + rj), (np.maximum(L, ri + rj), L0)):
-        hi = np.maximum(hi, lo)
-        half, mid = 0.5 * (hi - lo), 0.5 * (hi + lo)
-        for xk, wk in zip(nodes, weights):
-            total = total + wk * half * force(mid + half * xk)
-    return np.where(L < L0, total, 0.0)
 
 
 def check_impact(cfg: dict, data) -> None:
@@ -353,13 +316,11 @@ def check_imposed_speeds(cfg: dict, dt: float, data) -> None:
     speeds = imposed_speeds(cfg, data)
     if not speeds:
         return
-    from .simulation import RUNAWAY_SPEED
-    from .solver import CHUNK, SKIN_FRACTION
 
     h = float(cfg["material"]["mortar_thickness"])
     R_max = _radii(cfg, data)[1] + h
     skin = SKIN_FRACTION * 2.0 * R_max
-    follow = skin / (4.0 * CHUNK * dt)  # a quarter skin per chunk of steps
+    follow = list_speed_limit(R_max, dt)  # a quarter skin per chunk of steps
     for key, v, _ in speeds:
         if REBOUND * v > RUNAWAY_SPEED:
             raise InputError(
@@ -375,13 +336,6 @@ def check_imposed_speeds(cfg: dict, dt: float, data) -> None:
                 f"(<= {dt * follow / (REBOUND * v):.3g} s)")
 
 
-def viscosity(mat: dict, rate: float) -> float:
-    """The regularised Herschel-Bulkley viscosity of the model page at strain rate `rate`."""
-    eta0 = float(mat["kappa0"]) * float(mat["eta_inf"])
-    tau0 = float(mat["tau0"])
-    if rate <= tau0 / eta0:
-        return eta0
-    return tau0 / rate + float(mat["eta_inf"]) * rate ** (float(mat["n"]) - 1.0)
 
 
 def check_viscous_drive(cfg: dict, data) -> None:

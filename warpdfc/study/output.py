@@ -38,7 +38,7 @@ name; `remove_stale_temporaries` clears what a killed run left behind.
     ``steps``, ``dt`` (s), ``n_particles``, ``error`` and the union of all cases' metrics (NaN
     where a case failed or has not run); a convergence study (a sweep over ``solver.dt`` or
     ``material.aggregate_radius`` of a scene with a convergence metric) also has
-    ``error_vs_finest`` and ``observed_order`` (`warpdfc.convergence`, added by the runner).
+    ``error_vs_finest`` and ``observed_order`` (`warpdfc.study.convergence`, added by the runner).
     ``steps`` and ``n_particles`` are integers on disk with ``_FillValue`` -1, so xarray reads
     them as float with NaN where unknown.
 
@@ -70,7 +70,7 @@ import numpy as np
 import xarray as xr
 import yaml
 
-from warpdfc.config import dump_config
+from warpdfc.config.loading import dump_config
 from warpdfc.result import CaseResult
 
 COMPRESSION = {"zlib": True, "complevel": 4}
@@ -417,7 +417,7 @@ SUMMARY_FIRST = ("strand_width", "strand_height", "area_ratio", "slump", "spread
                  "apparent_viscosity")
 #: Row variables that the table leaves out (bookkeeping, not results).
 SUMMARY_SKIP = ("status", "steps", "n_particles", "dt", "wall_time", "traceback")
-#: Shown last, when the sweep has them: a convergence study's bookkeeping (`warpdfc.convergence`),
+#: Shown last, when the sweep has them: a convergence study's bookkeeping (`warpdfc.study.convergence`),
 #: the case's own error, its cost.
 SUMMARY_LAST = ("error_vs_finest", "observed_order", "error", "wall_time")
 

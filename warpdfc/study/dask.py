@@ -8,7 +8,7 @@ scheduler file) it submits to a cluster that is already running (``dask schedule
 Each case is one task, `run_case_on_worker`: it runs the case on the worker and hands back the
 `CaseResult` (or, for a case that failed, the dataset of its failed case file) and writes
 nothing. The client (this process) writes ``cases/<id>.nc``, ``sweep.nc`` and the manifest,
-atomically, as the tasks finish, through the same `warpdfc.runner.record_outcome` as the local
+atomically, as the tasks finish, through the same `warpdfc.study.jobs.record_outcome` as the local
 executor: same files, same case ids, same rows. A worker that dies mid-case loses nothing on
 disk; the scheduler runs the task again on another worker (up to
 ``distributed.scheduler.allowed-failures`` deaths, 3 by default, after which the case is recorded
@@ -43,6 +43,8 @@ from contextlib import ExitStack, contextmanager
 from dataclasses import dataclass
 
 from warpdfc.errors import InputError
+from warpdfc.study import output
+from warpdfc.study.jobs import failed_dataset, failure_status, record_outcome
 
 #: Set on the workers of our LocalCluster: the GPU (its ``CUDA_VISIBLE_DEVICES`` entry) the
 #: worker is pinned to.
@@ -304,31 +306,27 @@ def cluster_client(plan: ClusterPlan):
 
 def run_case_on_worker(job, engine):
     """The task of one case, run on a worker: the `CaseResult`, or the dataset of the failed
-    case's file (`warpdfc.runner.failed_dataset`, with the traceback of an unexpected exception).
+    case's file (`warpdfc.study.jobs.failed_dataset`, with the traceback of an unexpected exception).
     Writes nothing: the client writes."""
-    from warpdfc import runner
-
     start = time.perf_counter()
     try:
         return engine(job.config, device=worker_device(job.device), progress=None)
     except Exception as exc:
-        return runner.failed_dataset(job, exc, start)
+        return failed_dataset(job, exc, start)
 
 
 def run_on_dask(jobs, *, engine, workers, scheduler, progress, plan: ClusterPlan | None = None):
-    """The ``dask`` executor (`warpdfc.runner.EXECUTORS`): submit every job, then write each
+    """The ``dask`` executor (`warpdfc.study.executors.EXECUTORS`): submit every job, then write each
     case's file as its task finishes and yield ``(job, summary)``.
 
     Args:
-        jobs: the `warpdfc.runner.Job` list; their ``device`` is ``cpu``, ``cuda`` or ``cuda:N``.
+        jobs: the `warpdfc.study.jobs.Job` list; their ``device`` is ``cpu``, ``cuda`` or ``cuda:N``.
         engine: ``engine(config, *, device, progress)`` -> CaseResult; it reaches the workers
             pickled (a module-level function by reference).
         workers, scheduler: as for `plan_cluster`.
         plan: a `ClusterPlan` already made (else made here from the jobs' device).
     """
     from distributed import as_completed
-
-    from warpdfc import output, runner
 
     if not jobs:
         return
@@ -346,7 +344,7 @@ def run_on_dask(jobs, *, engine, workers, scheduler, progress, plan: ClusterPlan
         raise
     except Exception as exc:  # the cluster did not start: every case records why
         for job in jobs:
-            yield job, output.pending_summary(runner.failure_status(exc))
+            yield job, output.pending_summary(failure_status(exc))
         return
     with stack:
         pending = {}
@@ -361,9 +359,9 @@ def run_on_dask(jobs, *, engine, workers, scheduler, progress, plan: ClusterPlan
                 try:
                     outcome = future.result()
                 except Exception as exc:  # every try failed: workers died running it (KilledWorker), ...
-                    summary = output.pending_summary(runner.failure_status(exc))
+                    summary = output.pending_summary(failure_status(exc))
                 else:
-                    summary = runner.record_outcome(job, outcome, start)
+                    summary = record_outcome(job, outcome, start)
                 future.release()
                 yield job, summary
         finally:

@@ -1,7 +1,8 @@
 """`Simulation`: one case from config to `CaseResult` — the scene, the model, the stop time,
 snapshots at ``k * output.interval``, the run-time guard, and the scene's metrics.
 
-Public entry points used by the runner and the CLI: `run_case`, `bench`, `resolve_device`.
+Public entry points used by the runner and the CLI: `run_case`, `run_batch`, `resolve_device`. The
+host API a scene sees of its case is `warpdfc.run.world.World`.
 """
 from __future__ import annotations
 
@@ -13,30 +14,19 @@ from typing import Callable, Optional
 import numpy as np
 import warp as wp
 
-from . import kernels_insertion as ki
-from . import kernels_reduce as kr
-from . import scenes
-from .deferred import DeferredWork, HostChunk
-from .errors import CaseFailure
-from .model import build as build_model, upload_walls
-from .result import CaseResult, Quantity
-from .scene import ClearanceQuery, SceneSetup
-from .solver import CHUNK, Solver
-from .timestep import choose_dt
-
-#: Per-particle output fields: name -> (state attribute, units, long_name).
-FIELDS = {
-    "x": ("x", "m", "particle centre position"),
-    "v": ("v", "m s-1", "particle velocity"),
-    "w": ("w", "s-1", "particle spin (angular velocity)"),
-    "f": ("force", "N", "contact force on the particle"),
-    "q": ("q", "1", "particle orientation quaternion (x, y, z, w)"),
-}
-#: Steps between run-time guard checks at most (NaN, runaway speed, lost particles).
-GUARD_STEPS = 2000
-#: Speed (m/s) above which a particle is taken as runaway; far above any printing process.
-RUNAWAY_SPEED = 50.0
-
+from warpdfc import scenes
+from warpdfc.engine import kernels_insertion as ki
+from warpdfc.engine import kernels_reduce as kr
+from warpdfc.engine.model import build as build_model
+from warpdfc.engine.model import upload_walls
+from warpdfc.engine.solver import Solver
+from warpdfc.errors import CaseFailure
+from warpdfc.physics.stability import choose_dt
+from warpdfc.physics.tolerances import GUARD_STEPS
+from warpdfc.result import CaseResult
+from warpdfc.run.deferred import DeferredWork, HostChunk
+from warpdfc.run.world import FIELDS, World
+from warpdfc.scenes.base import SceneSetup
 
 def resolve_device(name: str = "auto") -> str:
     """``auto`` -> ``cuda:0`` when a CUDA device is available, else ``cpu``."""
@@ -48,288 +38,6 @@ def resolve_device(name: str = "auto") -> str:
         name = "cuda:0"
     wp.get_device(name)  # raises for an unknown device
     return name
-
-
-class World:
-    """One case (world) of a `Simulation`: its config, scene and particle slice, and the host
-    API that scenes use (positions, insertion, wall motion, energies). Every array it returns
-    holds this world's particles only.
-
-    Attributes:
-        index: world index. config: resolved case config. setup: its `SceneSetup`.
-        particles: slice of this world's particles in the model's arrays.
-        failure: the `CaseFailure` that stopped this world, or None.
-    """
-
-    def __init__(self, sim: "Simulation", index: int, config: dict, setup: SceneSetup, particles: slice):
-        self.sim, self.index, self.config, self.setup, self.particles = sim, index, config, setup, particles
-        self.fields = list(config["output"]["fields"])
-        self.failure: Optional[CaseFailure] = None
-        self._gravity = np.asarray(config["solver"]["gravity"], float)
-        self._e0 = None
-        self._scale = 0.0
-        self.store = {name: [] for name in self.fields}
-        self.wall_origin, self.wall_velocity = [], []  # per snapshot: (W, 3) m and m/s
-        self.series: dict = {}
-        #: clearance queries of the current stop answered ahead, in one launch with the other
-        #: worlds' (`SceneSetup.event_queries`): [(query, lift)], in the order the event asks
-        self._answers: list = []
-
-    # engine views shared by all worlds
-    @property
-    def model(self):
-        return self.sim.model
-
-    @property
-    def state(self):
-        return self.sim.state
-
-    @property
-    def solver(self):
-        return self.sim.solver
-
-    @property
-    def dt(self) -> float:
-        return self.sim.dt
-
-    @property
-    def time(self) -> float:
-        return self.sim.time
-
-    @property
-    def steps(self) -> int:
-        return self.sim.steps
-
-    @property
-    def chunk_key(self) -> tuple:
-        """What a scene keys its per-chunk host caches on: it changes whenever the host copies
-        may (the solver stepped), also for work that runs deferred (`later`)."""
-        return self.sim.chunk_key
-
-    @property
-    def n_particles(self) -> int:
-        return self.particles.stop - self.particles.start
-
-    # -- host views of this world -------------------------------------------------------
-    def positions(self) -> np.ndarray:
-        """Centres, m, (n, 3) float64."""
-        return self.sim.host("x")[self.particles]
-
-    def velocities(self) -> np.ndarray:
-        """Velocities, m/s, (n, 3)."""
-        return self.sim.host("v")[self.particles].astype(np.float64)
-
-    def spins(self) -> np.ndarray:
-        """Spins, 1/s, (n, 3) (zeros without spin)."""
-        if not self.model.features.spin:
-            return np.zeros((self.n_particles, 3))
-        return self.sim.host("w")[self.particles].astype(np.float64)
-
-    def forces(self) -> np.ndarray:
-        """Contact forces of the last step (pairs and walls), N, (n, 3)."""
-        return self.sim.host("force")[self.particles].astype(np.float64)
-
-    def energy_ledger(self) -> np.ndarray:
-        """Per-particle energy bookkeeping (dissipated, stored elastic, supplied by moving
-        walls), J, (n, 3) float64; needs the engine's energy bookkeeping."""
-        if not self.model.features.energy:
-            raise RuntimeError("this simulation keeps no per-particle energy bookkeeping")
-        return self.sim.host("energy")[self.particles].astype(np.float64)
-
-    def masses(self) -> np.ndarray:
-        return self.model.mass_np[self.particles]
-
-    def active_mask(self) -> np.ndarray:
-        if self.model.features.insertion:
-            return self.sim.host("active")[self.particles].astype(bool)
-        return np.ones(self.n_particles, bool)
-
-    def energies(self) -> dict:
-        """Kinetic, gravitational (relative to the origin along g), stored elastic, dissipated
-        and wall-supplied energy over the active particles, J (summed on the device for all
-        worlds at once: `Simulation.world_table`)."""
-        row = self.sim.world_table()[self.index]
-        out = {"kinetic": float(row[kr.KINETIC]), "gravitational": float(row[kr.GRAVITATIONAL])}
-        if self.model.features.energy:
-            out.update(dissipated=float(row[kr.DISSIPATED]), stored=float(row[kr.STORED]),
-                       supplied=float(row[kr.SUPPLIED]))
-        return out
-
-    def energy_residual(self) -> tuple[float, float]:
-        """(residual, scale) of the energy balance ``E_kin + E_grav + stored + dissipated -
-        supplied = const``; the residual is the time-discretisation error of the explicit
-        scheme (zero in exact time), the scale the largest energy that moved."""
-        e = self.energies()
-        total = e["kinetic"] + e["gravitational"] + e.get("stored", 0.0) + e.get("dissipated", 0.0) - e.get("supplied", 0.0)
-        if self._e0 is None:
-            self._e0 = (total, e["gravitational"])
-        self._scale = max(
-            self._scale,
-            e["kinetic"] + abs(e["gravitational"] - self._e0[1]) + abs(e.get("stored", 0.0)) + e.get("dissipated", 0.0),
-        )
-        return total - self._e0[0], self._scale
-
-    # -- host-side changes by scenes (between chunks of steps) ------------------------------
-    def activate(self, indices, x, v=None) -> None:
-        """Insert this world's particles `indices` at centres `x` (m, (k, 3)), velocity `v` (m/s)."""
-        idx = np.asarray(indices, int) + self.particles.start
-        self.sim.write("x", idx, np.asarray(x, float))
-        self.sim.write("v", idx, 0.0 if v is None else np.asarray(v, float))
-        self.sim.write("active", idx, 1)
-        self.sim._written_worlds.add(self.index)
-        self.solver.request_rebuild()
-
-    def clearance_lift(self, new, r_new, gap: float, reach: float, *, lower: bool = False) -> float:
-        """How far up (m) spheres about to be inserted at centres `new` (m, (k, 3); aggregate
-        radii `r_new`) must go so that none comes closer to an active particle of this world
-        (aggregate radius r) than ``r_new + r + gap``, the closest pair then at that distance;
-        >= 0 unless `lower`, which also brings them down onto what is under them (a negative
-        lift) when nothing is that close. Active particles lower than `reach` below the lowest
-        new one are left out; 0 when no pair is within reach. On the device, for the state as
-        it stands now (this world's host writes are sent first). A query the scene announced
-        for this stop (`SceneSetup.event_queries`) was answered ahead, with every world's, and
-        that answer is returned if nothing of this world was written since."""
-        return self.clearance(ClearanceQuery(np.asarray(new, np.float64), np.asarray(r_new, np.float64), float(gap),
-                                             float(reach), bool(lower)))
-
-    def clearance(self, query: ClearanceQuery) -> float:
-        """`clearance_lift` of a `ClearanceQuery` (what a scene announces in `event_queries`)."""
-        if self._answers:
-            ahead, lift = self._answers.pop(0)
-            if ahead == query and self.index not in self.sim._written_worlds:
-                return lift
-            self._answers = []  # the event asks otherwise than it announced: ask afresh
-        return self.sim._clearance_lifts([(self, query)])[0]
-
-    def later(self, work: Callable, reads=()) -> None:
-        """Run ``work(world)`` on the host state of now, possibly while the device runs the
-        next steps (`warpdfc.deferred`): for a scene's own bookkeeping that only reads host
-        views (``positions``, ``active_mask``, ``time``...) and changes none of the state or
-        walls. It runs before this world's next event or snapshot. `reads`: state arrays it
-        reads beyond ``x`` and ``active``."""
-        self.sim.deferred.add(self, work, "events", reads, nested=True)
-
-    def set_wall_velocity(self, index: int, velocity) -> None:
-        """From now on move wall `index` with `velocity` (m/s), continuing from where it is."""
-        self.set_wall_motion(index, self.wall_position(index), velocity)
-
-    def set_wall_motion(self, index: int, position, velocity) -> None:
-        """Put wall `index`'s origin at `position` (m) now and move it with `velocity` (m/s)."""
-        self.sim._not_deferred("move a wall")
-        spec = self.model.wall_specs[self.index][index]
-        spec.velocity = np.asarray(velocity, float).copy()
-        spec.origin = np.asarray(position, float) - spec.velocity * self.time
-        self.sim.walls_changed(self.index)
-        # the near-wall masks hold for the walls' motion since the last build: a wall that jumps
-        # or changes speed needs new ones
-        self.solver.request_rebuild()
-
-    def wall_position(self, index: int) -> np.ndarray:
-        """Where wall `index`'s origin is now, m."""
-        return self.model.wall_specs[self.index][index].position_at(self.time)
-
-    # -- guard ----------------------------------------------------------------------------
-    def check(self) -> None:
-        """Stop the case (CaseFailure) on NaN/Inf, runaway speed, lost particles, or a
-        neighbour list or history that overflowed; reads this world's row of the device-side
-        table (`Simulation.world_table`), so checking every world costs one copy."""
-        step = self.steps
-        row = self.sim.world_table()[self.index]
-        if row[kr.NONFINITE] > 0:
-            raise CaseFailure("NaN or Inf in positions or velocities: the step is unstable; lower solver.dt or solver.safety", step)
-        speed = float(row[kr.MAX_SPEED])
-        if speed > RUNAWAY_SPEED:
-            raise CaseFailure(f"runaway velocity {speed:.3g} m/s > {RUNAWAY_SPEED} m/s: unstable step or overlaps", step)
-        if row[kr.OUTSIDE] > 0:
-            lo, hi = self.setup.bounds
-            raise CaseFailure(f"{int(row[kr.OUTSIDE])} particle(s) left the domain {np.round(lo, 4).tolist()}.."
-                              f"{np.round(hi, 4).tolist()} m", step)
-        if row[kr.STALE]:
-            raise CaseFailure("particles moved more than half the neighbour skin within the "
-                              f"{self.solver.window} steps a list rebuild may take (faster than "
-                              f"{self.solver.skin / 4 / (self.solver.window * self.dt):.3g} m/s); "
-                              "lower solver.dt", step)
-        if row[kr.NEIGHBOUR_OVERFLOW]:
-            raise CaseFailure(
-                f"a particle had {int(row[kr.NEIGHBOUR_OVERFLOW])} neighbours, more than the "
-                f"{self.state.neighbours.shape[0]} its list holds (the packing compacted far beyond its start)", step)
-        if self.model.features.history and row[kr.HISTORY_OVERFLOW]:
-            raise CaseFailure(
-                f"a particle had more {'contacts' if self.model.features.all_contacts else 'hard contacts'} "
-                f"than its {self.state.hist_id.shape[0]} history slots; raise solver.history_slots", step)
-
-    # -- output ---------------------------------------------------------------------------
-    def snapshot(self) -> None:
-        act = self.active_mask()
-        specs = self.model.wall_specs[self.index]  # host side: W is small
-        self.wall_origin.append(np.array([s.position_at(self.time) for s in specs], np.float64).reshape(-1, 3))
-        self.wall_velocity.append(np.array([s.velocity for s in specs], np.float64).reshape(-1, 3))
-        for name in self.fields:
-            a = self.sim.host(FIELDS[name][0])[self.particles].astype(np.float64).reshape(self.n_particles, -1)
-            a[~act] = np.nan
-            self.store[name].append(a)
-        residual, scale = self.energy_residual()
-        e = self.energies()
-        rows = {
-            "kinetic_energy": (e["kinetic"], "J", "kinetic energy (translation and spin)"),
-            "dissipated_energy": (e.get("dissipated", np.nan), "J", "energy dissipated by viscous stresses since t = 0"),
-            "energy_residual": (residual / scale if scale > 0 else 0.0, "1",
-                                "energy-balance residual over the largest energy moved (time-discretisation error)"),
-            "active_particles": (float(act.sum()), "1", "number of inserted particles"),
-        }
-        if self.setup.measure is not None:
-            rows.update(self.setup.measure(self))
-        for k, (val, units, long_name) in rows.items():
-            self.series.setdefault(k, ([], units, long_name))[0].append(float(val))
-
-    def walls_record(self) -> dict:
-        """`CaseResult.walls`: where the walls were at each snapshot, and what they are."""
-        specs = self.model.wall_specs[self.index]
-        if not specs:
-            return {}
-        return {
-            "origin": np.stack(self.wall_origin), "velocity": np.stack(self.wall_velocity),
-            "kind": [s.kind.name.lower() for s in specs],
-            "axis": np.array([s.axis for s in specs], np.float64).reshape(-1, 3),
-            "radius0": np.array([s.radius0 for s in specs], np.float64),
-            "radius1": np.array([s.radius1 for s in specs], np.float64),
-            "length": np.array([s.length for s in specs], np.float64),
-            "half": np.array([s.half for s in specs], np.float64).reshape(-1, 3),
-            "inside": np.array([bool(s.inside) for s in specs]),
-            "open_top": np.array([bool(s.open_top) for s in specs]),
-            "padding": np.array([s.padding for s in specs], np.float64),
-        }
-
-    def result(self, wall_time: float) -> CaseResult:
-        metrics, err = {}, None
-        if self.setup.finish is not None:
-            metrics, err = self.setup.finish(self)
-        if err is None:
-            residual, scale = self.energy_residual()
-            err = (abs(residual) / scale if scale > 0 else 0.0, "1",
-                   "relative energy-balance residual at the end (time-discretisation error of the explicit scheme)")
-        n_snap = len(next(iter(self.series.values()))[0])
-        return CaseResult(
-            times=np.arange(n_snap) * self.sim.interval,
-            fields={k: np.stack(v) for k, v in self.store.items()},
-            field_units={k: FIELDS[k][1:] for k in self.store},
-            particle_data={
-                "aggregate_radius": Quantity(self.setup.aggregate_radius.astype(np.float64), "m", "aggregate radius r"),
-                "mortar_thickness": Quantity(self.setup.mortar_thickness.astype(np.float64), "m", "mortar layer thickness h"),
-                "mass": Quantity(self.masses().astype(np.float64), "kg", "particle mass"),
-            },
-            series={k: Quantity(np.asarray(vals), u, ln) for k, (vals, u, ln) in self.series.items()},
-            walls=self.walls_record(),
-            metrics=metrics,
-            error=float(err[0]),
-            error_units=err[1],
-            error_description=err[2],
-            steps=self.sim.total_steps,
-            dt=self.dt,
-            n_particles=self.n_particles,
-            wall_time=wall_time,
-            device=str(self.sim.device),
-        )
 
 
 #: Solver settings that every world of one launch must share.
@@ -348,11 +56,11 @@ class Simulation:
         solver_options: keyword arguments for the `Solver` (``use_graph``; for tests and
             benchmarks).
         defer_host_work: run snapshots and the scenes' bookkeeping (`World.later`) while the
-            device runs the next steps (`warpdfc.deferred`) rather than at their stop, with the
+            device runs the next steps (`warpdfc.run.deferred`) rather than at their stop, with the
             same values. None: on CUDA, where the device would otherwise wait for that host work
             (on the CPU the host runs the steps itself, so nothing overlaps).
         deferred_threaded: run that work on a worker thread, or (False) in turn on the main
-            thread between chunk launches (`warpdfc.deferred`). None: threaded on CUDA.
+            thread between chunk launches (`warpdfc.run.deferred`). None: threaded on CUDA.
 
     All worlds take the smallest of their time steps, so a world's result equals the same case
     run alone with that ``solver.dt``. With one config, the `World` API is also available on
@@ -476,7 +184,7 @@ class Simulation:
 
     def world_table(self) -> np.ndarray:
         """Per-world energies, counts, largest speed and solver flags, (W, COLUMNS) float64
-        (columns in `warpdfc.kernels_reduce`): two launches over all particles and one copy,
+        (columns in `warpdfc.engine.kernels_reduce`): two launches over all particles and one copy,
         made once per chunk of steps (or after a host write)."""
         if self._frozen is not None:
             return self._frozen_entry("_table")
@@ -774,38 +482,3 @@ def run_batch(configs: list, *, device: str = "cpu", progress=None) -> list:
     `CaseResult` or `CaseFailure` per config, in order."""
     device = resolve_device(device)
     return Simulation(configs, device=device).run_all(progress)
-
-
-def bench_config(particles: int) -> dict:
-    """The dense-bed benchmark case (``bed`` scene) as a resolved config."""
-    from .config import validate_config
-
-    return validate_config({
-        "name": "bench",
-        "scene": {"kind": "bed", "particles": int(particles)},
-        "solver": {"duration": 1.0},
-        "output": {"interval": 1.0, "fields": []},
-    })
-
-
-def bench(device: str = "auto", particles: int = 32000, steps: int = 200, *, warmup: int = 50, repeats: int = 3,
-          log=print, solver_options: Optional[dict] = None) -> float:
-    """Dense-bed throughput, particle-steps/s: settle `warmup` steps (includes compilation),
-    then time `steps` steps `repeats` times with the device synchronised; the median.
-    `solver_options`: `Solver` keyword arguments (benchmarks' A/B comparisons)."""
-    device = resolve_device(device)
-    sim = Simulation(bench_config(particles), device=device, solver_options=solver_options)
-    with wp.ScopedDevice(device):
-        sim.advance(warmup)
-        wp.synchronize_device(device)
-        rates = []
-        for _ in range(repeats):
-            t0 = _time.perf_counter()
-            sim.advance(steps)
-            wp.synchronize_device(device)
-            rates.append(particles * steps / (_time.perf_counter() - t0))
-        sim.check()
-    rate = float(np.median(rates))
-    log(f"bench: device={device} particles={particles} steps={steps} dt={sim.dt:.3g} s "
-        f"repeats={[f'{r:.3g}' for r in rates]}")
-    return rate

@@ -1,0 +1,106 @@
+"""One case as a job: `Job` (what a worker needs, picklable), `run_job` (run it and write its
+case file), `record_outcome` (a result or failure into the file and its sweep row). The engine
+is imported on first use, so that the command line starts without Warp."""
+from __future__ import annotations
+
+import time
+import traceback
+from dataclasses import dataclass
+
+import xarray as xr
+
+from warpdfc.errors import CaseFailure, InputError
+from warpdfc.study import output
+
+
+def run_case(config: dict, *, device: str, progress=None):
+    """Run one case on the engine (imported on first use, so the CLI starts without Warp)."""
+    from warpdfc.run import simulation
+
+    return simulation.run_case(config, device=device, progress=progress)
+
+
+def resolve_device(name: str) -> str:
+    """The Warp device for a config/CLI device name (``auto`` -> ``cuda:0`` or ``cpu``).
+
+    Raises InputError (key ``device``) for a device this machine does not have.
+    """
+    from warpdfc.run import simulation
+
+    try:
+        return simulation.resolve_device(name)
+    except (ValueError, RuntimeError) as exc:
+        raise InputError("device", name, f"a device of this machine ({' '.join(str(exc).split())}); "
+                                         "auto, cpu, cuda or cuda:N") from None
+
+
+# ---------------------------------------------------------------------------------------------
+# one case
+
+
+@dataclass(frozen=True)
+class Job:
+    """One case to run: everything a worker process needs, picklable."""
+
+    case_id: str
+    config: dict
+    path: str
+    device: str
+    meta: dict
+
+    @property
+    def duration(self) -> float:
+        return float((self.config.get("solver") or {}).get("duration") or 0.0)
+
+
+def failure_status(exc: BaseException) -> str:
+    """``failed: <Type>: <message>`` on one line."""
+    message = " ".join(str(exc).split())
+    return f"failed: {type(exc).__name__}: {message}" if message else f"failed: {type(exc).__name__}"
+
+
+def run_job(job: Job, engine=None, progress=None) -> dict:
+    """Run one case and write ``cases/<id>.nc``; return its sweep row (`output.case_summary`).
+
+    Never raises for a failure of the case: any exception of the engine or of writing its file
+    becomes the row's status (and a file holding only the failure, when that can be written).
+    """
+    engine = engine or run_case
+    start = time.perf_counter()
+    try:
+        outcome = engine(job.config, device=job.device, progress=progress)
+    except Exception as exc:
+        outcome = exc
+    return record_outcome(job, outcome, start)
+
+
+def record_outcome(job: Job, outcome, start: float) -> dict:
+    """Write the case file of `job` for `outcome` (a CaseResult, the exception that stopped the
+    case, or a case dataset made elsewhere: `failed_dataset` on a Dask worker) and return its
+    sweep row; never raises."""
+    try:
+        if isinstance(outcome, BaseException):
+            raise outcome
+        if isinstance(outcome, xr.Dataset):
+            ds = outcome
+        else:
+            ds = output.case_dataset(outcome, job.case_id, job.config, job.meta)
+        output.write_netcdf(ds, job.path)
+        return output.case_summary(ds)
+    except Exception as exc:
+        ds = failed_dataset(job, exc, start)
+        try:
+            output.write_netcdf(ds, job.path)
+        except Exception:  # the row in sweep.nc still records the failure
+            pass
+        return output.case_summary(ds)
+
+
+def failed_dataset(job: Job, exc: BaseException, start: float) -> xr.Dataset:
+    """The case file of `job` stopped by `exc` (call it while handling `exc`: an unexpected
+    exception's traceback is kept); picklable, so a worker process can hand it back."""
+    failure = isinstance(exc, CaseFailure)
+    return output.failed_case_dataset(
+        job.case_id, job.config, job.meta, status=failure_status(exc),
+        wall_time=time.perf_counter() - start, steps=exc.step if failure else output.INT_FILL,
+        traceback=None if failure else traceback.format_exc())
