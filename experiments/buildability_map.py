@@ -24,6 +24,7 @@ import yaml
 
 from printability_map import coord_for, map_main  # same folder
 
+from warpdfc.physics.material import MaterialParams
 from warpdfc.scenes.printing import linear_build_up, roussel_layers
 
 
@@ -58,7 +59,7 @@ def roussel_table(ds: xr.Dataset) -> str:
     tc = values(ds, "scene.cycle_time", cfg)
     rows = ["case        tau0 (Pa)  A (Pa/s)  t_c (s)  n_max  Roussel fails at  measured fails at  printed"]
     for k, (case, mat) in enumerate(zip(ds["case"].values, case_materials(ds, cfg))):
-        tau0, A = linear_build_up(mat)
+        tau0, A = linear_build_up(MaterialParams.from_config(mat))
         n_max = float(ds["roussel_layers"].values[k])
         pred = "?" if math.isnan(n_max) else "never" if math.isinf(n_max) else str(math.floor(n_max) + 1)
         got = ds["layers_at_failure"].values[k]
@@ -76,7 +77,7 @@ def draw(ds: xr.Dataset, out: Path) -> None:
 
     cfg = yaml.safe_load(ds.attrs["config"])
     tc = values(ds, "scene.cycle_time", cfg)
-    lin = np.array([linear_build_up(m) for m in case_materials(ds, cfg)])
+    lin = np.array([linear_build_up(MaterialParams.from_config(m)) for m in case_materials(ds, cfg)])
     tau0, A = lin[:, 0], lin[:, 1]
     mat = cfg["material"]
     rho, t = float(mat["density"]), float(cfg["scene"]["layer_height"])

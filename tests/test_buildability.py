@@ -16,6 +16,7 @@ import pytest
 from warpdfc.validation.sweep import validate_config
 from warpdfc.errors import InputError
 from warpdfc.scenes import printing
+from warpdfc.physics.material import MaterialParams
 from warpdfc.scenes.printing import block_planes, creep_rate, failed, geometry, linear_build_up, roussel_layers
 
 RHO, G = 2300.0, 9.81
@@ -90,10 +91,11 @@ def test_roussel_layers_and_the_failure_criterion():
     assert roussel_layers(600.0, 400.0, RHO, G, t, 0.3) == math.inf  # strength grows faster than the load
     assert math.isnan(roussel_layers(600.0, float("nan"), RHO, G, t, 0.3))
     # the structural parameter at m = 0 is a linear build-up tau0 (1 + lambda0 + t / T)
-    assert linear_build_up({"tau0": 600.0, "A_thix": 50.0, "thixotropy": {"T": 3.0, "m": 0.0, "beta_f": 10.0,
-                                                                       "lambda0": 0.5}}) == (900.0, 250.0)
-    assert math.isnan(linear_build_up({"tau0": 600.0, "thixotropy": {"T": 3.0, "m": 1.0, "beta_f": 1.0}})[1])
-    assert linear_build_up({"tau0": 600.0, "A_thix": 0.0, "thixotropy": None}) == (600.0, 0.0)
+    material = MaterialParams.from_config
+    assert linear_build_up(material({"tau0": 600.0, "A_thix": 50.0, "thixotropy": {"T": 3.0, "m": 0.0, "beta_f": 10.0,
+                                                                                   "lambda0": 0.5}})) == (900.0, 250.0)
+    assert math.isnan(linear_build_up(material({"tau0": 600.0, "thixotropy": {"T": 3.0, "m": 1.0, "beta_f": 1.0}}))[1])
+    assert linear_build_up(material({"tau0": 600.0, "A_thix": 0.0, "thixotropy": None})) == (600.0, 0.0)
     t_s = np.array([0.0, 0.1, 0.2, 0.3, 0.3])
     assert creep_rate(t_s, 2e-4 + 1e-3 * t_s, 0.25) == pytest.approx(1e-3)  # the last 0.25 s only
     assert math.isnan(creep_rate(np.array([0.3, 0.3]), np.array([1.0, 2.0]), 0.25))

@@ -24,7 +24,7 @@ from test_runner import (BUG_TAU0, FAIL_TAU0, fake_run_case, no_temporaries, str
                          write_config)
 from warpdfc import cli
 from warpdfc.study import dask as executors_dask
-from warpdfc.study import executors, jobs, runner
+from warpdfc.study import executors, runner
 from warpdfc.validation.sweep import load_config
 from warpdfc.errors import InputError
 from warpdfc.result import Quantity

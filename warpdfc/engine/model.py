@@ -14,7 +14,7 @@ import numpy as np
 import warp as wp
 
 from warpdfc.physics.law import Material, make_material
-from warpdfc.physics.material import particle_mass, thixotropy_parameters, wall_material
+from warpdfc.physics.material import MaterialParams, particle_mass, thixotropy_parameters
 from warpdfc.walls.base import BOX_FACES, WallKind, write_wall_rows
 from warpdfc.walls.device import Wall
 
@@ -63,17 +63,16 @@ class Features:
     thixotropy: bool = False
 
     @staticmethod
-    def decide(setups: list, materials: list[dict], *, energy: bool = True,
+    def decide(setups: list, materials: list[MaterialParams], *, energy: bool = True,
                integrator: str = "symplectic_euler", viscous: str = "explicit") -> "Features":
         needs = setups[0].needs
-        every = [m for m in materials] + [wall_material(m, w.material) for m, s in zip(materials, setups)
-                                          for w in s.walls]
-        hard_shear = any(float(m["alpha_a"]) > 0.0 for m in every)
-        build_up = any(float(m.get("A_thix") or 0.0) > 0.0 for m in every)
-        rest_strain = build_up and any(float(m.get("rest_strain") or 0.0) > 0.0 for m in every)
-        friction = any(m.get("static_friction") is not None for m in every)
-        rolling = needs.spin and any(m.get("rolling") is not None for m in every)
-        thixotropy = any(m.get("thixotropy") is not None for m in every)
+        every = list(materials) + [m.with_overrides(w.material) for m, s in zip(materials, setups) for w in s.walls]
+        hard_shear = any(m.alpha_a > 0.0 for m in every)
+        build_up = any(m.build_up for m in every)
+        rest_strain = build_up and any(m.rest_strain > 0.0 for m in every)
+        friction = any(m.static_friction is not None for m in every)
+        rolling = needs.spin and any(m.rolling is not None for m in every)
+        thixotropy = any(m.thixotropy is not None for m in every)
         all_contacts = build_up or friction or rolling or thixotropy
         walls = setups[0].walls
         return Features(
@@ -243,7 +242,7 @@ def slot_table(slots: int, n: int, dtype, device, fill=0) -> wp.array:
 
 def build(
     setups: list,
-    materials: list[dict],
+    materials: list[MaterialParams],
     gravities: list,
     dt: float,
     *,
@@ -285,7 +284,7 @@ def build(
     for k, s in enumerate(setups):
         mats.append(make_material(materials[k]))
         for spec in s.walls:
-            mats.append(make_material(wall_material(materials[k], spec.material)))
+            mats.append(make_material(materials[k].with_overrides(spec.material)))
     wall_slots = sum(spec.n_contacts for spec in setups[0].walls)
     # one row when there are no walls: never read, the wall kernel is not launched then
     walls = wp.zeros(max(1, n_worlds * n_walls), dtype=Wall, device=device)

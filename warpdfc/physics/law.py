@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import warp as wp
 
-from warpdfc.physics.material import thixotropy_parameters
+from warpdfc.physics.material import MaterialParams, thixotropy_parameters
 
 #: Stand-in for "no tensile cap" (``sigma_t: null``) and "no Coulomb cap" (``mu_a: null``).
 NO_CAP = 3.0e38
@@ -74,33 +74,34 @@ class Material:
     lambda0: wp.float32
 
 
-def make_material(params: dict) -> Material:
-    """A `Material` from a config mapping (keys as in ``material:`` of the config)."""
+def make_material(params: MaterialParams) -> Material:
+    """The device `Material` of a `MaterialParams` (the regularisation viscosity and rate as
+    the material derives them)."""
     m = Material()
-    m.E_Nm = float(params["E_Nm"])
-    m.E_Na = float(params["E_Na"])
-    m.alpha_a = float(params["alpha_a"])
-    m.beta = float(params["beta"])
-    m.eta0 = float(params["kappa0"]) * float(params["eta_inf"])
-    m.gdot0 = float(params["tau0"]) / m.eta0
-    m.tau0 = float(params["tau0"])
-    m.eta_inf = float(params["eta_inf"])
-    m.n = float(params["n"])
-    m.sigma_t = NO_CAP if params.get("sigma_t") is None else float(params["sigma_t"])
-    m.mu_a = NO_CAP if params.get("mu_a") is None else float(params["mu_a"])
-    m.A_thix = float(params.get("A_thix") or 0.0)
-    m.rest_rate = float(params.get("rest_rate") or 0.0)
-    m.rest_strain = float(params.get("rest_strain") or 0.0)
-    friction = params.get("static_friction")
-    m.k_t = 0.0 if friction is None else float(friction["k_t"])
-    m.mu_s = 0.0 if friction is None else float(friction["mu"])
-    rolling = params.get("rolling")
-    m.k_roll = 0.0 if rolling is None else float(rolling["k"])
-    m.xi_roll = 0.0 if rolling is None else float(rolling["damping_ratio"])
-    m.mu_roll = 0.0 if rolling is None else float(rolling["mu"])
+    m.E_Nm = params.E_Nm
+    m.E_Na = params.E_Na
+    m.alpha_a = params.alpha_a
+    m.beta = params.beta
+    m.eta0 = params.eta0
+    m.gdot0 = params.regularisation_rate
+    m.tau0 = params.tau0
+    m.eta_inf = params.eta_inf
+    m.n = params.n
+    m.sigma_t = NO_CAP if params.sigma_t is None else params.sigma_t
+    m.mu_a = NO_CAP if params.mu_a is None else params.mu_a
+    m.A_thix = params.A_thix
+    m.rest_rate = params.rest_rate or 0.0
+    m.rest_strain = params.rest_strain
+    friction = params.static_friction
+    m.k_t = 0.0 if friction is None else friction.k_t
+    m.mu_s = 0.0 if friction is None else friction.mu
+    rolling = params.rolling
+    m.k_roll = 0.0 if rolling is None else rolling.k
+    m.xi_roll = 0.0 if rolling is None else rolling.damping_ratio
+    m.mu_roll = 0.0 if rolling is None else rolling.mu
     m.T_floc, m.m_floc, m.beta_f, m.lambda0 = thixotropy_parameters(params)
     if not m.sigma_t > 0.0:  # dfc_stress relies on it (the config refuses it too)
-        raise ValueError(f"sigma_t must be > 0 Pa or None, got {params.get('sigma_t')!r}")
+        raise ValueError(f"sigma_t must be > 0 Pa or None, got {params.sigma_t!r}")
     return m
 
 

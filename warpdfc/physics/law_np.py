@@ -7,14 +7,19 @@ import math
 
 import numpy as np
 
-def normal_stress(eps, eps_a, mat):
-    s = float(mat["E_Nm"]) * eps
-    if mat.get("sigma_t") is not None:
-        s = np.where(eps >= 0, np.minimum(s, float(mat["sigma_t"])), s)
-    return np.where(eps < eps_a, float(mat["E_Nm"]) * eps_a + float(mat["E_Na"]) * (eps - eps_a), s)
+from warpdfc.physics.material import MaterialParams
+
+def normal_stress(eps, eps_a, mat: MaterialParams):
+    """Elastic normal stress (Pa) at normal strain `eps` with hard-contact threshold `eps_a`:
+    the mortar's ``E_Nm eps`` capped at ``sigma_t`` in tension, and beyond the threshold the
+    aggregates' ``E_Na``."""
+    s = mat.E_Nm * eps
+    if mat.sigma_t is not None:
+        s = np.where(eps >= 0, np.minimum(s, mat.sigma_t), s)
+    return np.where(eps < eps_a, mat.E_Nm * eps_a + mat.E_Na * (eps - eps_a), s)
 
 
-def pair_elastic_energy(L, ri, rj, h, mat) -> np.ndarray:
+def pair_elastic_energy(L, ri, rj, h, mat: MaterialParams) -> np.ndarray:
     """Elastic energy (J) stored in compressed pairs at distance L (equal mortar h): the model
     page's normal force ``-A(L) s_N(L)`` integrated from L to the zero-stress distance L0 (0 for
     pairs at or beyond L0); Gauss-Legendre on the hard and the soft piece."""
@@ -37,10 +42,9 @@ def pair_elastic_energy(L, ri, rj, h, mat) -> np.ndarray:
     return np.where(L < L0, total, 0.0)
 
 
-def viscosity(mat: dict, rate: float) -> float:
-    """The regularised Herschel-Bulkley viscosity of the model page at strain rate `rate`."""
-    eta0 = float(mat["kappa0"]) * float(mat["eta_inf"])
-    tau0 = float(mat["tau0"])
-    if rate <= tau0 / eta0:
-        return eta0
-    return tau0 / rate + float(mat["eta_inf"]) * rate ** (float(mat["n"]) - 1.0)
+def viscosity(mat: MaterialParams, rate: float) -> float:
+    """The regularised Herschel-Bulkley viscosity of the model page at strain rate `rate` (s-1),
+    Pa s: eta0 below the regularisation rate, ``tau0 / rate + eta_inf rate^(n - 1)`` above."""
+    if rate <= mat.regularisation_rate:
+        return mat.eta0
+    return mat.tau0 / rate + mat.eta_inf * rate ** (mat.n - 1.0)

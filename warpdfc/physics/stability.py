@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 
 from warpdfc.errors import InputError
-from warpdfc.physics.sizes import radius_range
+from warpdfc.physics.material import MaterialParams, particle_mass
 
 
 def bounds_for(cfg: dict, *, walls: bool = True, spin: bool = True, aggregate_radius: float | None = None) -> dict:
@@ -13,17 +13,14 @@ def bounds_for(cfg: dict, *, walls: bool = True, spin: bool = True, aggregate_ra
     `stable_dt_bounds`). `aggregate_radius`: the smallest aggregate radius of
     the scene (`warpdfc.scenes.step_traits`; default: the smallest ``material.aggregate_radius``
     allows)."""
-    mat = cfg["material"]
-    r_min = radius_range(mat["aggregate_radius"])[0] if aggregate_radius is None else float(aggregate_radius)
-    h = float(mat["mortar_thickness"])
+    mat = MaterialParams.from_config(cfg["material"])
+    r_min = mat.aggregate_radius.smallest if aggregate_radius is None else float(aggregate_radius)
     return stable_dt_bounds(
+        mat,
         aggregate_radius=r_min,
-        mortar_thickness=h,
-        density=float(mat["density"]),
-        material=mat,
         coordination=int(cfg["solver"].get("coordination", 12)),
         spin=spin,
-        wall_padding=h if walls else None,
+        wall_padding=mat.mortar_thickness if walls else None,
         implicit_viscous=cfg["solver"].get("viscous", "explicit") == "implicit",
     )
 
@@ -61,12 +58,11 @@ def check_dt(cfg: dict, *, walls: bool = True, spin: bool = True, aggregate_radi
             "or solver.check_dt: false to run anyway",
         )
 
+
 def stable_dt_bounds(
+    material: MaterialParams,
     *,
     aggregate_radius: float,
-    mortar_thickness: float,
-    density: float,
-    material: dict,
     coordination: int,
     spin: bool = True,
     wall_padding: float | None = None,
@@ -87,14 +83,13 @@ def stable_dt_bounds(
     Returns a dict with ``elastic``, ``viscous`` and ``bound`` (their minimum, or the elastic
     bound alone when the viscous stresses are implicit).
     """
-    r, h = float(aggregate_radius), float(mortar_thickness)
+    r, h = float(aggregate_radius), material.mortar_thickness
     R = r + h
-    m = density * 4.0 / 3.0 * math.pi * R**3
-    j = 0.4 * m * R**2
-    eta0 = float(material["kappa0"]) * float(material["eta_inf"])
-    beta = float(material["beta"])
-    E_a = float(material["E_Na"])
-    alpha = float(material["alpha_a"])
+    m, j = particle_mass(material.density, R)
+    eta0 = material.eta0
+    beta = material.beta
+    E_a = material.E_Na
+    alpha = material.alpha_a
     Z = float(coordination)
 
     contacts = []
@@ -111,8 +106,8 @@ def stable_dt_bounds(
         area = math.pi * (R * R if a < 0 else max(R * R - a * a, 0.0))
         contacts.append((L, area, m, 1.0 / (1.0 / m + (a * a / j if spin else 0.0))))
 
-    friction = material.get("static_friction")
-    rolling = material.get("rolling") if spin else None
+    friction = material.static_friction
+    rolling = material.rolling if spin else None
     elastic, viscous = math.inf, math.inf
     for L, area, m_n, m_t in contacts:
         k_n = Z * E_a * area / L
@@ -120,15 +115,15 @@ def stable_dt_bounds(
         if alpha > 0:
             elastic = min(elastic, 2.0 * math.sqrt(m_t / (alpha * k_n)))
         if friction is not None:
-            elastic = min(elastic, 2.0 * math.sqrt(m_t / (Z * float(friction["k_t"]) * area / L)))
+            elastic = min(elastic, 2.0 * math.sqrt(m_t / (Z * friction.k_t * area / L)))
         c_n = Z * beta * eta0 * area / L
         c_t = Z * eta0 * area / L
         viscous = min(viscous, 2.0 * m_n / c_n, 2.0 * m_t / c_t)
     if rolling is not None:
-        k_r = float(rolling["k"])
+        k_r = rolling.k
         for j_star in ((j / 2.0, j) if wall_padding is not None else (j / 2.0,)):
             elastic = min(elastic, 2.0 * math.sqrt(j_star / (Z * k_r)))
-            d_r = 2.0 * float(rolling["damping_ratio"]) * math.sqrt(j_star * k_r)
+            d_r = 2.0 * rolling.damping_ratio * math.sqrt(j_star * k_r)
             if d_r > 0:
                 elastic = min(elastic, 2.0 * j_star / (Z * d_r))
     return {"elastic": elastic, "viscous": viscous,

@@ -21,6 +21,7 @@ from warpdfc.engine.model import build as build_model
 from warpdfc.engine.model import upload_walls
 from warpdfc.engine.solver import Solver
 from warpdfc.errors import CaseFailure
+from warpdfc.physics.material import MaterialParams
 from warpdfc.physics.stability import choose_dt
 from warpdfc.physics.tolerances import GUARD_STEPS
 from warpdfc.result import CaseResult
@@ -103,7 +104,7 @@ class Simulation:
         with wp.ScopedDevice(device):
             self.model, self.state = build_model(
                 setups,
-                [c["material"] for c in configs],
+                [MaterialParams.from_config(c["material"]) for c in configs],
                 [c["solver"]["gravity"] for c in configs],
                 self.dt,
                 history_slots=None if sol.get("history_slots", "auto") == "auto" else int(sol["history_slots"]),

@@ -7,7 +7,7 @@ import importlib
 import numpy as np
 
 from warpdfc.errors import InputError
-from warpdfc.physics.sizes import radius_range
+from warpdfc.physics.material import MaterialParams
 from warpdfc.scenes.base import SceneSetup
 
 #: scene.kind -> module name in this package.
@@ -39,7 +39,7 @@ def step_traits(cfg: dict) -> dict:
     if hasattr(module, "smallest_radius"):
         r_min = float(module.smallest_radius(cfg))
     else:
-        r_min = float(radius_range(cfg["material"]["aggregate_radius"])[0])
+        r_min = MaterialParams.from_config(cfg["material"]).aggregate_radius.smallest
     return {"walls": walls, "spin": bool(spin), "aggregate_radius": r_min}
 
 

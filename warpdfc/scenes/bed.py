@@ -12,8 +12,8 @@ import math
 
 import numpy as np
 
+from warpdfc.physics.material import MaterialParams
 from warpdfc.scenes.base import Needs, SceneSetup
-from warpdfc.physics.sizes import radius_range
 from warpdfc.walls.base import WallKind, WallSpec
 
 
@@ -27,10 +27,10 @@ def lattice(n: int, spacing: float, aspect: float) -> np.ndarray:
 
 
 def build(cfg: dict, rng: np.random.Generator) -> SceneSetup:
-    sc, mat = cfg["scene"], cfg["material"]
+    sc, mat = cfg["scene"], MaterialParams.from_config(cfg["material"])
     n = int(sc["particles"])
-    r = radius_range(mat["aggregate_radius"])[1]  # equal spheres: the largest radius of the spec
-    h = float(mat["mortar_thickness"])
+    r = mat.aggregate_radius.largest  # equal spheres: the largest radius of the spec
+    h = mat.mortar_thickness
     spacing = float(sc.get("lattice_spacing") or (2 * r + h))
     jitter = float(sc.get("jitter", 0.05)) * spacing
     pts = lattice(n, spacing, float(sc.get("box_aspect", 1.0)))
@@ -47,7 +47,7 @@ def build(cfg: dict, rng: np.random.Generator) -> SceneSetup:
         x=x,
         aggregate_radius=np.full(n, r),
         mortar_thickness=np.full(n, h),
-        density=float(mat["density"]),
+        density=mat.density,
         walls=[box],
         needs=Needs(spin=True, orientation="q" in cfg["output"]["fields"], hard_contacts=True),
         bounds=(np.array([-margin, -margin, -margin]), np.array([hi[0] + margin, hi[1] + margin, top + 10 * margin])),

@@ -12,6 +12,7 @@ import zipfile
 import numpy as np
 
 from warpdfc.errors import InputError
+from warpdfc.physics.material import MaterialParams
 from warpdfc.scenes.base import Needs, SceneSetup
 from warpdfc.walls.base import WallSpec
 
@@ -54,7 +55,7 @@ def load_npz(path: str) -> dict:
 
 
 def _walls(cfg: dict) -> list[WallSpec]:
-    h = float(cfg["material"]["mortar_thickness"])
+    h = MaterialParams.from_config(cfg["material"]).mortar_thickness
     return [WallSpec.from_config(entry, h) for entry in cfg["scene"].get("walls", [])]
 
 
@@ -80,7 +81,8 @@ def check(cfg: dict) -> None:
 def build(cfg: dict, rng: np.random.Generator) -> SceneSetup:
     data = load_npz(cfg["scene"]["file"])
     n = len(data["x"])
-    h = np.full(n, float(cfg["material"]["mortar_thickness"]))
+    mat = MaterialParams.from_config(cfg["material"])
+    h = np.full(n, mat.mortar_thickness)
     walls = _walls(cfg)
     x = data["x"]
     R = data["r"] + h
@@ -89,7 +91,7 @@ def build(cfg: dict, rng: np.random.Generator) -> SceneSetup:
         x=x,
         aggregate_radius=data["r"],
         mortar_thickness=h,
-        density=float(cfg["material"]["density"]),
+        density=mat.density,
         v=data.get("v"),
         w=data.get("w"),
         walls=walls,

@@ -52,9 +52,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from warpdfc.errors import InputError
+from warpdfc.physics.material import MaterialParams
 from warpdfc.result import Quantity
 from warpdfc.scenes.base import ClearanceQuery, Needs, SceneSetup
-from warpdfc.physics.sizes import radius_range, sample_radii
 from warpdfc.walls.base import WallKind, WallSpec
 
 HAS_WALLS = True
@@ -62,7 +62,7 @@ HAS_WALLS = True
 
 def spins(cfg: dict) -> bool:
     """Particle spin is integrated: only with rolling resistance (see the module notes)."""
-    return cfg["material"].get("rolling") is not None
+    return MaterialParams.from_config(cfg["material"]).rolling is not None
 
 #: Yield stress of the substrate contacts over the mortar's (a rough bed the strand grips)
 SUBSTRATE_GRIP = 10.0
@@ -247,13 +247,13 @@ class Geometry:
 
 
 def geometry(cfg: dict) -> Geometry:
-    sc, mat = cfg["scene"], cfg["material"]
+    sc, mat = cfg["scene"], MaterialParams.from_config(cfg["material"])
     D, V, U, t = (float(sc[k]) for k in ("nozzle_diameter", "nozzle_speed", "extrusion_speed", "layer_height"))
     layers, Lp = int(sc["layers"]), float(sc["path_length"])
-    h = float(mat["mortar_thickness"])
+    h = mat.mortar_thickness
     p_s = h if sc.get("substrate_padding") is None else float(sc["substrate_padding"])
     p_n = h if sc.get("nozzle_padding") is None else float(sc["nozzle_padding"])
-    r_min, r_max = radius_range(mat["aggregate_radius"])
+    r_min, r_max = mat.aggregate_radius.smallest, mat.aggregate_radius.largest
     a = 2.0 * r_max + h  # zero-stress distance of the two largest particles
     Q = U * math.pi * D * D / 4.0
     A_th = Q / V
@@ -336,18 +336,18 @@ def creep_rate(t: np.ndarray, loss: np.ndarray, window: float) -> float:
     return float(np.sum((tt - tt.mean()) * (yy - yy.mean())) / var)
 
 
-def linear_build_up(mat: dict) -> tuple[float, float]:
+def linear_build_up(mat: MaterialParams) -> tuple[float, float]:
     """(tau0, A) of a material as Roussel's linear build-up ``tau0 + A t`` of a contact at rest,
     Pa and Pa/s: ``A_thix``, plus with ``thixotropy`` of ``m = 0`` (``lambda = lambda0 + t / T``
     at rest) the yield stress ``tau0 (1 + lambda0)`` and ``A = A_thix + tau0 / T``; (tau0, NaN)
     for ``m > 0``, whose build-up is not linear."""
-    tau0, A = float(mat["tau0"]), float(mat.get("A_thix") or 0.0)
-    th = mat.get("thixotropy")
-    if th:
-        if float(th.get("m") or 0.0) > 0.0:
+    tau0, A = mat.tau0, mat.A_thix
+    th = mat.thixotropy
+    if th is not None:
+        if th.m > 0.0:
             return tau0, float("nan")
-        A += tau0 / float(th["T"])
-        tau0 *= 1.0 + float(th.get("lambda0") or 0.0)
+        A += tau0 / th.T
+        tau0 *= 1.0 + th.lambda0
     return tau0, A
 
 
@@ -419,7 +419,7 @@ def make_batches(g: Geometry, cfg: dict, rng: np.random.Generator) -> Batches:
     bore, ``pi D^2 s_z / 4``, over the mean number of particles a batch holds (scaled by
     ``R^3 / <R^3>`` with unequal radii, as the masses are), so that the column leaves the nozzle
     as densely packed as it was inserted and moves at the mean speed ``extrusion_speed``."""
-    mat = cfg["material"]
+    mat = MaterialParams.from_config(cfg["material"])
     patterns, s_z = _batch_patterns_cached(g.rho_max, g.a)
     patterns = [p.copy() for p in patterns]
     # prefill: the bore full, batches stacked from half a spacing above the tip
@@ -429,10 +429,10 @@ def make_batches(g: Geometry, cfg: dict, rng: np.random.Generator) -> Batches:
     V_mean = math.pi * g.D * g.D / 4.0 * s_z / mean_n  # volume of concrete per particle
     n_ext = int(math.ceil(g.Q * g.T_ext / (V_mean * mean_n) * 1.3)) + 4
     pool_n = int((n_pre + n_ext) * max(len(p) for p in patterns))
-    r_pool = sample_radii(mat["aggregate_radius"], pool_n, rng)
+    r_pool = mat.aggregate_radius.sample(pool_n, rng)
     R3 = (r_pool + g.h) ** 3
     vol_pool = V_mean * R3 / np.mean(R3)
-    rho_s = float(mat["density"]) * V_mean / ((4.0 / 3.0) * math.pi * float(np.mean(R3)))
+    rho_s = mat.density * V_mean / ((4.0 / 3.0) * math.pi * float(np.mean(R3)))
     batch, offs, radii, vols = [], [], [], []
     used = 0
     k = 0
@@ -534,13 +534,13 @@ def make_blocks(g: Geometry, cfg: dict, rng: np.random.Generator) -> Blocks:
     blocks = [np.concatenate(block_planes(g.Lp, W, g.t, g.Re_max, g.a, 2.0 * (g.r_max + g.h), k))
               for k in range(g.layers)]
     n_b = len(blocks[0])  # every block holds the same number of particles
-    mat = cfg["material"]
-    r = sample_radii(mat["aggregate_radius"], n_b * g.layers, rng)
+    mat = MaterialParams.from_config(cfg["material"])
+    r = mat.aggregate_radius.sample(n_b * g.layers, rng)
     R3 = (r + g.h) ** 3
     layer = np.repeat(np.arange(g.layers), n_b)
     V_mean = g.A_th * g.Lp / n_b  # the mean volume of concrete a particle stands for
     vol = V_mean * R3 / np.mean(R3)
-    rho_s = float(mat["density"]) * V_mean / ((4.0 / 3.0) * math.pi * float(np.mean(R3)))
+    rho_s = mat.density * V_mean / ((4.0 / 3.0) * math.pi * float(np.mean(R3)))
     return Blocks(x_rel=np.concatenate(blocks), layer=layer, r=r, volume=vol, rho_s=rho_s, width=W)
 
 
@@ -836,8 +836,9 @@ class Layers:
         n_fail, t_fail = (float("nan"), float("nan")) if self.failure is None else (self.failure[1], self.failure[0])
         rate = creep_rate(np.asarray(self.loss_t), np.asarray(self.loss), g.T_cycle)
         grav = float(np.linalg.norm(self.cfg["solver"]["gravity"]))
-        tau0, A = linear_build_up(self.cfg["material"])
-        n_max = roussel_layers(tau0, A, float(self.cfg["material"]["density"]), grav, g.t, g.T_cycle)
+        mat = MaterialParams.from_config(self.cfg["material"])
+        tau0, A = linear_build_up(mat)
+        n_max = roussel_layers(tau0, A, mat.density, grav, g.t, g.T_cycle)
         return {
             "strand_width": Quantity(s["width"], "m", "strand width (extent of the effective spheres r + h/2 in y), "
                                                      "mean over stations and layers"),
@@ -1149,7 +1150,7 @@ def substrate(g: Geometry, cfg: dict) -> WallSpec:
     """The rough substrate: a padded plane whose material surface is z = 0 (`SUBSTRATE_GRIP`)."""
     return WallSpec(kind=WallKind.PLANE, origin=np.array([0.0, 0.0, -g.p_s]), axis=np.array([0.0, 0.0, 1.0]),
                     padding=g.p_s, name="substrate",
-                    material={"tau0": SUBSTRATE_GRIP * float(cfg["material"]["tau0"])} if SUBSTRATE_GRIP != 1 else {})
+                    material={"tau0": SUBSTRATE_GRIP * MaterialParams.from_config(cfg["material"]).tau0} if SUBSTRATE_GRIP != 1 else {})
 
 
 def build_blocks(cfg: dict, rng: np.random.Generator) -> SceneSetup:

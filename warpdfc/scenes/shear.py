@@ -74,9 +74,9 @@ import math
 import numpy as np
 
 from warpdfc.errors import InputError
+from warpdfc.physics.material import MaterialParams
 from warpdfc.result import Quantity
 from warpdfc.scenes.base import Needs, SceneSetup
-from warpdfc.physics.sizes import radius_range, sample_radii
 from warpdfc.walls.base import WallKind, WallSpec
 from warpdfc.scenes.slump import fcc_lattice
 
@@ -87,9 +87,9 @@ SMOOTH_ETA_RATIO = 0.01
 
 
 def geometry(cfg: dict) -> dict:
-    sc, mat = cfg["scene"], cfg["material"]
-    h = float(mat["mortar_thickness"])
-    r_max = radius_range(mat["aggregate_radius"])[1]
+    sc, mat = cfg["scene"], MaterialParams.from_config(cfg["material"])
+    h = mat.mortar_thickness
+    r_max = mat.aggregate_radius.largest
     p = h if sc["plate_padding"] is None else float(sc["plate_padding"])
     G, L, W = float(sc["gap"]), float(sc["length"]), float(sc["width"])
     rate = float(sc["shear_rate"])
@@ -240,7 +240,7 @@ def ribs(g: dict, r: float, h: float, z_top: float, plate_material: dict):
 
 
 def build(cfg: dict, rng: np.random.Generator) -> SceneSetup:
-    sc, mat = cfg["scene"], cfg["material"]
+    sc, mat = cfg["scene"], MaterialParams.from_config(cfg["material"])
     g = geometry(cfg)
     r_max, h, p, s = g["r_max"], g["h"], g["padding"], g["spacing"]
     x, z_top = lattice(g, r_max, h, float(sc["jitter"]), rng)
@@ -253,11 +253,11 @@ def build(cfg: dict, rng: np.random.Generator) -> SceneSetup:
         keep &= w.distance(x) >= r_max + w.padding
     x = x[keep]
     n = len(x)
-    r = sample_radii(mat["aggregate_radius"], n, rng)
+    r = mat.aggregate_radius.sample(n, rng)
     hh = np.full(n, h)
     R = r + hh
     L, W = g["length"], g["width"]
-    density = float(mat["density"]) * L * W * (g["gap"] + s) / float(np.sum(4.0 / 3.0 * math.pi * R**3))
+    density = mat.density * L * W * (g["gap"] + s) / float(np.sum(4.0 / 3.0 * math.pi * R**3))
     rate, V = g["rate"], g["speed"]
     z_mid = 0.5 * z_top
 
@@ -265,8 +265,8 @@ def build(cfg: dict, rng: np.random.Generator) -> SceneSetup:
                       velocity=np.array([-0.5 * V, 0.0, 0.0]), padding=p, material=dict(plate), name="bottom plate")
     top = WallSpec(kind=WallKind.PLANE, origin=np.array([0.0, 0.0, z_top]), axis=np.array([0.0, 0.0, -1.0]),
                    velocity=np.array([0.5 * V, 0.0, 0.0]), padding=p, material=dict(plate), name="top plate")
-    smooth = {"tau0": 0.0, "eta_inf": SMOOTH_ETA_RATIO * float(mat["eta_inf"]),
-              "sigma_t": 1.0e-3 * float(mat["E_Nm"]), "alpha_a": 0.0}
+    smooth = {"tau0": 0.0, "eta_inf": SMOOTH_ETA_RATIO * mat.eta_inf,
+              "sigma_t": 1.0e-3 * mat.E_Nm, "alpha_a": 0.0}
     fixed = []
     for axis, half, name in ((0, 0.5 * L, "end wall"), (1, 0.5 * W, "side wall")):
         for sign in (-1.0, 1.0):

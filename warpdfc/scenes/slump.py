@@ -50,9 +50,9 @@ import math
 import numpy as np
 
 from warpdfc.errors import InputError
+from warpdfc.physics.material import MaterialParams
 from warpdfc.result import Quantity
 from warpdfc.scenes.base import Needs, SceneSetup
-from warpdfc.physics.sizes import radius_range, sample_radii
 from warpdfc.walls.base import WallKind, WallSpec
 
 #: Cone dimensions (bottom diameter, top diameter, height), m.
@@ -170,10 +170,10 @@ def footprint_diameter(xy: np.ndarray, dilation: float) -> float:
 
 def geometry(cfg: dict) -> dict:
     """Dimensions and timeline of a slump case (all SI)."""
-    sc, mat = cfg["scene"], cfg["material"]
+    sc, mat = cfg["scene"], MaterialParams.from_config(cfg["material"])
     d_b, d_t, H = CONES[sc["cone"]]
-    h = float(mat["mortar_thickness"])
-    r_max = radius_range(mat["aggregate_radius"])[1]
+    h = mat.mortar_thickness
+    r_max = mat.aggregate_radius.largest
     base_pad = h if sc["base_padding"] is None else float(sc["base_padding"])
     cone_pad = h if sc["cone_padding"] is None else float(sc["cone_padding"])
     lift_height = H + 2.0 * 2.0 * (r_max + h)
@@ -242,24 +242,24 @@ def _cone_wall(g: dict) -> WallSpec:
 
 
 def build(cfg: dict, rng: np.random.Generator) -> SceneSetup:
-    sc, mat = cfg["scene"], cfg["material"]
+    sc, mat = cfg["scene"], MaterialParams.from_config(cfg["material"])
     g = geometry(cfg)
     r_max, h = g["r_max"], g["h"]
     x = lattice_fill(g, r_max, h, float(sc["jitter"]), rng)
     n = len(x)
     if n == 0:
-        raise InputError("material.aggregate_radius", mat["aggregate_radius"], "no particle fits the cone")
-    r = sample_radii(mat["aggregate_radius"], n, rng)
+        raise InputError("material.aggregate_radius", cfg["material"]["aggregate_radius"], "no particle fits the cone")
+    r = mat.aggregate_radius.sample(n, rng)
     hh = np.full(n, h)
     R = r + hh
-    density = float(mat["density"]) * g["volume"] / float(np.sum(4.0 / 3.0 * math.pi * R**3))
+    density = mat.density * g["volume"] / float(np.sum(4.0 / 3.0 * math.pi * R**3))
 
     base = WallSpec(kind=WallKind.PLANE, origin=np.zeros(3), axis=np.array([0.0, 0.0, 1.0]),
                     padding=g["base_padding"], name="base",
                     material={} if sc["base_tau0"] is None else {"tau0": float(sc["base_tau0"])})
     cone = _cone_wall(g)
-    cone.material = {"tau0": float(sc["cone_tau0"]), "eta_inf": float(mat["eta_inf"]) * float(sc["cone_eta_ratio"]),
-                     "sigma_t": 1.0e-3 * float(mat["E_Nm"]), "alpha_a": 0.0}
+    cone.material = {"tau0": float(sc["cone_tau0"]), "eta_inf": mat.eta_inf * float(sc["cone_eta_ratio"]),
+                     "sigma_t": 1.0e-3 * mat.E_Nm, "alpha_a": 0.0}
     walls = [base, cone]
 
     gravity = np.asarray(cfg["solver"]["gravity"], float)
@@ -301,9 +301,9 @@ def build(cfg: dict, rng: np.random.Generator) -> SceneSetup:
         hf, d, detached = shape(sim)
         h0 = state["h0"] if state["h0"] is not None else float("nan")
         R_spread = 0.5 * d
-        tau_inf = roussel_coussot_tau0(float(mat["density"]), g_mag, g["volume"], R_spread)
+        tau_inf = roussel_coussot_tau0(mat.density, g_mag, g["volume"], R_spread)
         aspect = hf / R_spread
-        tau0 = float(mat["tau0"])
+        tau0 = mat.tau0
         regime = tau0 > 0 and aspect <= SPREAD_ASPECT
         metrics = {
             "slump": Quantity(h0 - hf, "m", "slump: height of the material on the axis just before the lift minus "

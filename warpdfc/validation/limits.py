@@ -36,6 +36,7 @@ import numpy as np
 
 from warpdfc.errors import InputError
 from warpdfc.physics.law_np import pair_elastic_energy, viscosity
+from warpdfc.physics.material import MaterialParams
 from warpdfc.physics.sizes import radius_range
 from warpdfc.physics.stability import bounds_for, choose_dt, stable_dt_bounds
 from warpdfc.physics.tolerances import CHUNK, RUNAWAY_SPEED, SKIN_FRACTION, list_speed_limit
@@ -87,7 +88,11 @@ def _particle_file(cfg: dict):
 def _radii(cfg: dict, data) -> tuple[float, float]:
     if data is not None:
         return float(data["r"].min()), float(data["r"].max())
-    return radius_range(cfg["material"]["aggregate_radius"])
+    return radius_range(_material(cfg).aggregate_radius)
+
+
+def _material(cfg: dict) -> MaterialParams:
+    return MaterialParams.from_config(cfg["material"])
 
 
 def _dt_words(cfg: dict, dt: float) -> str:
@@ -95,13 +100,13 @@ def _dt_words(cfg: dict, dt: float) -> str:
 
 
 def _ruling_bound(cfg: dict) -> str:
-
+    mat = _material(cfg)
     b = bounds_for(cfg, **step_traits(cfg))
     if cfg["solver"]["viscous"] == "explicit" and b["viscous"] < b["elastic"]:
         return (f"the explicit viscous bound {b['viscous']:.3g} s rules (eta0 = kappa0 eta_inf = "
-                f"{cfg['material']['kappa0'] * cfg['material']['eta_inf']:.3g} Pa s): solver.viscous: implicit "
+                f"{mat.eta0:.3g} Pa s): solver.viscous: implicit "
                 f"takes the elastic bound {b['elastic']:.3g} s")
-    return (f"the elastic bound {b['elastic']:.3g} s rules (E_Na = {cfg['material']['E_Na']:.3g} Pa on aggregates "
+    return (f"the elastic bound {b['elastic']:.3g} s rules (E_Na = {mat.E_Na:.3g} Pa on aggregates "
             f"of r = {_radii(cfg, None)[0]:.3g} m): a smaller E_Na or larger aggregates allow a longer step")
 
 
@@ -149,16 +154,14 @@ def check_soft_contact_bound(cfg: dict, dt: float) -> None:
     """The engine's elastic bound uses E_Na at the hard-contact threshold; where the mortar is
     the stiffer (E_Nm > E_Na), the soft contact just above the threshold has the larger
     stiffness: bound it with E_Nm there."""
-    mat = cfg["material"]
+    mat = _material(cfg)
     walls = cfg["scene"].get("walls") or []
-    stiffest_nm = max([float(mat["E_Nm"])] + [float(w["material"]["E_Nm"]) for w in walls
-                                               if (w.get("material") or {}).get("E_Nm") is not None])
-    if stiffest_nm <= float(mat["E_Na"]) or not cfg["solver"].get("check_dt", True):
+    stiffest_nm = max([mat.E_Nm] + [float(w["material"]["E_Nm"]) for w in walls
+                                    if (w.get("material") or {}).get("E_Nm") is not None])
+    if stiffest_nm <= mat.E_Na or not cfg["solver"].get("check_dt", True):
         return
-
-    h = float(mat["mortar_thickness"])
-    b = stable_dt_bounds(aggregate_radius=radius_range(mat["aggregate_radius"])[0], mortar_thickness=h,
-                         density=float(mat["density"]), material={**mat, "E_Na": stiffest_nm, "alpha_a": 0.0},
+    h = mat.mortar_thickness
+    b = stable_dt_bounds(mat.replace(E_Na=stiffest_nm, alpha_a=0.0), aggregate_radius=mat.aggregate_radius.smallest,
                          coordination=int(cfg["solver"]["coordination"]), spin=True,
                          wall_padding=h if _has_walls(cfg) else None,
                          implicit_viscous=cfg["solver"]["viscous"] == "implicit")
@@ -166,7 +169,7 @@ def check_soft_contact_bound(cfg: dict, dt: float) -> None:
         raise InputError(
             "solver.dt", cfg["solver"]["dt"] if cfg["solver"]["dt"] != "auto" else f"auto = {dt:.3g} s",
             f"must be <= {b['elastic']:.3g} s, the elastic bound of the soft contact: the mortar is stiffer than "
-            f"the aggregates (E_Nm = {stiffest_nm:.3g} Pa > E_Na = {float(mat['E_Na']):.3g} Pa) and the step bound "
+            f"the aggregates (E_Nm = {stiffest_nm:.3g} Pa > E_Na = {mat.E_Na:.3g} Pa) and the step bound "
             f"assumes E_Na is the stiffest modulus; set solver.dt <= {b['elastic']:.3g} s (or solver.safety <= "
             f"{float(cfg['solver']['safety']) * b['elastic'] / dt:.3g}), or make E_Na >= E_Nm")
 
@@ -203,7 +206,8 @@ def check_start_overlaps(cfg: dict, data, dt: float) -> None:
     sc = cfg["scene"]
     if data is not None:
         x, r = data["x"], data["r"]
-        i, j = close_pairs(x, 2.0 * float(r.max()) + float(cfg["material"]["mortar_thickness"]))  # within L0
+        mat = _material(cfg)
+        i, j = close_pairs(x, 2.0 * float(r.max()) + mat.mortar_thickness)  # within L0
         if len(i) == 0:
             return
         L = np.linalg.norm(x[i] - x[j], axis=1)
@@ -219,10 +223,10 @@ def check_start_overlaps(cfg: dict, data, dt: float) -> None:
                 f"{(1 - MAX_START_INTERPENETRATION) * 2:.1f} r apart (r_i + r_j minus the allowance)")
         # the elastic energy stored in the overlaps, released, must not throw a particle faster
         # than the guard and the neighbour list allow (it grows with E_Na)
-        h = float(cfg["material"]["mortar_thickness"])
-        U = pair_elastic_energy(L, r[i], r[j], h, cfg["material"])
+        h = mat.mortar_thickness
+        U = pair_elastic_energy(L, r[i], r[j], h, mat)
         per = np.bincount(i, U, len(r)) + np.bincount(j, U, len(r))
-        m = float(cfg["material"]["density"]) * 4.0 / 3.0 * math.pi * (r + h) ** 3
+        m = mat.mass(r + h)
         v = np.sqrt(2.0 * per / m)
         p = int(np.argmax(v))
 
@@ -237,8 +241,8 @@ def check_start_overlaps(cfg: dict, data, dt: float) -> None:
                 f" start the particles further apart (the energy grows with E_Na = {float(cfg['material']['E_Na']):.3g} "
                 f"Pa and the square of the overlap)")
     elif sc["kind"] == "bed":
-        r = radius_range(cfg["material"]["aggregate_radius"])[1]
-        h = float(cfg["material"]["mortar_thickness"])
+        mat = _material(cfg)
+        r, h = mat.aggregate_radius.largest, mat.mortar_thickness
         spacing = float(sc.get("lattice_spacing") or (2 * r + h))
         jitter = float(sc.get("jitter", 0.05))
         closest = spacing * (1.0 - 2.0 * jitter)  # two neighbours jittered towards each other
@@ -266,12 +270,12 @@ def check_impact(cfg: dict, data) -> None:
     speeds = imposed_speeds(cfg, data)
     if not speeds:
         return
-    mat = cfg["material"]
-    h = float(mat["mortar_thickness"])
+    mat = _material(cfg)
+    h = mat.mortar_thickness
     r = _radii(cfg, data)[0]
     R = r + h
-    m = float(mat["density"]) * 4.0 / 3.0 * math.pi * R**3
-    k = float(mat["E_Na"]) * math.pi * (R * R - r * r) / (2.0 * r)
+    m = mat.mass(R)
+    k = mat.E_Na * math.pi * (R * R - r * r) / (2.0 * r)
     v_max = MAX_START_INTERPENETRATION * r / math.sqrt(m / k)
     for key, v, _ in speeds:
         if v > v_max:
@@ -286,8 +290,8 @@ def check_impact(cfg: dict, data) -> None:
 def imposed_speeds(cfg: dict, data) -> list[tuple[str, float, float]]:
     """(config key, speed m/s, contact zero-stress distance m) of every speed the config
     imposes: wall velocities, nozzle, plates, cone lift, initial particle velocities."""
-    sc, mat = cfg["scene"], cfg["material"]
-    h = float(mat["mortar_thickness"])
+    sc, mat = cfg["scene"], _material(cfg)
+    h = mat.mortar_thickness
     r = _radii(cfg, data)[0]
     out = []
     for k, w in enumerate(sc.get("walls") or []):
@@ -317,7 +321,7 @@ def check_imposed_speeds(cfg: dict, dt: float, data) -> None:
     if not speeds:
         return
 
-    h = float(cfg["material"]["mortar_thickness"])
+    h = _material(cfg).mortar_thickness
     R_max = _radii(cfg, data)[1] + h
     skin = SKIN_FRACTION * 2.0 * R_max
     follow = list_speed_limit(R_max, dt)  # a quarter skin per chunk of steps
@@ -345,10 +349,10 @@ def check_viscous_drive(cfg: dict, data) -> None:
     aggregate skeleton takes the drive through the penalty contact ``E_Na``, and the harder the
     drive the deeper the aggregates interpenetrate (measured on the pile pushed at 1 m/s: 0.15 r
     with eta_inf = 1e3 Pa s, 0.38 r with n = 2, at any step and with implicit viscous stresses)."""
-    mat = cfg["material"]
-    h = float(mat["mortar_thickness"])
+    mat = _material(cfg)
+    h = mat.mortar_thickness
     r = _radii(cfg, data)[1]  # the largest aggregates have the thinnest relative mortar layer
-    capacity = float(mat["E_Nm"]) * abs(math.log(2 * r / (2 * r + h)))
+    capacity = mat.E_Nm * abs(math.log(2 * r / (2 * r + h)))
     for key, v, L0 in imposed_speeds(cfg, data):
         rate = v / L0
         stress = viscosity(mat, rate) * rate
