@@ -164,13 +164,6 @@ class MaterialParams:
         """Structural build-up is on (``A_thix > 0``)."""
         return self.A_thix > 0.0
 
-    @property
-    def keeps_every_contact(self) -> bool:
-        """Every contact, not only hard ones, keeps a history slot (build-up, static friction,
-        rolling resistance or thixotropy)."""
-        return self.build_up or self.static_friction is not None or self.rolling is not None or \
-            self.thixotropy is not None
-
     def mass(self, outer_radius):
         """Mass ``rho 4/3 pi R^3`` of particles of outer radius `outer_radius` (m), kg."""
         return particle_mass(self.density, outer_radius)[0]

@@ -57,8 +57,3 @@ def radius_range(spec) -> tuple[float, float]:
     ``material.aggregate_radius`` value."""
     sizes = AggregateSizes.from_config(spec)
     return sizes.smallest, sizes.largest
-
-
-def sample_radii(spec, n: int, rng: np.random.Generator) -> np.ndarray:
-    """`n` aggregate radii (m) of `spec` (an `AggregateSizes` or a config value) drawn with `rng`."""
-    return AggregateSizes.from_config(spec).sample(n, rng)

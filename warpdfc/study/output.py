@@ -75,7 +75,6 @@ from warpdfc.result import CaseResult
 
 COMPRESSION = {"zlib": True, "complevel": 4}
 INT_FILL = -1
-SWEEP_VARIABLES = ("status", "wall_time", "steps", "dt", "n_particles", "error")
 TITLE_CASE = "warpdfc case: DEM simulation of fresh concrete (Discrete Fresh Concrete law)"
 TITLE_SWEEP = "warpdfc sweep: one row per case"
 _TMP = re.compile(r"^\.(?P<name>.+)\.tmp-(?P<pid>\d+)$")
