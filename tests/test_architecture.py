@@ -19,6 +19,7 @@ ALLOWED = {
     "errors": set(),
     "result": set(),
     "physics": {"errors"},
+    "toolpath": {"errors"},  # pure NumPy geometry; the print scene will use it
     "walls": {"errors", "physics"},
     "engine": {"errors", "physics", "walls"},
     "scenes": {"errors", "result", "physics", "walls"},
