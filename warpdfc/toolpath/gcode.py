@@ -123,7 +123,7 @@ def parse_line(raw: str, number: int, name: str) -> Command | None:
         while end < len(upper) and not upper[end].isalpha() and not upper[end].isspace():
             end += 1
         written = upper[position + 1:end].strip()
-        if not _NUMBER.fullmatch(written):
+        if written and not _NUMBER.fullmatch(written):
             raise InputError(where, text, f"a number after {letter}; cannot read {written!r}")
         words.append((letter, written))
         position = end
@@ -135,11 +135,15 @@ def parse_line(raw: str, number: int, name: str) -> Command | None:
     letter, value = commands[0]
     if words[0][0] not in "GMT":
         raise InputError(where, text, "the command (G, M or T) first on its line")
+    if not value:
+        raise InputError(where, text, f"a number after {letter}; cannot read ''")
     if not re.fullmatch(r"\d+(\.0*)?", value):
         raise InputError(where, text, SUPPORTED)
     code = f"{letter}{int(float(value))}"
     if code in IGNORED:
         return Command(code, {}, number, text)
+    if code in ("G18", "G19"):
+        raise InputError(where, text, "arcs in the XY plane only (G17)")
     if code not in WORDS:
         raise InputError(where, text, SUPPORTED)
     parameters = {}
@@ -149,7 +153,9 @@ def parse_line(raw: str, number: int, name: str) -> Command | None:
             raise InputError(where, text, f"{code} takes {allowed}; not {word_letter}")
         if word_letter in parameters:
             raise InputError(where, text, f"{word_letter} once a line")
-        parameters[word_letter] = float(word_value)
+        if not word_value and code != "G28":  # G28 X: an axis named without a value
+            raise InputError(where, text, f"a number after {word_letter}; cannot read ''")
+        parameters[word_letter] = float(word_value) if word_value else 0.0
     return Command(code, parameters, number, text)
 
 
