@@ -236,8 +236,9 @@ def dfc_stress(
     s_v = eta * (mat.beta * deps_N * e_N + de_T)
 
     # tension (capped at sigma_t) and soft compression in one expression, as sigma_t > 0 (see
-    # `make_material`), not a branch: which of the two a contact is in is unpredictable (on the
-    # CPU the branch cost 12 % of the pair kernel); hard contact (rare) overrides it
+    # `make_material`), not a branch: which of the two a contact is in is unpredictable, and the
+    # mispredicted branch was dearer (docs/performance.md, "Engine choices"); hard contact (rare)
+    # overrides it
     s_N = wp.min(mat.E_Nm * eps_N, sigma_t)
     s_T = wp.vec3f(0.0)
     eps_T_new = wp.vec3d(0.0)
