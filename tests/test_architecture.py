@@ -14,18 +14,20 @@ PACKAGE = Path(__file__).resolve().parents[1] / "warpdfc"
 
 #: Each part of the package (a subpackage or a top-level module) and the parts it may import.
 #: Read top-down: cli -> study -> run -> engine -> physics; validation -> config, scenes,
-#: walls, physics; scenes and the engine never import each other, the config, the run or a study.
+#: walls, physics; scenes and the engine never import each other, the run or a study; scenes and
+#: walls read the config's schema machinery for their own keys, and the config never imports them.
 ALLOWED = {
     "errors": set(),
     "result": set(),
     "physics": {"errors"},
-    "walls": {"errors", "physics"},
+    "walls": {"errors", "physics", "config"},  # a wall type's config keys are its own (config.schema)
     "engine": {"errors", "physics", "walls"},
-    "scenes": {"errors", "result", "physics", "walls"},
+    "scenes": {"errors", "result", "physics", "walls", "config"},  # a scene's config keys are its own
     "config": {"errors", "physics"},
     "validation": {"errors", "config", "scenes", "walls", "physics"},
     "run": {"errors", "result", "physics", "walls", "engine", "scenes"},
-    "study": {"errors", "result", "config", "validation", "run", "physics"},
+    # a study asks the scene classes for their metrics (convergence metric, summary order)
+    "study": {"errors", "result", "config", "validation", "run", "physics", "scenes"},
     "export": {"errors", "config", "validation", "scenes", "walls", "study", "physics"},
     "cli": {"errors", "validation", "study", "export"},
     "__init__": {"run", "validation", "study", "result", "errors"},  # the public face, lazily

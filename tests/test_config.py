@@ -9,7 +9,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from warpdfc.config.keys import MATERIAL, aggregate_radius_range, long_name_of, radius_distribution, units_of
+from warpdfc.config.keys import MATERIAL, aggregate_radius_range, radius_distribution
+from warpdfc.validation.keys import long_name_of, units_of
 from warpdfc.config.loading import dump_config, parse_override
 from warpdfc.validation.sweep import load_config, validate_config
 from warpdfc.config.schema import set_dotted

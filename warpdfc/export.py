@@ -46,11 +46,11 @@ import yaml
 
 from warpdfc.study import output
 from warpdfc.errors import InputError
+from warpdfc.walls.registry import wall_type
+from warpdfc.walls.shape import SEGMENTS, unit  # noqa: F401  (SEGMENTS: facets of a round wall's mesh)
 
 #: Point-array names of the case file's per-particle fields; others keep their variable names.
 FIELD_NAMES = {"v": "velocity", "w": "spin", "f": "force", "q": "orientation"}
-#: Facets around a cylinder or cone.
-SEGMENTS = 64
 CASE_FILE = "a warpdfc case file (DIR/cases/<id>.nc of a results directory)"
 
 
@@ -148,20 +148,17 @@ def recorded_walls(ds) -> list[list[dict]] | None:
 
 def walls_of(cfg: dict) -> tuple[list, str | None]:
     """The walls to draw, as plain dicts (`wall_mesh`), and a note when there are walls that
-    cannot be drawn. ``particles`` scene: ``scene.walls``; a built-in scene: its setup's walls
-    if it does not steer them during the run."""
-    scene = cfg.get("scene") or {}
-    kind = scene.get("kind")
-    if kind == "particles":
-        h = (cfg.get("material") or {}).get("mortar_thickness")
-        walls = [_wall_from_entry(w) for w in scene.get("walls") or []]
-        for wall in walls:  # padding null: the mortar thickness (when that is one number)
-            if wall["padding"] is None and isinstance(h, (int, float)):
-                wall["padding"] = float(h)
-        return walls, None
+    cannot be drawn: the walls the config lists (`Scene.config_walls`, the ``particles`` scene's
+    ``scene.walls``), else the rebuilt setup's walls if the scene does not steer them during the run."""
+    kind = (cfg.get("scene") or {}).get("kind")
+    h = (cfg.get("material") or {}).get("mortar_thickness")
+    h = float(h) if isinstance(h, (int, float)) else None  # padding null: the mortar thickness, if known
     try:
         from warpdfc import scenes
 
+        listed = scenes.scene_class(kind).config_walls(cfg, h)
+        if listed is not None:  # walls listed in the config: drawn from it (a particle file may be gone)
+            return [_wall_from_spec(w) for w in listed], None
         setup = scenes.build(cfg)
     except Exception as exc:  # e.g. a particle file that is no longer there
         return [], f"walls not exported: the {kind!r} scene could not be rebuilt ({type(exc).__name__}: {exc})"
@@ -172,81 +169,18 @@ def walls_of(cfg: dict) -> tuple[list, str | None]:
     return walls, None
 
 
-def _wall_from_entry(w: dict) -> dict:
-    kind = w["type"]
-    base = {"type": kind, "velocity": np.asarray(w.get("velocity") or [0, 0, 0], float),
-            "padding": w.get("padding")}
-    if kind == "plane":
-        return dict(base, origin=np.asarray(w["point"], float), axis=_unit(w["normal"]))
-    if kind == "cylinder":
-        return dict(base, origin=np.asarray(w["point"], float), axis=_unit(w.get("axis") or [0, 0, 1]),
-                    radius0=float(w["radius"]), length=float(w.get("length") or 0.0))
-    if kind == "cone":
-        return dict(base, origin=np.asarray(w["point"], float), axis=_unit(w.get("axis") or [0, 0, 1]),
-                    radius0=float(w["radius_bottom"]), radius1=float(w["radius_top"]), length=float(w["height"]))
-    lo, hi = np.asarray(w["lo"], float), np.asarray(w["hi"], float)
-    return dict(base, origin=(lo + hi) / 2, half=(hi - lo) / 2, open_top=bool(w.get("open_top", False)))
-
-
 def _wall_from_spec(spec) -> dict:
     kind = spec.kind.name.lower()
-    return {"type": kind, "origin": np.asarray(spec.origin, float), "axis": _unit(spec.axis),
+    return {"type": kind, "origin": np.asarray(spec.origin, float), "axis": unit(spec.axis),
             "velocity": np.asarray(spec.velocity, float), "padding": spec.padding, "radius0": float(spec.radius0),
             "radius1": float(spec.radius1), "length": float(spec.length), "half": np.asarray(spec.half, float),
             "open_top": bool(spec.open_top)}
 
 
-def _unit(v) -> np.ndarray:
-    v = np.asarray(v, float)
-    return v / np.linalg.norm(v)
-
-
-def _basis(a: np.ndarray):
-    """Two unit vectors that make a right-handed frame with unit vector `a`."""
-    helper = np.array([1.0, 0.0, 0.0]) if abs(a[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    u = np.cross(a, helper)
-    u /= np.linalg.norm(u)
-    return u, np.cross(a, u)
-
-
-def _corners(lo, hi) -> np.ndarray:
-    return np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
-
-
 def wall_mesh(wall: dict, t: float, lo: np.ndarray, hi: np.ndarray):
     """Surface of `wall` at time `t`: (points (P, 3), [(cell type, connectivity)]). `lo`, `hi`:
     the box that planes and infinite cylinders are cut to."""
-    o = wall["origin"] + wall["velocity"] * t
-    kind = wall["type"]
-    if kind == "box":
-        c, h = o, wall["half"]
-        p = c + np.array([[sx, sy, sz] for sz in (-1, 1) for sy in (-1, 1) for sx in (-1, 1)]) * h
-        # corner index = ix + 2 iy + 4 iz; faces -x, +x, -y, +y, -z, +z, each wound outwards
-        faces = [[0, 4, 6, 2], [1, 3, 7, 5], [0, 1, 5, 4], [2, 6, 7, 3], [0, 2, 3, 1], [4, 5, 7, 6]]
-        if wall.get("open_top"):
-            faces = faces[:5]
-        return p, [("quad", np.array(faces))]
-    a = wall["axis"]
-    u, w = _basis(a)
-    rel = _corners(lo, hi) - o
-    if kind == "plane":
-        cu, cw = rel @ u, rel @ w
-        p = np.array([o + su * u + sw * w for su, sw in
-                      ((cu.min(), cw.min()), (cu.max(), cw.min()), (cu.max(), cw.max()), (cu.min(), cw.max()))])
-        return p, [("quad", np.array([[0, 1, 2, 3]]))]
-    if kind == "cylinder":
-        s = rel @ a
-        s0, s1 = (0.0, wall["length"]) if wall["length"] > 0 else (float(s.min()), float(s.max()))
-        r0 = r1 = wall["radius0"]
-    else:  # cone frustum: radius0 at the base (s = 0), radius1 at s = length
-        s0, s1, r0, r1 = 0.0, wall["length"], wall["radius0"], wall["radius1"]
-    phi = np.linspace(0.0, 2 * math.pi, SEGMENTS, endpoint=False)
-    ring = np.cos(phi)[:, None] * u + np.sin(phi)[:, None] * w
-    p = np.concatenate([o + s0 * a + r0 * ring, o + s1 * a + r1 * ring])
-    k = np.arange(SEGMENTS)
-    k1 = (k + 1) % SEGMENTS
-    tris = np.concatenate([np.stack([k, k1, SEGMENTS + k1], 1), np.stack([k, SEGMENTS + k1, SEGMENTS + k], 1)])
-    return p, [("triangle", tris)]
+    return wall_type(wall["type"]).mesh(wall, wall["origin"] + wall["velocity"] * t, lo, hi)
 
 
 # ---------------------------------------------------------------------------------------------

@@ -12,14 +12,14 @@ Every problem raises `warpdfc.errors.InputError` with a one-line message of the 
 ``material.tau0: got -1.0; must be a number >= 0 (Pa)``, or for keys that do not exist
 ``material.tua0: unknown key; allowed keys in material: density, ...``.
 
-Adding a key is one line in the tables below (`MATERIAL`, `SOLVER`, `OUTPUT`, `SCENES`, `WALLS`).
+Adding a key is one line in the tables below (`MATERIAL`, `SOLVER`, `OUTPUT`), in a scene's
+``schema`` (`warpdfc.scenes`) or in a wall type's (`warpdfc.walls`).
 """
 from __future__ import annotations
 
-import os
+from collections.abc import Mapping
 
 from warpdfc.errors import InputError
-from warpdfc.physics.material import WALL_MATERIAL_KEYS
 from warpdfc.config.schema import (GroupSpec, REQUIRED, Spec, _is_number, _missing, _section, _unknown, choice, custom, flag,
                             group, integer, make_error, num, text, vec3)
 
@@ -106,187 +106,6 @@ MATERIAL: dict[str, Spec] = {
 }
 
 
-# --- walls ----------------------------------------------------------------------------------
-
-
-def _check_wall_material(v, key):
-    if v is None:
-        return {}
-    if not isinstance(v, dict):
-        raise make_error(key, v, "must be a mapping of " + ", ".join(WALL_MATERIAL_KEYS))
-    for k in v:
-        if k not in WALL_MATERIAL_KEYS:
-            raise _unknown(f"{key}.{k}", key, WALL_MATERIAL_KEYS)
-    return {k: MATERIAL[k].check(v[k], f"{key}.{k}") for k in WALL_MATERIAL_KEYS if k in v}
-
-
-_PADDING = num(None, "m", "wall padding thickness", ge=0, null="the mortar thickness")
-
-WALL_COMMON: dict[str, Spec] = {
-    "type": choice(REQUIRED, ("plane", "cylinder", "cone", "box"), "wall type"),
-    "padding": _PADDING,
-    "velocity": vec3([0.0, 0.0, 0.0], "m s-1", "wall velocity"),
-    "material": custom({}, _check_wall_material,
-                       "must be a mapping of " + ", ".join(WALL_MATERIAL_KEYS), "",
-                       "wall material", "overrides of the mortar's parameters for this wall; "
-                       "keys not given take the values of `material`"),
-}
-
-_AXIS = vec3([0.0, 0.0, 1.0], "1", "axis direction", nonzero=True, normalise=True,
-             doc="normalised on load")
-
-WALLS: dict[str, dict[str, Spec]] = {
-    "plane": {
-        "point": vec3(REQUIRED, "m", "a point on the plane"),
-        "normal": vec3(REQUIRED, "1", "plane normal", nonzero=True, normalise=True,
-                       doc="points to the particle side; normalised on load"),
-    },
-    "cylinder": {
-        "point": vec3(REQUIRED, "m", "a point on the axis",
-                      doc="with a finite length, the centre of the end it extends from along "
-                          "+axis"),
-        "axis": _AXIS,
-        "radius": num(REQUIRED, "m", "cylinder radius", gt=0),
-        "inside": flag(True, "particles inside", "true: particles are inside the surface"),
-        "length": num(None, "m", "cylinder length", gt=0, null="infinite"),
-    },
-    "cone": {
-        "point": vec3(REQUIRED, "m", "centre of the base", doc="radius_bottom is at point, "
-                      "radius_top at point + height * axis"),
-        "axis": _AXIS,
-        "radius_bottom": num(REQUIRED, "m", "radius at the base", ge=0),
-        "radius_top": num(REQUIRED, "m", "radius at the top", ge=0),
-        "height": num(REQUIRED, "m", "cone height", gt=0),
-        "inside": flag(True, "particles inside"),
-    },
-    "box": {
-        "lo": vec3(REQUIRED, "m", "lower corner"),
-        "hi": vec3(REQUIRED, "m", "upper corner"),
-        "inside": flag(True, "particles inside"),
-        "open_top": flag(False, "no lid", "true: the face at hi[2] is absent"),
-    },
-}
-
-
-def _check_wall(v, key):
-    if not isinstance(v, dict):
-        raise make_error(key, v, "must be a mapping with a type: plane, cylinder, cone or box")
-    wtype = v.get("type", REQUIRED)
-    if wtype is REQUIRED:
-        raise _missing(f"{key}.type", WALL_COMMON["type"].allowed)
-    wtype = WALL_COMMON["type"].check(wtype, f"{key}.type")
-    specs = {**{"type": WALL_COMMON["type"]}, **WALLS[wtype],
-             **{k: s for k, s in WALL_COMMON.items() if k != "type"}}
-    out = _section(v, key, specs, f"{key} (type {wtype})")
-    if wtype == "box":
-        for i, axis in enumerate("xyz"):
-            if out["hi"][i] <= out["lo"][i]:
-                raise make_error(f"{key}.hi", v["hi"],
-                                 f"must be > {key}.lo in every component ({axis}: "
-                                 f"{out['hi'][i]:g} <= {out['lo'][i]:g}) (m)")
-    if wtype == "cone" and out["radius_bottom"] == 0.0 and out["radius_top"] == 0.0:
-        raise make_error(f"{key}.radius_top", v["radius_top"],
-                         "radius_bottom and radius_top must not both be 0 (m)")
-    return out
-
-
-def _check_walls(v, key):
-    if v is None:
-        return []
-    if not isinstance(v, (list, tuple)):
-        raise make_error(key, v, "must be a list of walls")
-    return [_check_wall(w, f"{key}[{i}]") for i, w in enumerate(v)]
-
-
-def _check_file(v, key):
-    allowed = "must be the path of an existing .npz file"
-    if not isinstance(v, str) or not v.lower().endswith(".npz"):
-        raise make_error(key, v, allowed)
-    if not os.path.isfile(v):
-        raise make_error(key, v, allowed, f"{key}: got {v!r}; no such file; {allowed}")
-    return os.path.abspath(v)
-
-
-# --- scenes ---------------------------------------------------------------------------------
-
-SCENE_KIND = choice(REQUIRED, ("print", "slump", "shear", "particles", "bed"), "scene kind")
-
-SCENES: dict[str, dict[str, Spec]] = {
-    "particles": {
-        "file": custom(REQUIRED, _check_file, "must be the path of an existing .npz file", "",
-                       "particle file", ".npz with x [N,3], r [N], optional v, w; a relative "
-                       "path is relative to the config file's directory; resolved to absolute"),
-        "walls": custom([], _check_walls, "must be a list of walls", "", "walls"),
-    },
-    "bed": {
-        "particles": integer(1000, "1", "number of particles", ge=1),
-        "lattice_spacing": num(None, "m", "lattice spacing", gt=0, null="automatic"),
-        "jitter": num(0.05, "1", "random jitter of the lattice, fraction of the spacing",
-                      ge=0, lt=0.5),
-        "box_aspect": num(1.0, "1", "box height / width of the lattice block", gt=0),
-    },
-    "print": {
-        "nozzle_diameter": num(0.02, "m", "nozzle diameter", gt=0),
-        "nozzle_speed": num(0.05, "m s-1", "nozzle travel speed", gt=0, le=1),
-        "extrusion_speed": num(0.05, "m s-1", "mean material speed in the nozzle", gt=0),
-        "layer_height": num(0.012, "m", "layer height", gt=0),
-        "layers": integer(1, "1", "number of layers", ge=1),
-        "path_length": num(0.15, "m", "print path length", gt=0),
-        "stations": integer(5, "1", "number of measuring stations along the path", ge=1),
-        "substrate_padding": num(None, "m", "substrate padding", ge=0,
-                                 null="the mortar thickness"),
-        "nozzle_padding": num(None, "m", "nozzle padding", ge=0, null="the mortar thickness"),
-        "deposition": choice("nozzle", ("nozzle", "block"), "how layers are laid",
-                             "nozzle: extruded through the moving nozzle; block: each layer placed at "
-                             "rest as a ready-made block of the strand's section every cycle_time"),
-        "cycle_time": num(None, "s", "layer cycle time", gt=0,
-                          null="(path_length + layer_height) / nozzle_speed",
-                          doc="time between the starts of successive layers; only with deposition: "
-                              "block"),
-    },
-    "slump": {
-        "cone": choice("mini", ("mini", "abrams"), "slump cone",
-                       "mini: Kantro mini-slump cone, 38/19 mm diameters, 57 mm high; abrams: "
-                       "200/100 mm, 300 mm"),
-        "lift_speed": num(0.05, "m s-1", "cone lift speed", gt=0),
-        "settle_time": num(0.1, "s", "settling time before the lift", ge=0),
-        "spread_time": num(1.0, "s", "spreading time after the lift", gt=0,
-                           doc="solver.duration must be >= settle_time + lift time + spread_time"),
-        "jitter": num(0.05, "1", "random jitter of the fill lattice, fraction of the spacing",
-                      ge=0, lt=0.5),
-        "base_padding": num(None, "m", "base plate padding", ge=0, null="the mortar thickness"),
-        "cone_padding": num(None, "m", "cone wall padding", ge=0, null="the mortar thickness"),
-        "base_tau0": num(None, "Pa", "yield stress of the base plate contact", ge=0,
-                         null="the mortar's tau0"),
-        "cone_tau0": num(0.0, "Pa", "yield stress of the cone wall contact", ge=0,
-                         doc="0: a smooth (oiled) mould"),
-        "cone_eta_ratio": num(0.01, "1", "cone wall plastic viscosity over the mortar's", gt=0,
-                              le=1),
-    },
-    "shear": {
-        "shear_rate": num(10.0, "s-1", "imposed shear rate", gt=0,
-                          doc="the plates move at -/+ shear_rate * gap / 2 along x"),
-        "gap": num(0.02, "m", "shear gap", gt=0,
-                   doc="along z, between the centres of the layers held by the two plates"),
-        "length": num(0.06, "m", "cell length", gt=0,
-                      doc="along the shear direction x, between the smooth end walls"),
-        "width": num(0.02, "m", "cell width", gt=0, doc="along y, between the smooth side walls"),
-        "normal_stress": num(0.0, "Pa", "normal stress on the plates", ge=0,
-                             doc="only 0 is supported: the plates are velocity-controlled"),
-        "periodic": flag(False, "periodic cell", "only false is supported (no periodic boundaries "
-                         "in the engine): the cell is closed by smooth end walls, measured at its "
-                         "centre"),
-        "steady_strain": num(1.0, "1", "shear strain before the stress is averaged", ge=0),
-        "central_fraction": num(0.25, "1", "measuring window, fraction of the length", gt=0,
-                                lt=1),
-        "plate_tau0": num(5000.0, "Pa", "yield stress of the plate and rib contacts", ge=0,
-                          doc="large: the rough plates do not slip"),
-        "plate_padding": num(None, "m", "plate padding", ge=0, null="the mortar thickness"),
-        "jitter": num(0.05, "1", "random jitter of the fill lattice, fraction of the spacing",
-                      ge=0, lt=0.5),
-    },
-}
-
 # --- solver, output, top --------------------------------------------------------------------
 
 _SLOTS = integer(12, "1", ge=1, le=256)
@@ -358,22 +177,27 @@ TOP_KEYS = ("name", "device", "seed", "material", "scene", "solver", "output", "
 
 
 
-def _scene(v) -> dict:
+def scene_kind_spec(scenes: Mapping[str, Mapping[str, Spec]]) -> Spec:
+    """The `Spec` of ``scene.kind``: one of the kinds of `scenes` (kind -> its keys)."""
+    return choice(REQUIRED, tuple(scenes), "scene kind")
+
+
+def _scene(v, scenes: Mapping[str, Mapping[str, Spec]]) -> dict:
     if v is None:
         v = {}
     if not isinstance(v, dict):
-        raise make_error("scene", v, "must be a mapping with a kind: " +
-                         ", ".join(SCENES))
+        raise make_error("scene", v, "must be a mapping with a kind: " + ", ".join(scenes))
+    kind_spec = scene_kind_spec(scenes)
     if "kind" not in v:
-        raise _missing("scene.kind", SCENE_KIND.allowed)
-    kind = SCENE_KIND.check(v["kind"], "scene.kind")
-    return _section(v, "scene", {"kind": SCENE_KIND, **SCENES[kind]}, f"scene (kind {kind})")
+        raise _missing("scene.kind", kind_spec.allowed)
+    kind = kind_spec.check(v["kind"], "scene.kind")
+    return _section(v, "scene", {"kind": kind_spec, **scenes[kind]}, f"scene (kind {kind})")
 
 
-
-def resolve(cfg) -> dict:
+def resolve(cfg, scenes: Mapping[str, Mapping[str, Spec]]) -> dict:
     """Schema-validate a config without its sweep: known keys, types and ranges, defaults
-    filled (the checks across keys and the scenes' own are `warpdfc.validation`'s)."""
+    filled (the checks across keys and the scenes' own are `warpdfc.validation`'s). `scenes`:
+    scene.kind -> that scene's keys (`warpdfc.scenes.base.schemas`; this layer is below the scenes)."""
     if not isinstance(cfg, dict):
         raise make_error("config", cfg, "must be a mapping of config sections")
     for k in cfg:
@@ -386,7 +210,7 @@ def resolve(cfg) -> dict:
         elif k in SECTIONS:
             out[k] = _section(cfg.get(k), k, SECTIONS[k])
         elif k == "scene":
-            out[k] = _scene(cfg.get("scene"))
+            out[k] = _scene(cfg.get("scene"), scenes)
     return out
 
 
@@ -395,10 +219,12 @@ def resolve(cfg) -> dict:
 # dotted keys
 
 
-def key_spec(cfg: dict | None, dotted: str, errkey: str | None = None) -> Spec:
+def key_spec(cfg: dict | None, dotted: str, scenes: Mapping[str, Mapping[str, Spec]],
+             errkey: str | None = None) -> Spec:
     """The `Spec` of a dotted leaf key (``material.tau0``, ``scene.layer_height``, ``seed``).
 
-    Scene keys are looked up for the scene kind of `cfg` (any kind if `cfg` has none).
+    Scene keys are looked up in `scenes` (scene.kind -> its keys) for the scene kind of `cfg`
+    (any kind if `cfg` has none: the first kind that has the key).
     Raises `InputError` (key `errkey`, default `dotted`) for a key that does not exist.
     """
     errkey = errkey or dotted
@@ -416,12 +242,12 @@ def key_spec(cfg: dict | None, dotted: str, errkey: str | None = None) -> Spec:
             kind = None
             if isinstance(cfg, dict) and isinstance(cfg.get("scene"), dict):
                 kind = cfg["scene"].get("kind")
-            if kind in SCENES:
-                specs, where = {"kind": SCENE_KIND, **SCENES[kind]}, f"scene (kind {kind})"
+            if kind in scenes:
+                specs, where = {"kind": scene_kind_spec(scenes), **scenes[kind]}, f"scene (kind {kind})"
             else:
-                specs, where = {"kind": SCENE_KIND}, "scene"
-                for s in SCENES.values():
-                    specs.update(s)
+                specs, where = {"kind": scene_kind_spec(scenes)}, "scene"
+                for schema in scenes.values():
+                    specs.update({k: spec for k, spec in schema.items() if k not in specs})
         else:
             specs, where = SECTIONS[head], head
         if len(parts) == 1:
@@ -443,22 +269,22 @@ def key_spec(cfg: dict | None, dotted: str, errkey: str | None = None) -> Spec:
     raise _unknown(errkey, "", [k for k in TOP_KEYS if k != "sweep"])
 
 
-def _all_specs(dotted: str) -> Spec:
+def _all_specs(dotted: str, scenes) -> Spec:
     try:
-        return key_spec(None, dotted)
+        return key_spec(None, dotted, scenes)
     except InputError:
         raise KeyError(dotted) from None
 
 
-def units_of(dotted: str) -> str:
-    """UDUNITS units of a dotted key: ``units_of("material.tau0") == "Pa"``; ``"1"`` for
+def units_of(dotted: str, scenes: Mapping[str, Mapping[str, Spec]]) -> str:
+    """UDUNITS units of a dotted key: ``units_of("material.tau0", scenes) == "Pa"``; ``"1"`` for
     dimensionless numbers, ``""`` for strings and flags. KeyError for an unknown key."""
-    return _all_specs(dotted).units
+    return _all_specs(dotted, scenes).units
 
 
-def long_name_of(dotted: str) -> str:
+def long_name_of(dotted: str, scenes: Mapping[str, Mapping[str, Spec]]) -> str:
     """Human name of a dotted key (``"shear yield stress"``). KeyError for an unknown key."""
-    return _all_specs(dotted).long_name or dotted
+    return _all_specs(dotted, scenes).long_name or dotted
 
 
 

@@ -6,12 +6,13 @@ from __future__ import annotations
 import copy
 import os
 import re
+from collections.abc import Mapping
 from typing import Any
 
 import yaml
 
 from warpdfc.config.keys import key_spec
-from warpdfc.config.schema import make_error, set_dotted
+from warpdfc.config.schema import Spec, make_error, set_dotted
 
 # --------------------------------------------------------------------------------------------
 # YAML and overrides
@@ -67,8 +68,9 @@ def parse_override(item: str) -> tuple[str, Any]:
     return key, value
 
 
-def apply_overrides(cfg: dict, overrides=()) -> dict:
-    """Apply ``KEY=VALUE`` strings to a copy of raw config `cfg` (no validation of values)."""
+def apply_overrides(cfg: dict, overrides=(), *, scenes: Mapping[str, Mapping[str, Spec]]) -> dict:
+    """Apply ``KEY=VALUE`` strings to a copy of raw config `cfg` (no validation of values);
+    `scenes` (scene.kind -> its keys) says which scene keys exist."""
     cfg = copy.deepcopy(cfg)
     for item in overrides or ():
         key, value = parse_override(item)
@@ -76,7 +78,7 @@ def apply_overrides(cfg: dict, overrides=()) -> dict:
             raise make_error(f"--set {key}", value, "--set cannot change the sweep",
                              f"--set {key}: unknown key; --set takes config keys, not sweep "
                              f"entries (edit the sweep in the file)")
-        key_spec(cfg, key, errkey=f"--set {key}")
+        key_spec(cfg, key, scenes, errkey=f"--set {key}")
         set_dotted(cfg, key, value)
     return cfg
 
@@ -109,9 +111,10 @@ def _rebase_paths(cfg: dict, base: str) -> None:
                         c[k] = fix(c[k])
 
 
-def read_config(path: str, overrides=()) -> dict:
+def read_config(path: str, overrides=(), *, scenes: Mapping[str, Mapping[str, Spec]]) -> dict:
     """Read YAML file `path` and apply ``--set`` `overrides` (``["material.tau0=200", ...]``):
     the raw config, its values not yet validated (`warpdfc.validation.load_config` does both).
+    `scenes`: scene.kind -> its keys, for the overrides' names.
 
     Relative data-file paths (``scene.file``) are taken relative to the config file's
     directory and resolved to absolute paths.
@@ -137,7 +140,7 @@ def read_config(path: str, overrides=()) -> dict:
         raise make_error(path, raw, "must be a YAML mapping of config keys",
                          f"{path}: got {got}; must be a YAML mapping of config keys "
                          f"(name, device, seed, material, scene, solver, output, sweep)")
-    raw = apply_overrides(raw, overrides)
+    raw = apply_overrides(raw, overrides, scenes=scenes)
     _rebase_paths(raw, os.path.dirname(os.path.abspath(path)))
     return raw
 

@@ -1,16 +1,25 @@
-"""What a scene hands to the engine: particles, walls, what it needs, and its hooks.
+"""A scene: the `Scene` class each kind subclasses, the registry of kinds, and what a scene hands
+to the engine (`SceneSetup`: particles, walls, what it needs, and its hooks).
 
-A scene (one module per kind in `warpdfc.scenes`) turns the config into a `SceneSetup`. The
-engine (`warpdfc.engine.solver.Features.decide`) reads `SceneSetup.needs` and the material to decide
-which kernels and arrays to build; nothing else in the engine looks at the scene kind.
+A scene class (one module per kind in `warpdfc.scenes`) holds its config keys, its checks, what the
+pre-run checks need to know of it, and turns a config into a `SceneSetup`. The engine
+(`warpdfc.engine.solver.Features.decide`) reads `SceneSetup.needs` and the material to decide which
+kernels and arrays to build; nothing else in the engine looks at the scene kind, and nothing
+outside a scene's module branches on it: the config, validation, study and export ask its class.
+
+Adding a scene is its module and its `register` line at the end of this file.
 """
 from __future__ import annotations
 
+import importlib
 from dataclasses import dataclass, field
-from typing import Callable, Optional
+from typing import Callable, ClassVar, Optional
 
 import numpy as np
 
+from warpdfc.config.schema import Spec
+from warpdfc.errors import InputError
+from warpdfc.physics.material import MaterialParams
 from warpdfc.walls.base import WallSpec
 
 
@@ -112,3 +121,117 @@ class SceneSetup:
 
     def walls_list(self) -> list[WallSpec]:
         return list(self.walls)
+
+
+class Scene:
+    """One scene kind. Subclasses set the class attributes and override the methods they need;
+    every method is a class method of a resolved config (the scene holds no state: a case's
+    state lives in the object `build` makes, whose methods are the setup's hooks).
+
+    Attributes:
+        kind: its ``scene.kind``.
+        schema: its config keys (besides ``kind``), in the order the resolved config has them.
+        convergence_metric: the metric a convergence study compares against its finest case
+            (`warpdfc.study.convergence`); None: the scene has none.
+        summary_metrics: the metrics a sweep's summary table shows first, in order
+            (`warpdfc.study.output.summary_table`).
+    """
+
+    kind: ClassVar[str]
+    schema: ClassVar[dict[str, Spec]] = {}
+    convergence_metric: ClassVar[Optional[str]] = None
+    summary_metrics: ClassVar[tuple[str, ...]] = ()
+
+    @classmethod
+    def check_keys(cls, cfg: dict) -> None:
+        """Checks across this scene's keys that need no build, run before the checks across
+        sections (`warpdfc.validation.case`); raises `InputError`."""
+
+    @classmethod
+    def check(cls, cfg: dict) -> None:
+        """Checks of the inputs that need more than the schema (geometry, files), run before the
+        step and limit checks; raises `InputError`."""
+
+    @classmethod
+    def traits(cls, cfg: dict) -> dict:
+        """What the time-step bound needs to know of the scene before it is built (``walls=``,
+        ``spin=``, ``aggregate_radius=`` of `warpdfc.physics.stability.choose_dt`): the same
+        values `Simulation` takes from the built scene. Default: walls, spin, and the smallest
+        radius ``material.aggregate_radius`` allows (m)."""
+        return {"walls": True, "spin": True,
+                "aggregate_radius": MaterialParams.from_config(cfg["material"]).aggregate_radius.smallest}
+
+    @classmethod
+    def particle_data(cls, cfg: dict) -> Optional[dict]:
+        """The particle arrays the scene reads from a file (``x``, ``r``, optional ``v``, ``w``;
+        SI), None when it makes its own."""
+        return None
+
+    @classmethod
+    def imposed_speeds(cls, cfg: dict, data: Optional[dict], mortar_thickness: float) -> list[tuple[str, float, str]]:
+        """(config key, speed m/s, what it drives: ``"wall"`` or ``"particles"``) of every speed
+        the scene imposes beyond ``scene.walls`` (a nozzle, plates, a lift; initial velocities of
+        the particle arrays `data`, whose moment arms take `mortar_thickness`, m)."""
+        return []
+
+    @classmethod
+    def check_start(cls, cfg: dict, max_interpenetration: float) -> None:
+        """Refuse a generated start whose aggregates can interpenetrate by more than
+        `max_interpenetration` of the radius (a file's start is checked from its arrays)."""
+
+    @classmethod
+    def config_walls(cls, cfg: dict, mortar_thickness: Optional[float]) -> Optional[list[WallSpec]]:
+        """The walls when the config lists them (drawn without building the scene; a null
+        padding takes `mortar_thickness`, m, None when unknown); None: the scene makes its own."""
+        return None
+
+    @classmethod
+    def build(cls, cfg: dict, rng: np.random.Generator) -> SceneSetup:
+        """The `SceneSetup` of a validated case; the random draws of `rng` in a fixed order."""
+        raise NotImplementedError
+
+
+# --------------------------------------------------------------------------------------------
+# the registry: scene.kind -> its class, imported on first use ("module:Class", as an entry point)
+
+_ENTRIES: dict[str, object] = {}
+_CLASSES: dict[str, type[Scene]] = {}
+
+
+def register(kind: str, target) -> None:
+    """Make `kind` a scene: `target` is its `Scene` subclass or ``"module:Class"``, imported when
+    first asked for. Kinds are listed in the order they are registered."""
+    _ENTRIES[kind] = target
+    _CLASSES.pop(kind, None)
+
+
+def kinds() -> tuple[str, ...]:
+    """The registered scene kinds, in order."""
+    return tuple(_ENTRIES)
+
+
+def scene_class(kind: str) -> type[Scene]:
+    """The `Scene` subclass of `kind`; `InputError` for a kind that is not registered."""
+    if kind not in _ENTRIES:
+        raise InputError("scene.kind", kind, "allowed: " + ", ".join(_ENTRIES))
+    if kind not in _CLASSES:
+        target = _ENTRIES[kind]
+        if isinstance(target, str):
+            module, _, name = target.partition(":")
+            target = getattr(importlib.import_module(module), name)
+        if target.kind != kind:
+            raise ValueError(f"scene {target.__name__} is registered as {kind!r} but its kind is {target.kind!r}")
+        _CLASSES[kind] = target
+    return _CLASSES[kind]
+
+
+def schemas() -> dict[str, dict[str, Spec]]:
+    """scene.kind -> its config keys, for the config layer (`warpdfc.config.keys.resolve`)."""
+    return {kind: scene_class(kind).schema for kind in _ENTRIES}
+
+
+register("print", "warpdfc.scenes.printing:PrintScene")
+register("slump", "warpdfc.scenes.slump:SlumpScene")
+register("shear", "warpdfc.scenes.shear:ShearScene")
+register("particles", "warpdfc.scenes.particles:ParticlesScene")
+register("bed", "warpdfc.scenes.bed:BedScene")

@@ -12,8 +12,10 @@ import math
 
 import numpy as np
 
+from warpdfc.config.schema import integer, num
+from warpdfc.errors import InputError
 from warpdfc.physics.material import MaterialParams
-from warpdfc.scenes.base import Needs, SceneSetup
+from warpdfc.scenes.base import Needs, Scene, SceneSetup
 from warpdfc.walls.base import WallKind, WallSpec
 
 
@@ -26,29 +28,58 @@ def lattice(n: int, spacing: float, aspect: float) -> np.ndarray:
     return idx * spacing
 
 
-def build(cfg: dict, rng: np.random.Generator) -> SceneSetup:
-    sc, mat = cfg["scene"], MaterialParams.from_config(cfg["material"])
-    n = int(sc["particles"])
-    r = mat.aggregate_radius.largest  # equal spheres: the largest radius of the spec
-    h = mat.mortar_thickness
-    spacing = float(sc.get("lattice_spacing") or (2 * r + h))
-    jitter = float(sc.get("jitter", 0.05)) * spacing
-    pts = lattice(n, spacing, float(sc.get("box_aspect", 1.0)))
-    pts = pts + rng.uniform(-jitter, jitter, pts.shape)
-    pad = h
-    wall_gap = r + 0.5 * h + pad  # zero-stress distance from a wall core
-    x = pts + wall_gap + jitter
-    hi = x.max(0) + wall_gap + jitter
-    top = hi[2] + 4 * spacing
-    box = WallSpec(kind=WallKind.BOX, origin=np.array([hi[0] / 2, hi[1] / 2, top / 2]),
-                   half=np.array([hi[0] / 2, hi[1] / 2, top / 2]), inside=True, open_top=True, padding=pad)
-    margin = 4 * spacing
-    return SceneSetup(
-        x=x,
-        aggregate_radius=np.full(n, r),
-        mortar_thickness=np.full(n, h),
-        density=mat.density,
-        walls=[box],
-        needs=Needs(spin=True, orientation="q" in cfg["output"]["fields"], hard_contacts=True),
-        bounds=(np.array([-margin, -margin, -margin]), np.array([hi[0] + margin, hi[1] + margin, top + 10 * margin])),
-    )
+class BedScene(Scene):
+    kind = "bed"
+    schema = {
+        "particles": integer(1000, "1", "number of particles", ge=1),
+        "lattice_spacing": num(None, "m", "lattice spacing", gt=0, null="automatic"),
+        "jitter": num(0.05, "1", "random jitter of the lattice, fraction of the spacing",
+                      ge=0, lt=0.5),
+        "box_aspect": num(1.0, "1", "box height / width of the lattice block", gt=0),
+    }
+
+    @classmethod
+    def check_start(cls, cfg: dict, max_interpenetration: float) -> None:
+        sc = cfg["scene"]
+        mat = MaterialParams.from_config(cfg["material"])
+        r, h = mat.aggregate_radius.largest, mat.mortar_thickness
+        spacing = float(sc.get("lattice_spacing") or (2 * r + h))
+        jitter = float(sc.get("jitter", 0.05))
+        closest = spacing * (1.0 - 2.0 * jitter)  # two neighbours jittered towards each other
+        depth = (2 * r - closest) / r
+        if depth > max_interpenetration:
+            allowed = (1.0 - (2 * r - max_interpenetration * r) / spacing) / 2.0
+            raise InputError(
+                "scene.jitter", jitter,
+                f"must be <= {max(allowed, 0.0):.3g}: the lattice (spacing {spacing:.3g} m) jittered by "
+                f"{jitter:g} of the spacing can start neighbouring aggregates (r = {r:.3g} m) interpenetrating by "
+                f"{depth:.3g} r, more than {max_interpenetration:g} r (a thin mortar, h/r = {h / r:.3g}, "
+                f"leaves little room); lower scene.jitter or raise the spacing")
+
+    @classmethod
+    def build(cls, cfg: dict, rng: np.random.Generator) -> SceneSetup:
+        sc, mat = cfg["scene"], MaterialParams.from_config(cfg["material"])
+        n = int(sc["particles"])
+        r = mat.aggregate_radius.largest  # equal spheres: the largest radius of the spec
+        h = mat.mortar_thickness
+        spacing = float(sc.get("lattice_spacing") or (2 * r + h))
+        jitter = float(sc.get("jitter", 0.05)) * spacing
+        pts = lattice(n, spacing, float(sc.get("box_aspect", 1.0)))
+        pts = pts + rng.uniform(-jitter, jitter, pts.shape)
+        pad = h
+        wall_gap = r + 0.5 * h + pad  # zero-stress distance from a wall core
+        x = pts + wall_gap + jitter
+        hi = x.max(0) + wall_gap + jitter
+        top = hi[2] + 4 * spacing
+        box = WallSpec(kind=WallKind.BOX, origin=np.array([hi[0] / 2, hi[1] / 2, top / 2]),
+                       half=np.array([hi[0] / 2, hi[1] / 2, top / 2]), inside=True, open_top=True, padding=pad)
+        margin = 4 * spacing
+        return SceneSetup(
+            x=x,
+            aggregate_radius=np.full(n, r),
+            mortar_thickness=np.full(n, h),
+            density=mat.density,
+            walls=[box],
+            needs=Needs(spin=True, orientation="q" in cfg["output"]["fields"], hard_contacts=True),
+            bounds=(np.array([-margin, -margin, -margin]), np.array([hi[0] + margin, hi[1] + margin, top + 10 * margin])),
+        )

@@ -11,10 +11,21 @@ import zipfile
 
 import numpy as np
 
+from warpdfc.config.schema import REQUIRED, custom, make_error
 from warpdfc.errors import InputError
 from warpdfc.physics.material import MaterialParams
-from warpdfc.scenes.base import Needs, SceneSetup
+from warpdfc.scenes.base import Needs, Scene, SceneSetup
 from warpdfc.walls.base import WallSpec
+from warpdfc.walls.registry import check_walls
+
+
+def _check_file(v, key):
+    allowed = "must be the path of an existing .npz file"
+    if not isinstance(v, str) or not v.lower().endswith(".npz"):
+        raise make_error(key, v, allowed)
+    if not os.path.isfile(v):
+        raise make_error(key, v, allowed, f"{key}: got {v!r}; no such file; {allowed}")
+    return os.path.abspath(v)
 
 
 def load_npz(path: str) -> dict:
@@ -59,42 +70,68 @@ def _walls(cfg: dict) -> list[WallSpec]:
     return [WallSpec.from_config(entry, h) for entry in cfg["scene"].get("walls", [])]
 
 
-def smallest_radius(cfg: dict) -> float:
-    """The smallest aggregate radius of the particles file, m (it sets the stable step)."""
-    return float(load_npz(cfg["scene"]["file"])["r"].min())
+class ParticlesScene(Scene):
+    kind = "particles"
+    schema = {
+        "file": custom(REQUIRED, _check_file, "must be the path of an existing .npz file", "",
+                       "particle file", ".npz with x [N,3], r [N], optional v, w; a relative "
+                       "path is relative to the config file's directory; resolved to absolute"),
+        "walls": custom([], check_walls, "must be a list of walls", "", "walls"),
+    }
 
+    @classmethod
+    def traits(cls, cfg: dict) -> dict:
+        # the smallest aggregate radius of the file sets the stable step
+        return {"walls": bool(cfg["scene"].get("walls")), "spin": True,
+                "aggregate_radius": float(load_npz(cfg["scene"]["file"])["r"].min())}
 
-def check(cfg: dict) -> None:
-    data = load_npz(cfg["scene"]["file"])
-    for k, wall in enumerate(_walls(cfg)):
-        gap = wall.distance(data["x"]) - data["r"]
-        if (gap < 0).any():
-            p = int(np.argmin(gap))
-            raise InputError(
-                f"scene.walls[{k}]",
-                f"particle {p} at {data['x'][p].round(6).tolist()}",
-                "no aggregate may overlap a wall core: the centre must be at least its aggregate radius "
-                f"r={data['r'][p]:.4g} m from the core surface (it is {gap[p] + data['r'][p]:.4g} m)",
-            )
+    @classmethod
+    def particle_data(cls, cfg: dict) -> dict:
+        return load_npz(cfg["scene"]["file"])
 
+    @classmethod
+    def imposed_speeds(cls, cfg: dict, data, mortar_thickness: float) -> list[tuple[str, float, str]]:
+        v = np.linalg.norm(data["v"], axis=1) if "v" in data else np.zeros(len(data["r"]))
+        if "w" in data:
+            v = v + np.linalg.norm(data["w"], axis=1) * (data["r"] + mortar_thickness)
+        return [("scene.file", float(v.max()), "particles")] if len(v) and v.max() > 0 else []
 
-def build(cfg: dict, rng: np.random.Generator) -> SceneSetup:
-    data = load_npz(cfg["scene"]["file"])
-    n = len(data["x"])
-    mat = MaterialParams.from_config(cfg["material"])
-    h = np.full(n, mat.mortar_thickness)
-    walls = _walls(cfg)
-    x = data["x"]
-    R = data["r"] + h
-    margin = 10 * R.max() + 1.0
-    return SceneSetup(
-        x=x,
-        aggregate_radius=data["r"],
-        mortar_thickness=h,
-        density=mat.density,
-        v=data.get("v"),
-        w=data.get("w"),
-        walls=walls,
-        needs=Needs(spin=True, orientation="q" in cfg["output"]["fields"], hard_contacts=True),
-        bounds=(x.min(0) - margin, x.max(0) + margin),
-    )
+    @classmethod
+    def config_walls(cls, cfg: dict, mortar_thickness):
+        return [WallSpec.from_config(entry, mortar_thickness) for entry in cfg["scene"].get("walls") or []]
+
+    @classmethod
+    def check(cls, cfg: dict) -> None:
+        data = load_npz(cfg["scene"]["file"])
+        for k, wall in enumerate(_walls(cfg)):
+            gap = wall.distance(data["x"]) - data["r"]
+            if (gap < 0).any():
+                p = int(np.argmin(gap))
+                raise InputError(
+                    f"scene.walls[{k}]",
+                    f"particle {p} at {data['x'][p].round(6).tolist()}",
+                    "no aggregate may overlap a wall core: the centre must be at least its aggregate radius "
+                    f"r={data['r'][p]:.4g} m from the core surface (it is {gap[p] + data['r'][p]:.4g} m)",
+                )
+
+    @classmethod
+    def build(cls, cfg: dict, rng: np.random.Generator) -> SceneSetup:
+        data = load_npz(cfg["scene"]["file"])
+        n = len(data["x"])
+        mat = MaterialParams.from_config(cfg["material"])
+        h = np.full(n, mat.mortar_thickness)
+        walls = _walls(cfg)
+        x = data["x"]
+        R = data["r"] + h
+        margin = 10 * R.max() + 1.0
+        return SceneSetup(
+            x=x,
+            aggregate_radius=data["r"],
+            mortar_thickness=h,
+            density=mat.density,
+            v=data.get("v"),
+            w=data.get("w"),
+            walls=walls,
+            needs=Needs(spin=True, orientation="q" in cfg["output"]["fields"], hard_contacts=True),
+            bounds=(x.min(0) - margin, x.max(0) + margin),
+        )

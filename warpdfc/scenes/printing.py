@@ -40,7 +40,7 @@ roll on a bed). With ``material.rolling`` the particles spin and the resistance 
 
 Uses: pair kernel, wall kernel (plane, tube, plane), hard-contact history, insertion; spin only
 with rolling resistance.
-Metrics: see `PrintScene.finish`. Error estimate: the mass-conservation residual
+Metrics: see `NozzlePrint.finish`. Error estimate: the mass-conservation residual
 ``|V_deposited - Q T| / (Q T)`` at the end of extrusion T (deposited: out of the nozzle).
 """
 from __future__ import annotations
@@ -51,14 +51,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from warpdfc.config.schema import choice, integer, make_error, num
 from warpdfc.errors import InputError
 from warpdfc.physics.material import MaterialParams
 from warpdfc.result import Quantity
-from warpdfc.scenes.base import ClearanceQuery, Needs, SceneSetup
+from warpdfc.scenes.base import Scene, ClearanceQuery, Needs, SceneSetup
 from warpdfc.walls.base import WallKind, WallSpec
-
-HAS_WALLS = True
-
 
 def spins(cfg: dict) -> bool:
     """Particle spin is integrated: only with rolling resistance (see the module notes)."""
@@ -875,7 +873,7 @@ class Layers:
         }
 
 
-class PrintScene(Layers):
+class NozzlePrint(Layers):
     """State of one print case on the host: the plan, the batches, layer tags, hooks."""
 
     def __init__(self, cfg: dict, rng: np.random.Generator):
@@ -1076,7 +1074,7 @@ class PrintScene(Layers):
 
 
 
-class BlockScene(Layers):
+class BlockPrint(Layers):
     """`deposition: block`: no nozzle; layer k is placed at rest as a ready-made strand block
     (`make_blocks`) at ``k cycle_time``, its base at its nominal height ``k t`` or on the top of
     the stack under it where that is higher (no new particle closer than the zero-stress distance
@@ -1154,7 +1152,7 @@ def substrate(g: Geometry, cfg: dict) -> WallSpec:
 
 
 def build_blocks(cfg: dict, rng: np.random.Generator) -> SceneSetup:
-    scene = BlockScene(cfg, rng)
+    scene = BlockPrint(cfg, rng)
     g, n = scene.g, scene.n
     R_out = g.r_max + g.h
     x = np.zeros((n, 3))  # parked on a line far below the substrate until placed
@@ -1179,7 +1177,7 @@ def build_blocks(cfg: dict, rng: np.random.Generator) -> SceneSetup:
 def build(cfg: dict, rng: np.random.Generator) -> SceneSetup:
     if cfg["scene"].get("deposition", "nozzle") == "block":
         return build_blocks(cfg, rng)
-    scene = PrintScene(cfg, rng)
+    scene = NozzlePrint(cfg, rng)
     g, b = scene.g, scene.b
     n = scene.n
     # parking: a line far below the substrate, spaced by more than two outer diameters
@@ -1212,3 +1210,58 @@ def build(cfg: dict, rng: np.random.Generator) -> SceneSetup:
     )
     setup.scene = scene  # for tests and scripts
     return setup
+
+
+class PrintScene(Scene):
+    kind = "print"
+    schema = {
+        "nozzle_diameter": num(0.02, "m", "nozzle diameter", gt=0),
+        "nozzle_speed": num(0.05, "m s-1", "nozzle travel speed", gt=0, le=1),
+        "extrusion_speed": num(0.05, "m s-1", "mean material speed in the nozzle", gt=0),
+        "layer_height": num(0.012, "m", "layer height", gt=0),
+        "layers": integer(1, "1", "number of layers", ge=1),
+        "path_length": num(0.15, "m", "print path length", gt=0),
+        "stations": integer(5, "1", "number of measuring stations along the path", ge=1),
+        "substrate_padding": num(None, "m", "substrate padding", ge=0,
+                                 null="the mortar thickness"),
+        "nozzle_padding": num(None, "m", "nozzle padding", ge=0, null="the mortar thickness"),
+        "deposition": choice("nozzle", ("nozzle", "block"), "how layers are laid",
+                             "nozzle: extruded through the moving nozzle; block: each layer placed at "
+                             "rest as a ready-made block of the strand's section every cycle_time"),
+        "cycle_time": num(None, "s", "layer cycle time", gt=0,
+                          null="(path_length + layer_height) / nozzle_speed",
+                          doc="time between the starts of successive layers; only with deposition: "
+                              "block"),
+    }
+    convergence_metric = "strand_width"
+    summary_metrics = ("strand_width", "strand_height", "area_ratio")
+
+    @classmethod
+    def check_keys(cls, cfg: dict) -> None:
+        sc = cfg["scene"]
+        tmax = sc["nozzle_diameter"] * math.sqrt(sc["extrusion_speed"] / sc["nozzle_speed"])
+        if sc["layer_height"] > tmax:
+            raise make_error(
+                "scene.layer_height", sc["layer_height"],
+                f"must be <= nozzle_diameter * sqrt(extrusion_speed / nozzle_speed) = "
+                f"{tmax:.6g} m (the diameter of a round strand of the extruded area)")
+
+    @classmethod
+    def traits(cls, cfg: dict) -> dict:
+        return dict(super().traits(cfg), spin=spins(cfg))
+
+    @classmethod
+    def imposed_speeds(cls, cfg: dict, data, mortar_thickness: float) -> list[tuple[str, float, str]]:
+        sc = cfg["scene"]
+        if sc.get("deposition", "nozzle") != "nozzle":  # a block print imposes none
+            return []
+        return [("scene.nozzle_speed", float(sc["nozzle_speed"]), "wall"),
+                ("scene.extrusion_speed", float(sc["extrusion_speed"]), "wall")]
+
+    @classmethod
+    def check(cls, cfg: dict) -> None:
+        check(cfg)
+
+    @classmethod
+    def build(cls, cfg: dict, rng: np.random.Generator) -> SceneSetup:
+        return build(cfg, rng)

@@ -73,10 +73,11 @@ import math
 
 import numpy as np
 
+from warpdfc.config.schema import flag, num
 from warpdfc.errors import InputError
 from warpdfc.physics.material import MaterialParams
 from warpdfc.result import Quantity
-from warpdfc.scenes.base import Needs, SceneSetup
+from warpdfc.scenes.base import Scene, Needs, SceneSetup
 from warpdfc.walls.base import WallKind, WallSpec
 from warpdfc.scenes.slump import fcc_lattice
 
@@ -365,3 +366,44 @@ def build(cfg: dict, rng: np.random.Generator) -> SceneSetup:
                 np.array([0.5 * L + 4 * s, 0.5 * W + 4 * s, z_top + 4 * s])),
         events=events, on_event=on_event, measure=measure, finish=finish, measure_reads=("v", "energy"),
     )
+
+
+class ShearScene(Scene):
+    kind = "shear"
+    schema = {
+        "shear_rate": num(10.0, "s-1", "imposed shear rate", gt=0,
+                          doc="the plates move at -/+ shear_rate * gap / 2 along x"),
+        "gap": num(0.02, "m", "shear gap", gt=0,
+                   doc="along z, between the centres of the layers held by the two plates"),
+        "length": num(0.06, "m", "cell length", gt=0,
+                      doc="along the shear direction x, between the smooth end walls"),
+        "width": num(0.02, "m", "cell width", gt=0, doc="along y, between the smooth side walls"),
+        "normal_stress": num(0.0, "Pa", "normal stress on the plates", ge=0,
+                             doc="only 0 is supported: the plates are velocity-controlled"),
+        "periodic": flag(False, "periodic cell", "only false is supported (no periodic boundaries "
+                         "in the engine): the cell is closed by smooth end walls, measured at its "
+                         "centre"),
+        "steady_strain": num(1.0, "1", "shear strain before the stress is averaged", ge=0),
+        "central_fraction": num(0.25, "1", "measuring window, fraction of the length", gt=0,
+                                lt=1),
+        "plate_tau0": num(5000.0, "Pa", "yield stress of the plate and rib contacts", ge=0,
+                          doc="large: the rough plates do not slip"),
+        "plate_padding": num(None, "m", "plate padding", ge=0, null="the mortar thickness"),
+        "jitter": num(0.05, "1", "random jitter of the fill lattice, fraction of the spacing",
+                      ge=0, lt=0.5),
+    }
+    convergence_metric = "shear_stress"
+    summary_metrics = ("shear_stress", "apparent_viscosity")
+
+    @classmethod
+    def imposed_speeds(cls, cfg: dict, data, mortar_thickness: float) -> list[tuple[str, float, str]]:
+        sc = cfg["scene"]
+        return [("scene.shear_rate", float(sc["shear_rate"]) * float(sc["gap"]) / 2.0, "wall")]
+
+    @classmethod
+    def check(cls, cfg: dict) -> None:
+        check(cfg)
+
+    @classmethod
+    def build(cls, cfg: dict, rng: np.random.Generator) -> SceneSetup:
+        return build(cfg, rng)

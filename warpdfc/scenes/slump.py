@@ -49,10 +49,11 @@ import math
 
 import numpy as np
 
+from warpdfc.config.schema import choice, num
 from warpdfc.errors import InputError
 from warpdfc.physics.material import MaterialParams
 from warpdfc.result import Quantity
-from warpdfc.scenes.base import Needs, SceneSetup
+from warpdfc.scenes.base import Scene, Needs, SceneSetup
 from warpdfc.walls.base import WallKind, WallSpec
 
 #: Cone dimensions (bottom diameter, top diameter, height), m.
@@ -334,3 +335,40 @@ def build(cfg: dict, rng: np.random.Generator) -> SceneSetup:
                 np.array([reach, reach, g["height"] + g["lift_height"] + 0.5])),
         events=[g["lift_start"], g["lift_end"]], on_event=on_event, measure=measure, finish=finish,
     )
+
+
+class SlumpScene(Scene):
+    kind = "slump"
+    schema = {
+        "cone": choice("mini", ("mini", "abrams"), "slump cone",
+                       "mini: Kantro mini-slump cone, 38/19 mm diameters, 57 mm high; abrams: "
+                       "200/100 mm, 300 mm"),
+        "lift_speed": num(0.05, "m s-1", "cone lift speed", gt=0),
+        "settle_time": num(0.1, "s", "settling time before the lift", ge=0),
+        "spread_time": num(1.0, "s", "spreading time after the lift", gt=0,
+                           doc="solver.duration must be >= settle_time + lift time + spread_time"),
+        "jitter": num(0.05, "1", "random jitter of the fill lattice, fraction of the spacing",
+                      ge=0, lt=0.5),
+        "base_padding": num(None, "m", "base plate padding", ge=0, null="the mortar thickness"),
+        "cone_padding": num(None, "m", "cone wall padding", ge=0, null="the mortar thickness"),
+        "base_tau0": num(None, "Pa", "yield stress of the base plate contact", ge=0,
+                         null="the mortar's tau0"),
+        "cone_tau0": num(0.0, "Pa", "yield stress of the cone wall contact", ge=0,
+                         doc="0: a smooth (oiled) mould"),
+        "cone_eta_ratio": num(0.01, "1", "cone wall plastic viscosity over the mortar's", gt=0,
+                              le=1),
+    }
+    convergence_metric = "spread_diameter"
+    summary_metrics = ("slump", "spread_diameter")
+
+    @classmethod
+    def imposed_speeds(cls, cfg: dict, data, mortar_thickness: float) -> list[tuple[str, float, str]]:
+        return [("scene.lift_speed", float(cfg["scene"]["lift_speed"]), "wall")]
+
+    @classmethod
+    def check(cls, cfg: dict) -> None:
+        check(cfg)
+
+    @classmethod
+    def build(cls, cfg: dict, rng: np.random.Generator) -> SceneSetup:
+        return build(cfg, rng)

@@ -30,11 +30,15 @@ import math
 
 import numpy as np
 
+from warpdfc.scenes import kinds, scene_class
+
 __all__ = ["CONVERGENCE_METRIC", "SIZE_KEY", "refinement_key", "co_refined", "refinement_value", "groups",
            "observed_order", "fitted_order", "annotate"]
 
-#: scene.kind -> the metric a convergence study of that scene compares against its finest case.
-CONVERGENCE_METRIC = {"print": "strand_width", "slump": "spread_diameter", "shear": "shear_stress"}
+#: scene.kind -> the metric a convergence study of that scene compares against its finest case
+#: (`warpdfc.scenes.base.Scene.convergence_metric`), for the scenes that have one.
+CONVERGENCE_METRIC = {kind: scene_class(kind).convergence_metric for kind in kinds()
+                      if scene_class(kind).convergence_metric is not None}
 #: The particle-size refinement parameter.
 SIZE_KEY = "material.aggregate_radius"
 #: Refinement parameters, in order of precedence.

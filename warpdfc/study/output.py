@@ -72,6 +72,7 @@ import yaml
 
 from warpdfc.config.loading import dump_config
 from warpdfc.result import CaseResult
+from warpdfc.scenes import kinds, scene_class
 
 COMPRESSION = {"zlib": True, "complevel": 4}
 INT_FILL = -1
@@ -412,9 +413,9 @@ def sweep_dataset(case_ids, params, summaries, param_meta, attrs) -> xr.Dataset:
     return xr.Dataset(data, coords=coords, attrs={"title": TITLE_SWEEP, **_global_attrs(attrs)})
 
 
-#: Metrics shown in the summary table when a sweep has them (in this order), then the others.
-SUMMARY_FIRST = ("strand_width", "strand_height", "area_ratio", "slump", "spread_diameter", "shear_stress",
-                 "apparent_viscosity")
+#: Metrics shown in the summary table when a sweep has them (in this order: each scene's
+#: `warpdfc.scenes.base.Scene.summary_metrics`, scenes in registry order), then the others.
+SUMMARY_FIRST = tuple(m for kind in kinds() for m in scene_class(kind).summary_metrics)
 #: Row variables that the table leaves out (bookkeeping, not results).
 SUMMARY_SKIP = ("status", "steps", "n_particles", "dt", "wall_time", "traceback")
 #: Shown last, when the sweep has them: a convergence study's bookkeeping (`warpdfc.study.convergence`),

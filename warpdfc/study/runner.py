@@ -29,7 +29,7 @@ import numpy as np
 import xarray as xr
 import yaml
 
-from warpdfc.config.keys import long_name_of, units_of
+from warpdfc.validation.keys import long_name_of, units_of
 from warpdfc.errors import InputError
 from warpdfc.study import convergence, output
 from warpdfc.study.executors import EXECUTORS, check_executor

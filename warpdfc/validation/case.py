@@ -3,13 +3,11 @@
 check against the stability bound and the engine's limits (`warpdfc.validation.limits`)."""
 from __future__ import annotations
 
-import math
-
 from warpdfc import scenes
-from warpdfc.config.keys import resolve
 from warpdfc.config.schema import make_error
 from warpdfc.physics.stability import check_dt
 from warpdfc.validation import limits
+from warpdfc.validation.keys import resolve
 
 
 def validate_case(cfg: dict) -> dict:
@@ -27,14 +25,7 @@ def check_case(cfg: dict) -> None:
 
 
 def _cross_checks(cfg: dict) -> None:
-    sc = cfg["scene"]
-    if sc["kind"] == "print":
-        tmax = sc["nozzle_diameter"] * math.sqrt(sc["extrusion_speed"] / sc["nozzle_speed"])
-        if sc["layer_height"] > tmax:
-            raise make_error(
-                "scene.layer_height", sc["layer_height"],
-                f"must be <= nozzle_diameter * sqrt(extrusion_speed / nozzle_speed) = "
-                f"{tmax:.6g} m (the diameter of a round strand of the extruded area)")
+    scenes.scene_class(cfg["scene"]["kind"]).check_keys(cfg)
     if cfg["output"]["interval"] > cfg["solver"]["duration"]:
         raise make_error("output.interval", cfg["output"]["interval"],
                          f"must be > 0 and <= solver.duration = {cfg['solver']['duration']:g} "
@@ -43,9 +34,7 @@ def _cross_checks(cfg: dict) -> None:
 
 def check_scene(cfg: dict) -> None:
     """Checks run by config validation before anything is run (scene inputs, time step)."""
-    module = scenes.scene_module(cfg["scene"]["kind"])
-    if hasattr(module, "check"):
-        module.check(cfg)
+    scenes.scene_class(cfg["scene"]["kind"]).check(cfg)
     traits = scenes.step_traits(cfg)
     check_dt(cfg, **traits)
     limits.check_limits(cfg, **traits)

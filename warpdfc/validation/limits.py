@@ -40,8 +40,7 @@ from warpdfc.physics.material import MaterialParams
 from warpdfc.physics.sizes import radius_range
 from warpdfc.physics.stability import bounds_for, choose_dt, stable_dt_bounds
 from warpdfc.physics.tolerances import CHUNK, RUNAWAY_SPEED, SKIN_FRACTION, list_speed_limit
-from warpdfc.scenes import step_traits
-from warpdfc.scenes.particles import load_npz
+from warpdfc.scenes import scene_class, step_traits
 
 #: Most time steps one case may take (duration / dt).
 MAX_STEPS = 1.0e8
@@ -80,9 +79,7 @@ def _has_walls(cfg: dict) -> bool:
 
 
 def _particle_file(cfg: dict):
-    if cfg["scene"]["kind"] != "particles":
-        return None
-    return load_npz(cfg["scene"]["file"])
+    return scene_class(cfg["scene"]["kind"]).particle_data(cfg)
 
 
 def _radii(cfg: dict, data) -> tuple[float, float]:
@@ -240,25 +237,8 @@ def check_start_overlaps(cfg: dict, data, dt: float) -> None:
                 f"neighbour list allow ({'runaway speed' if limit == RUNAWAY_SPEED else 'a quarter skin per 10 steps'});"
                 f" start the particles further apart (the energy grows with E_Na = {float(cfg['material']['E_Na']):.3g} "
                 f"Pa and the square of the overlap)")
-    elif sc["kind"] == "bed":
-        mat = _material(cfg)
-        r, h = mat.aggregate_radius.largest, mat.mortar_thickness
-        spacing = float(sc.get("lattice_spacing") or (2 * r + h))
-        jitter = float(sc.get("jitter", 0.05))
-        closest = spacing * (1.0 - 2.0 * jitter)  # two neighbours jittered towards each other
-        depth = (2 * r - closest) / r
-        if depth > MAX_START_INTERPENETRATION:
-            allowed = (1.0 - (2 * r - MAX_START_INTERPENETRATION * r) / spacing) / 2.0
-            raise InputError(
-                "scene.jitter", jitter,
-                f"must be <= {max(allowed, 0.0):.3g}: the lattice (spacing {spacing:.3g} m) jittered by "
-                f"{jitter:g} of the spacing can start neighbouring aggregates (r = {r:.3g} m) interpenetrating by "
-                f"{depth:.3g} r, more than {MAX_START_INTERPENETRATION:g} r (a thin mortar, h/r = {h / r:.3g}, "
-                f"leaves little room); lower scene.jitter or raise the spacing")
-
-
-
-
+    else:
+        scene_class(sc["kind"]).check_start(cfg, MAX_START_INTERPENETRATION)
 
 
 def check_impact(cfg: dict, data) -> None:
@@ -299,20 +279,9 @@ def imposed_speeds(cfg: dict, data) -> list[tuple[str, float, float]]:
         p = h if w.get("padding") is None else float(w["padding"])
         if v > 0:
             out.append((f"scene.walls[{k}].velocity", v, r + 0.5 * h + p))
-    wall_L0 = r + 1.5 * h
-    if sc["kind"] == "print" and sc.get("deposition", "nozzle") == "nozzle":  # a block print imposes none
-        out.append(("scene.nozzle_speed", float(sc["nozzle_speed"]), wall_L0))
-        out.append(("scene.extrusion_speed", float(sc["extrusion_speed"]), wall_L0))
-    elif sc["kind"] == "slump":
-        out.append(("scene.lift_speed", float(sc["lift_speed"]), wall_L0))
-    elif sc["kind"] == "shear":
-        out.append(("scene.shear_rate", float(sc["shear_rate"]) * float(sc["gap"]) / 2.0, wall_L0))
-    if data is not None:
-        v = np.linalg.norm(data["v"], axis=1) if "v" in data else np.zeros(len(data["r"]))
-        if "w" in data:
-            v = v + np.linalg.norm(data["w"], axis=1) * (data["r"] + h)
-        if len(v) and v.max() > 0:
-            out.append(("scene.file", float(v.max()), 2 * r + h))
+    # the scene's own: a wall of its making has the mortar's padding; particles meet particles
+    L0 = {"wall": r + 1.5 * h, "particles": 2 * r + h}
+    out += [(key, v, L0[driven]) for key, v, driven in scene_class(sc["kind"]).imposed_speeds(cfg, data, h)]
     return out
 
 

@@ -17,11 +17,10 @@ import itertools
 import json
 from dataclasses import dataclass, field
 
-from warpdfc.config.keys import key_spec, resolve
-from warpdfc.config.loading import read_config
 from warpdfc.config.schema import get_dotted, make_error, set_dotted
 from warpdfc.errors import InputError
 from warpdfc.validation.case import validate_case
+from warpdfc.validation.keys import key_spec, read_config, resolve
 
 __all__ = ["Case", "expand_sweep", "normalize_sweep", "case_id", "case_table", "param_keys", "validate_config",
            "load_config"]

@@ -1,5 +1,7 @@
-"""Padded walls, host side (NumPy): the wall kinds, `WallSpec`, its signed distance and the rows
-the kernels read (`write_wall_rows`; the device side is `warpdfc.walls.device`).
+"""Padded walls, host side (NumPy): `WallSpec`, the one description of a wall whatever its type
+(its fields are what the device row needs), its signed distance (dispatched to its type,
+`warpdfc.walls.registry`) and the rows the kernels read (`write_wall_rows`; the device side is
+`warpdfc.walls.device`).
 
 Padded walls: plane, cylinder, cone frustum and axis-aligned box, fixed or moving.
 
@@ -11,30 +13,17 @@ wall's own zero-stress distance ``L0 = r + h/2 + p``.
 A wall moves rigidly with a constant `velocity` (m/s); its position at time t is
 ``origin + velocity * t``. A scene that changes a wall's motion (a nozzle turning at the end of
 a pass) calls `WallSpec.retarget` between chunks of steps.
-
-A cylinder of finite length with ``inside=True`` is a thin-walled tube (a nozzle): the distance is
-to the shell segment itself, so material on either side of it, or under its rims, is pushed off;
-an infinite inside cylinder is the surface of a solid with a cylindrical hole.
 """
 from __future__ import annotations
 
-import enum
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from warpdfc.walls.registry import wall_type
+from warpdfc.walls.shape import BOX_FACES, WallKind
 
-class WallKind(enum.IntEnum):
-    """The closed set of wall shapes."""
-
-    PLANE = 0
-    CYLINDER = 1
-    CONE = 2
-    BOX = 3
-
-
-#: Faces of an inside box, each a separate contact (and history slot) with its own normal.
-BOX_FACES = 6
+__all__ = ["BOX_FACES", "WallKind", "WallSpec", "write_wall_rows"]
 
 
 @dataclass
@@ -75,27 +64,11 @@ class WallSpec:
     @staticmethod
     def from_config(entry: dict, mortar_thickness: float) -> "WallSpec":
         """A wall from a validated ``scene.walls`` entry."""
-        kind = WallKind[entry["type"].upper()]
+        kind = wall_type(entry["type"])
         pad = entry.get("padding")
         pad = mortar_thickness if pad is None else float(pad)
-        common = dict(kind=kind, padding=pad, velocity=np.asarray(entry.get("velocity", [0, 0, 0]), float),
-                      material=dict(entry.get("material") or {}))
-        if kind == WallKind.PLANE:
-            n = np.asarray(entry["normal"], float)
-            return WallSpec(origin=np.asarray(entry["point"], float), axis=n / np.linalg.norm(n), **common)
-        if kind == WallKind.CYLINDER:
-            a = np.asarray(entry.get("axis", [0, 0, 1]), float)
-            return WallSpec(origin=np.asarray(entry["point"], float), axis=a / np.linalg.norm(a),
-                            radius0=float(entry["radius"]), length=float(entry.get("length") or 0.0),
-                            inside=bool(entry.get("inside", True)), **common)
-        if kind == WallKind.CONE:
-            a = np.asarray(entry.get("axis", [0, 0, 1]), float)
-            return WallSpec(origin=np.asarray(entry["point"], float), axis=a / np.linalg.norm(a),
-                            radius0=float(entry["radius_bottom"]), radius1=float(entry["radius_top"]),
-                            length=float(entry["height"]), inside=bool(entry.get("inside", True)), **common)
-        lo, hi = np.asarray(entry["lo"], float), np.asarray(entry["hi"], float)
-        return WallSpec(origin=(lo + hi) / 2, half=(hi - lo) / 2, inside=bool(entry.get("inside", True)),
-                        open_top=bool(entry.get("open_top", False)), **common)
+        return WallSpec(kind=kind.kind, padding=pad, velocity=np.asarray(entry.get("velocity", [0, 0, 0]), float),
+                        material=dict(entry.get("material") or {}), **kind.fields(entry))
 
     def distance(self, x: np.ndarray, t: float = 0.0) -> np.ndarray:
         """Signed distance (m) from points `x` (N, 3) to the core surface, positive on the
@@ -103,36 +76,7 @@ class WallSpec:
         x = np.atleast_2d(np.asarray(x, float))
         o = self.position_at(t)
         d = x - o
-        a = np.asarray(self.axis, float)
-        if self.kind == WallKind.PLANE:
-            return d @ a
-        if self.kind in (WallKind.CYLINDER, WallKind.CONE):
-            s = d @ a
-            rho = np.linalg.norm(d - np.outer(s, a), axis=1)
-            if self.kind == WallKind.CYLINDER and self.inside and self.length > 0:
-                # a finite inside cylinder is a thin tube: unsigned distance to its shell
-                return np.hypot(np.clip(s, 0.0, self.length) - s, self.radius0 - rho)
-            if self.kind == WallKind.CYLINDER:
-                gap = self.radius0 - rho
-            else:
-                # distance to the generator segment in the (s, rho) half-plane
-                A = np.array([0.0, self.radius0])
-                B = np.array([self.length, self.radius1])
-                P = np.stack([s, rho], 1)
-                tt = np.clip(((P - A) @ (B - A)) / np.dot(B - A, B - A), 0, 1)
-                C = A + tt[:, None] * (B - A)
-                dist = np.linalg.norm(P - C, axis=1)
-                r_at = self.radius0 + (self.radius1 - self.radius0) * np.clip(s / self.length, 0, 1)
-                gap = np.where(rho <= r_at, dist, -dist)
-            return gap if self.inside else -gap
-        rel = np.abs(d) - np.asarray(self.half, float)
-        if self.inside:
-            faces = -rel
-            if self.open_top:
-                faces[:, 2] = np.where(d[:, 2] > 0, np.inf, faces[:, 2])
-            return faces.min(axis=1)
-        outside = np.linalg.norm(np.maximum(rel, 0), axis=1)
-        return np.where(rel.max(axis=1) > 0, outside, rel.max(axis=1))
+        return wall_type(self.kind).distance(self, d)
 
 
 #: The fields of a `Wall` row taken from its `WallSpec`, each with the getter that reads it.
