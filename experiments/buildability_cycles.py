@@ -19,7 +19,7 @@ import numpy as np
 import xarray as xr
 import yaml
 
-from warpdfc.scenes.printing import FAIL_BOTTOM, FAIL_TOP
+from warpdfc.scenes.printing.buildability import FAIL_BOTTOM, FAIL_TOP
 
 
 def at(times: np.ndarray, values: np.ndarray, t: float) -> float:

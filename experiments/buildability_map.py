@@ -25,7 +25,7 @@ import yaml
 from printability_map import coord_for, map_main  # same folder
 
 from warpdfc.physics.material import MaterialParams
-from warpdfc.scenes.printing import linear_build_up, roussel_layers
+from warpdfc.scenes.printing.buildability import linear_build_up, roussel_layers
 
 
 def values(ds: xr.Dataset, key: str, cfg: dict) -> np.ndarray:

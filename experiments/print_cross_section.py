@@ -28,7 +28,9 @@ import yaml  # noqa: E402
 from matplotlib.collections import PatchCollection  # noqa: E402
 from matplotlib.patches import Circle  # noqa: E402
 
-from warpdfc.scenes.printing import geometry, make_batches, plan, sections
+from warpdfc.scenes.printing.particles import make_batches
+from warpdfc.scenes.printing.plan import geometry, plan
+from warpdfc.scenes.printing.sections import sections
 
 
 def stadium(W: float, t: float, z0: float, n: int = 60) -> tuple[np.ndarray, np.ndarray]:

@@ -15,9 +15,11 @@ import pytest
 
 from warpdfc.validation.sweep import validate_config
 from warpdfc.errors import InputError
-from warpdfc.scenes import printing
+from warpdfc.scenes.printing import buildability, scene as print_scene
 from warpdfc.physics.material import MaterialParams
-from warpdfc.scenes.printing import block_planes, creep_rate, failed, geometry, linear_build_up, roussel_layers
+from warpdfc.scenes.printing.buildability import creep_rate, failed, linear_build_up, roussel_layers
+from warpdfc.scenes.printing.particles import block_planes
+from warpdfc.scenes.printing.plan import geometry
 
 RHO, G = 2300.0, 9.81
 MATERIAL = {"density": RHO, "aggregate_radius": 0.0015, "mortar_thickness": 0.001, "E_Nm": 5.0e5, "tau0": 300.0,
@@ -73,7 +75,7 @@ def test_blocks_start_at_rest_and_stack(t):
 def test_a_block_weighs_the_strand_it_stands_for():
     """Each layer's mass is rho_c A L_p, A = (pi D^2/4) U/V: the stress under a layer is rho g t."""
     cfg = block_config({"layers": 3})
-    setup = printing.build(cfg, np.random.default_rng(1))
+    setup = print_scene.build(cfg, np.random.default_rng(1))
     sc, g = setup.scene, geometry(cfg)
     mass = setup.density * 4.0 / 3.0 * math.pi * setup.outer_radius**3
     for k in range(3):
@@ -100,8 +102,8 @@ def test_roussel_layers_and_the_failure_criterion():
     assert creep_rate(t_s, 2e-4 + 1e-3 * t_s, 0.25) == pytest.approx(1e-3)  # the last 0.25 s only
     assert math.isnan(creep_rate(np.array([0.3, 0.3]), np.array([1.0, 2.0]), 0.25))
     assert not failed(float("nan"), float("nan"), t)
-    assert failed(1.01 * printing.FAIL_BOTTOM * t, 0.0, t) and not failed(0.99 * printing.FAIL_BOTTOM * t, 0.0, t)
-    assert failed(0.0, 1.01 * printing.FAIL_TOP * t, t) and not failed(0.0, 0.99 * printing.FAIL_TOP * t, t)
+    assert failed(1.01 * buildability.FAIL_BOTTOM * t, 0.0, t) and not failed(0.99 * buildability.FAIL_BOTTOM * t, 0.0, t)
+    assert failed(0.0, 1.01 * buildability.FAIL_TOP * t, t) and not failed(0.0, 0.99 * buildability.FAIL_TOP * t, t)
 
 
 def test_fixed_window_rescoring():
@@ -126,7 +128,7 @@ def test_fixed_window_rescoring():
     assert rescored(times, laid, top, bottom, t, t_c, 0.2) == (4.0, pytest.approx(0.95))
     assert rescored(times, laid, top, bottom, t, t_c, t_c) == (3.0, pytest.approx(0.85))
     assert rescored(times, laid, 0.5 * top, bottom, t, t_c, 0.2) == (4.0, pytest.approx(1.0))
-    bottom[times >= 0.4] = 1.01 * printing.FAIL_BOTTOM * t  # the bottom criterion needs no window
+    bottom[times >= 0.4] = 1.01 * buildability.FAIL_BOTTOM * t  # the bottom criterion needs no window
     assert rescored(times, laid, 0.0 * top, bottom, t, t_c, 0.2) == (2.0, pytest.approx(0.4))
     assert all(math.isnan(v) for v in rescored(times, laid, 0.0 * top, 0.0 * bottom, t, t_c, 0.2))
 
@@ -174,7 +176,7 @@ def test_single_layer_roussel(ratio, fails):
     loss = m["bottom_layer_loss"].value
     assert res.series["bottom_layer_loss_t"].units == "m" and m["cycle_time"].value == pytest.approx(0.3)
     if fails:
-        assert loss > printing.FAIL_BOTTOM * t and m["layers_at_failure"].value == 1
+        assert loss > buildability.FAIL_BOTTOM * t and m["layers_at_failure"].value == 1
         assert m["failure_time"].value < 0.2
     else:
         assert loss < 0.01 * t and math.isnan(m["layers_at_failure"].value)
@@ -195,7 +197,7 @@ def test_column_collapses_without_build_up():
     assert res.series["layers_laid_t"].value[-1] == n
     drop = res.series["top_layer_drop_t"].value
     assert res.series["top_layer_drop_t"].units == "m"
-    assert np.nanmax(drop[res.times < 0.2 * (n - 1)]) < printing.FAIL_TOP * COLUMN["layer_height"]  # stood until then
+    assert np.nanmax(drop[res.times < 0.2 * (n - 1)]) < buildability.FAIL_TOP * COLUMN["layer_height"]  # stood until then
 
 
 #: critical flow strain of the build-up runs: the low end of the "few percent" at which a cement
@@ -216,7 +218,7 @@ def test_column_stands_with_build_up():
     res = run_block({**COLUMN, "layers": 5}, material)
     assert res.metrics["roussel_layers"].value == math.inf
     assert math.isnan(res.metrics["layers_at_failure"].value)
-    assert np.nanmax(res.series["top_layer_drop_t"].value) < 0.25 * printing.FAIL_TOP * COLUMN["layer_height"]
+    assert np.nanmax(res.series["top_layer_drop_t"].value) < 0.25 * buildability.FAIL_TOP * COLUMN["layer_height"]
     old_rule = run_block({**COLUMN, "layers": 5}, {**material, "rest_strain": 0.0})
     assert old_rule.metrics["layers_at_failure"].value <= 3
 

@@ -15,8 +15,10 @@ import pytest
 
 from warpdfc.validation.sweep import validate_config
 from warpdfc.errors import InputError
-from warpdfc.scenes import printing
-from warpdfc.scenes.printing import batch_patterns, cut, cuts, geometry, ring_pattern, sections, slab_fraction
+from warpdfc.scenes.printing import particles as print_particles, scene as print_scene
+from warpdfc.scenes.printing.particles import batch_patterns, ring_pattern
+from warpdfc.scenes.printing.plan import geometry, plan
+from warpdfc.scenes.printing.sections import cut, cuts, sections, slab_fraction
 from warpdfc.walls.base import WallKind, WallSpec
 
 # a printable mortar at a coarse resolution (see docs/scenes-print.md): contact yield stress
@@ -66,7 +68,7 @@ def test_schedule_carries_the_flux_and_the_column_moves_at_the_mean_speed():
     """Batch k goes in when the flux has carried the batches before it; the piston's mean speed
     is the extrusion speed; masses are the concrete density times the volume represented."""
     cfg = print_config()
-    scene = printing.PrintScene(cfg, np.random.default_rng(1))
+    scene = print_scene.NozzlePrint(cfg, np.random.default_rng(1))
     g, b = scene.g, scene.b
     first = scene.first_of
     vol_batch = np.array([b.volume[first[k]:first[k + 1]].sum() for k in range(len(first) - 1)])
@@ -82,7 +84,7 @@ def test_schedule_carries_the_flux_and_the_column_moves_at_the_mean_speed():
 
 def test_build_prefills_the_bore_and_parks_the_rest():
     cfg = print_config()
-    setup = printing.build(cfg, np.random.default_rng(1))
+    setup = print_scene.build(cfg, np.random.default_rng(1))
     scene = setup.scene
     g = scene.g
     act = setup.active
@@ -92,7 +94,7 @@ def test_build_prefills_the_bore_and_parks_the_rest():
     xa = x[act]
     # in the bore, above the tip, at least at zero stress from the wall and from each other
     assert (xa[:, 2] > g.t).all()
-    assert (np.hypot(xa[:, 0], xa[:, 1]) <= g.rho_max + printing.JITTER * g.a * math.sqrt(2)).all()
+    assert (np.hypot(xa[:, 0], xa[:, 1]) <= g.rho_max + print_particles.JITTER * g.a * math.sqrt(2)).all()
     d = np.linalg.norm(xa[:, None] - xa[None], axis=2) + np.eye(len(xa))
     assert d.min() > 2 * g.r_max  # no hard contact
     # parked: far below the substrate, spread by more than two outer radii, outside the bounds
@@ -111,7 +113,7 @@ def test_unequal_radii_carry_volume_as_their_masses():
     batches are spaced for the largest, and the bookkeeping still gives the flux."""
     grading = {"distribution": "fuller", "min": 0.001, "max": 0.0015}
     cfg = print_config(material={"aggregate_radius": grading})
-    setup = printing.build(cfg, np.random.default_rng(3))
+    setup = print_scene.build(cfg, np.random.default_rng(3))
     scene = setup.scene
     b, g = scene.b, scene.g
     assert b.r.min() >= 0.001 and b.r.max() <= 0.0015 and np.ptp(b.r) > 0
@@ -128,7 +130,7 @@ def test_unequal_radii_carry_volume_as_their_masses():
 def test_plan_passes_rises_and_lift():
     cfg = print_config(layers=3)
     g = geometry(cfg)
-    p = printing.plan(g)
+    p = plan(g)
     tip, vel, seg = p.at(0.0)
     assert tip.tolist() == [0.0, 0.0, g.t] and vel[0] == g.V and seg.kind == "pass"
     tip, vel, seg = p.at(g.T_pass + 0.5 * g.T_rise)

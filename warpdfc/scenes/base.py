@@ -230,7 +230,7 @@ def schemas() -> dict[str, dict[str, Spec]]:
     return {kind: scene_class(kind).schema for kind in _ENTRIES}
 
 
-register("print", "warpdfc.scenes.printing:PrintScene")
+register("print", "warpdfc.scenes.printing.scene:PrintScene")
 register("slump", "warpdfc.scenes.slump:SlumpScene")
 register("shear", "warpdfc.scenes.shear:ShearScene")
 register("particles", "warpdfc.scenes.particles:ParticlesScene")

@@ -240,102 +240,113 @@ def ribs(g: dict, r: float, h: float, z_top: float, plate_material: dict):
     return walls, schedules
 
 
-def build(cfg: dict, rng: np.random.Generator) -> SceneSetup:
-    sc, mat = cfg["scene"], MaterialParams.from_config(cfg["material"])
-    g = geometry(cfg)
-    r_max, h, p, s = g["r_max"], g["h"], g["padding"], g["spacing"]
-    x, z_top = lattice(g, r_max, h, float(sc["jitter"]), rng)
-    plate = {"tau0": float(sc["plate_tau0"])}
-    rib_walls, schedules = ribs(g, r_max, h, z_top, plate)
-    # the ribs take the place of every other row of the layers on the plates: drop the particles
-    # closer to a rib's core than r + its padding (the zero-stress distance is r + h/2 + padding)
-    keep = np.ones(len(x), bool)
-    for w in rib_walls:
-        keep &= w.distance(x) >= r_max + w.padding
-    x = x[keep]
-    n = len(x)
-    r = mat.aggregate_radius.sample(n, rng)
-    hh = np.full(n, h)
-    R = r + hh
-    L, W = g["length"], g["width"]
-    density = mat.density * L * W * (g["gap"] + s) / float(np.sum(4.0 / 3.0 * math.pi * R**3))
-    rate, V = g["rate"], g["speed"]
-    z_mid = 0.5 * z_top
+class ShearCase:
+    """One shear case: its particles, walls, rib schedules and records; its methods are the
+    setup's hooks."""
 
-    bottom = WallSpec(kind=WallKind.PLANE, origin=np.zeros(3), axis=np.array([0.0, 0.0, 1.0]),
-                      velocity=np.array([-0.5 * V, 0.0, 0.0]), padding=p, material=dict(plate), name="bottom plate")
-    top = WallSpec(kind=WallKind.PLANE, origin=np.array([0.0, 0.0, z_top]), axis=np.array([0.0, 0.0, -1.0]),
-                   velocity=np.array([0.5 * V, 0.0, 0.0]), padding=p, material=dict(plate), name="top plate")
-    smooth = {"tau0": 0.0, "eta_inf": SMOOTH_ETA_RATIO * mat.eta_inf,
-              "sigma_t": 1.0e-3 * mat.E_Nm, "alpha_a": 0.0}
-    fixed = []
-    for axis, half, name in ((0, 0.5 * L, "end wall"), (1, 0.5 * W, "side wall")):
-        for sign in (-1.0, 1.0):
-            # the outer rows sit at the zero-stress distance r + h/2 + h from the core (padding h)
-            o, nrm = np.zeros(3), np.zeros(3)
-            o[axis], nrm[axis] = sign * (half + h), -sign
-            fixed.append(WallSpec(kind=WallKind.PLANE, origin=o, axis=nrm, padding=h, material=dict(smooth), name=name))
-    walls = [bottom, top] + fixed + rib_walls
-    first_rib = len(walls) - len(rib_walls)
-    events = sorted({round(t, 12) for sched, _, _ in schedules for t in sched.switch_times(g["duration"])})
+    def __init__(self, cfg: dict, rng: np.random.Generator):
+        sc, mat = cfg["scene"], MaterialParams.from_config(cfg["material"])
+        self.cfg = cfg
+        self.g = g = geometry(cfg)
+        r_max, h, p, s = g["r_max"], g["h"], g["padding"], g["spacing"]
+        x, self.z_top = lattice(g, r_max, h, float(sc["jitter"]), rng)
+        z_top = self.z_top
+        plate = {"tau0": float(sc["plate_tau0"])}
+        rib_walls, self.schedules = ribs(g, r_max, h, z_top, plate)
+        # the ribs take the place of every other row of the layers on the plates: drop the particles
+        # closer to a rib's core than r + its padding (the zero-stress distance is r + h/2 + padding)
+        keep = np.ones(len(x), bool)
+        for w in rib_walls:
+            keep &= w.distance(x) >= r_max + w.padding
+        self.x = x = x[keep]
+        n = len(x)
+        self.r = r = mat.aggregate_radius.sample(n, rng)
+        self.hh = hh = np.full(n, h)
+        R = r + hh
+        L, W = g["length"], g["width"]
+        self.density = mat.density * L * W * (g["gap"] + s) / float(np.sum(4.0 / 3.0 * math.pi * R**3))
+        V = g["speed"]
+        self.z_mid = 0.5 * z_top
 
-    def on_event(sim, t):
+        bottom = WallSpec(kind=WallKind.PLANE, origin=np.zeros(3), axis=np.array([0.0, 0.0, 1.0]),
+                          velocity=np.array([-0.5 * V, 0.0, 0.0]), padding=p, material=dict(plate), name="bottom plate")
+        top = WallSpec(kind=WallKind.PLANE, origin=np.array([0.0, 0.0, z_top]), axis=np.array([0.0, 0.0, -1.0]),
+                       velocity=np.array([0.5 * V, 0.0, 0.0]), padding=p, material=dict(plate), name="top plate")
+        smooth = {"tau0": 0.0, "eta_inf": SMOOTH_ETA_RATIO * mat.eta_inf,
+                  "sigma_t": 1.0e-3 * mat.E_Nm, "alpha_a": 0.0}
+        fixed = []
+        for axis, half, name in ((0, 0.5 * L, "end wall"), (1, 0.5 * W, "side wall")):
+            for sign in (-1.0, 1.0):
+                # the outer rows sit at the zero-stress distance r + h/2 + h from the core (padding h)
+                o, nrm = np.zeros(3), np.zeros(3)
+                o[axis], nrm[axis] = sign * (half + h), -sign
+                fixed.append(WallSpec(kind=WallKind.PLANE, origin=o, axis=nrm, padding=h, material=dict(smooth),
+                                      name=name))
+        self.walls = [bottom, top] + fixed + rib_walls
+        self.first_rib = len(self.walls) - len(rib_walls)
+        self.events = sorted({round(t, 12) for sched, _, _ in self.schedules for t in sched.switch_times(g["duration"])})
+
+        self.half_window = 0.5 * g["window"]
+        self.plate_v = {BOTTOM: -0.5 * V, TOP: 0.5 * V}
+        self.last = {}
+        self.samples = []  # per snapshot interval in the steady part: (tau_bottom, tau_top)
+        self.profile = {"z": [], "vx": []}
+
+    def on_event(self, sim, t):
         """Switch the velocity of each rib that enters a new segment of its loop now."""
-        index = first_rib
-        for sched, direction, zdir in schedules:
+        index = self.first_rib
+        for sched, direction, zdir in self.schedules:
             for k in range(sched.count):
                 _, _, v_xi, v_z = sched.state(k, t + 1e-9 * sched.T)
                 v = np.array([direction * v_xi, 0.0, zdir * v_z])
-                if not np.allclose(v, walls[index].velocity):
+                if not np.allclose(v, self.walls[index].velocity):
                     sim.set_wall_velocity(index, v)
                 index += 1
 
-    half_window = 0.5 * g["window"]
-    plate_v = {BOTTOM: -0.5 * V, TOP: 0.5 * V}
-    last = {}
-    samples = []  # per snapshot interval in the steady part: (tau_bottom, tau_top)
-    profile = {"z": [], "vx": []}
-
+    @staticmethod
     def supplied(sim) -> np.ndarray:
         """Energy each particle got from the plates, J (the plates' power, from the engine's
         energy bookkeeping)."""
         return sim.energy_ledger()[:, 2]
 
-    def tractions(t0, t1, e0, e1, x0, x1):
+    def tractions(self, t0, t1, e0, e1, x0, x1):
         """Shear tractions (Pa) of the bottom and top plates over [t0, t1] in the window."""
+        g = self.g
         dE = e1 - e0
         xm = 0.5 * (x0 + x1)
-        weight = window_weight(xm[:, 0], half_window, s)
+        weight = window_weight(xm[:, 0], self.half_window, g["spacing"])
         out = []
-        for k, side in ((BOTTOM, xm[:, 2] < z_mid), (TOP, xm[:, 2] >= z_mid)):
-            fx = np.sum(weight[side] * dE[side]) / ((t1 - t0) * plate_v[k])  # x force of the plate, N
-            tau = fx / (g["window"] * W)
+        for k, side in ((BOTTOM, xm[:, 2] < self.z_mid), (TOP, xm[:, 2] >= self.z_mid)):
+            fx = np.sum(weight[side] * dE[side]) / ((t1 - t0) * self.plate_v[k])  # x force of the plate, N
+            tau = fx / (g["window"] * g["width"])
             out.append(tau if k == TOP else -tau)
         return out
 
-    def measure(sim):
+    def measure(self, sim):
+        g, last = self.g, self.last
         t = sim.time
-        e = supplied(sim)
+        e = self.supplied(sim)
         x = sim.positions()
         tau_b = tau_t = float("nan")
         if last:
-            tau_b, tau_t = tractions(last["t"], t, last["e"], e, last["x"], x)
+            tau_b, tau_t = self.tractions(last["t"], t, last["e"], e, last["x"], x)
             if last["t"] >= g["steady_start"] - 1e-9:
-                samples.append((tau_b, tau_t))
+                self.samples.append((tau_b, tau_t))
                 v = sim.velocities()
-                sel = np.abs(x[:, 0]) <= half_window
-                profile["z"].append(x[sel, 2])
-                profile["vx"].append(v[sel, 0])
+                sel = np.abs(x[:, 0]) <= self.half_window
+                self.profile["z"].append(x[sel, 2])
+                self.profile["vx"].append(v[sel, 0])
         last.update(t=t, e=e, x=x.copy())
         return {
             "plate_stress": (0.5 * (tau_b + tau_t), "Pa", "shear stress on the plates (mean of the two, in the "
                                                           "window) over the last snapshot interval"),
             "bottom_traction": (tau_b, "Pa", "shear traction of the bottom plate over the last snapshot interval"),
             "top_traction": (tau_t, "Pa", "shear traction of the top plate over the last snapshot interval"),
-            "shear_strain": (rate * t, "1", "nominal shear strain (shear_rate * time)"),
+            "shear_strain": (g["rate"] * t, "1", "nominal shear strain (shear_rate * time)"),
         }
 
-    def finish(sim):
+    def finish(self, sim):
+        rate, samples, profile = self.g["rate"], self.samples, self.profile
         tb = tt = float("nan")
         if samples:
             arr = np.array(samples, float)
@@ -359,13 +370,23 @@ def build(cfg: dict, rng: np.random.Generator) -> SceneSetup:
         return metrics, (err, "1", "relative difference of the two plates' steady tractions |top - bottom| / mean "
                                    "(equal in steady state: momentum balance and sampling)")
 
-    return SceneSetup(
-        x=x, aggregate_radius=r, mortar_thickness=hh, density=density, walls=walls,
-        needs=Needs(spin=True, orientation="q" in cfg["output"]["fields"], hard_contacts=True),
-        bounds=(np.array([-0.5 * L - 4 * s, -0.5 * W - 4 * s, -4 * s]),
-                np.array([0.5 * L + 4 * s, 0.5 * W + 4 * s, z_top + 4 * s])),
-        events=events, on_event=on_event, measure=measure, finish=finish, measure_reads=("v", "energy"),
-    )
+    def setup(self) -> SceneSetup:
+        g, s = self.g, self.g["spacing"]
+        L, W = g["length"], g["width"]
+        setup = SceneSetup(
+            x=self.x, aggregate_radius=self.r, mortar_thickness=self.hh, density=self.density, walls=self.walls,
+            needs=Needs(spin=True, orientation="q" in self.cfg["output"]["fields"], hard_contacts=True),
+            bounds=(np.array([-0.5 * L - 4 * s, -0.5 * W - 4 * s, -4 * s]),
+                    np.array([0.5 * L + 4 * s, 0.5 * W + 4 * s, self.z_top + 4 * s])),
+            events=self.events, on_event=self.on_event, measure=self.measure, finish=self.finish,
+            measure_reads=("v", "energy"),
+        )
+        setup.scene = self  # for tests and scripts
+        return setup
+
+
+def build(cfg: dict, rng: np.random.Generator) -> SceneSetup:
+    return ShearCase(cfg, rng).setup()
 
 
 class ShearScene(Scene):

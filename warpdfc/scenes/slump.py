@@ -242,54 +242,60 @@ def _cone_wall(g: dict) -> WallSpec:
                     padding=g["cone_padding"], name="cone")
 
 
-def build(cfg: dict, rng: np.random.Generator) -> SceneSetup:
-    sc, mat = cfg["scene"], MaterialParams.from_config(cfg["material"])
-    g = geometry(cfg)
-    r_max, h = g["r_max"], g["h"]
-    x = lattice_fill(g, r_max, h, float(sc["jitter"]), rng)
-    n = len(x)
-    if n == 0:
-        raise InputError("material.aggregate_radius", cfg["material"]["aggregate_radius"], "no particle fits the cone")
-    r = mat.aggregate_radius.sample(n, rng)
-    hh = np.full(n, h)
-    R = r + hh
-    density = mat.density * g["volume"] / float(np.sum(4.0 / 3.0 * math.pi * R**3))
+class SlumpCase:
+    """One slump case: its particles, walls and records; its methods are the setup's hooks."""
 
-    base = WallSpec(kind=WallKind.PLANE, origin=np.zeros(3), axis=np.array([0.0, 0.0, 1.0]),
-                    padding=g["base_padding"], name="base",
-                    material={} if sc["base_tau0"] is None else {"tau0": float(sc["base_tau0"])})
-    cone = _cone_wall(g)
-    cone.material = {"tau0": float(sc["cone_tau0"]), "eta_inf": mat.eta_inf * float(sc["cone_eta_ratio"]),
-                     "sigma_t": 1.0e-3 * mat.E_Nm, "alpha_a": 0.0}
-    walls = [base, cone]
+    def __init__(self, cfg: dict, rng: np.random.Generator):
+        sc, mat = cfg["scene"], MaterialParams.from_config(cfg["material"])
+        self.cfg, self.mat = cfg, mat
+        self.g = g = geometry(cfg)
+        r_max, h = g["r_max"], g["h"]
+        self.x = lattice_fill(g, r_max, h, float(sc["jitter"]), rng)
+        self.n = n = len(self.x)
+        if n == 0:
+            raise InputError("material.aggregate_radius", cfg["material"]["aggregate_radius"], "no particle fits the cone")
+        self.r = r = mat.aggregate_radius.sample(n, rng)
+        self.hh = hh = np.full(n, h)
+        self.R = R = r + hh
+        self.density = mat.density * g["volume"] / float(np.sum(4.0 / 3.0 * math.pi * R**3))
 
-    gravity = np.asarray(cfg["solver"]["gravity"], float)
-    g_mag = float(np.linalg.norm(gravity))
-    cell = r + 0.5 * hh  # zero-stress half-cell of each particle
-    state = {"h0": None}
-    lift_v = np.array([0.0, 0.0, float(sc["lift_speed"])])
+        base = WallSpec(kind=WallKind.PLANE, origin=np.zeros(3), axis=np.array([0.0, 0.0, 1.0]),
+                        padding=g["base_padding"], name="base",
+                        material={} if sc["base_tau0"] is None else {"tau0": float(sc["base_tau0"])})
+        cone = _cone_wall(g)
+        cone.material = {"tau0": float(sc["cone_tau0"]), "eta_inf": mat.eta_inf * float(sc["cone_eta_ratio"]),
+                         "sigma_t": 1.0e-3 * mat.E_Nm, "alpha_a": 0.0}
+        self.walls = [base, cone]
 
-    def shape(sim) -> tuple[float, float, int]:
+        gravity = np.asarray(cfg["solver"]["gravity"], float)
+        self.g_mag = float(np.linalg.norm(gravity))
+        self.cell = r + 0.5 * hh  # zero-stress half-cell of each particle
+        self.h0 = None  # height just before the lift, m
+        self.d0 = None  # spread diameter just before the lift, m
+        self.lift_v = np.array([0.0, 0.0, float(sc["lift_speed"])])
+
+    def shape(self, sim) -> tuple[float, float, int]:
         """(height, spread diameter, detached particles) of the main body now."""
+        g = self.g
         x = sim.positions()
-        body = main_body(x, R)
-        xb, cb = x[body], cell[body]
+        body = main_body(x, self.R)
+        xb, cb = x[body], self.cell[body]
         rho = np.hypot(xb[:, 0], xb[:, 1])
-        central = rho <= max(g["d_top"] / 2, 2.0 * r_max + h)
+        central = rho <= max(g["d_top"] / 2, 2.0 * g["r_max"] + g["h"])
         sel = central if central.any() else np.ones(len(xb), bool)
         height = float(np.max(xb[sel, 2] + cb[sel]) - g["base_padding"])
-        return height, footprint_diameter(xb[:, :2], float(np.mean(cb))), int(n - body.sum())
+        return height, footprint_diameter(xb[:, :2], float(np.mean(cb))), int(self.n - body.sum())
 
-    def on_event(sim, t):
-        if abs(t - g["lift_start"]) <= 0.5 * sim.dt:
-            state["h0"], state["d0"], _ = shape(sim)
-            sim.set_wall_velocity(CONE, lift_v)
-        if abs(t - g["lift_end"]) <= 0.5 * sim.dt:
+    def on_event(self, sim, t):
+        if abs(t - self.g["lift_start"]) <= 0.5 * sim.dt:
+            self.h0, self.d0, _ = self.shape(sim)
+            sim.set_wall_velocity(CONE, self.lift_v)
+        if abs(t - self.g["lift_end"]) <= 0.5 * sim.dt:
             sim.set_wall_velocity(CONE, np.zeros(3))
 
-    def measure(sim):
+    def measure(self, sim):
         rim = float(sim.wall_position(CONE)[2])
-        height, diameter, detached = shape(sim)
+        height, diameter, detached = self.shape(sim)
         return {
             "pile_height": (height, "m", "height of the material on the axis (top of the zero-stress cells "
                                          "above the base surface)"),
@@ -298,11 +304,12 @@ def build(cfg: dict, rng: np.random.Generator) -> SceneSetup:
             "cone_rim_height": (rim, "m", "height of the cone's bottom rim above the base"),
         }
 
-    def finish(sim):
-        hf, d, detached = shape(sim)
-        h0 = state["h0"] if state["h0"] is not None else float("nan")
+    def finish(self, sim):
+        g, mat = self.g, self.mat
+        hf, d, detached = self.shape(sim)
+        h0 = self.h0 if self.h0 is not None else float("nan")
         R_spread = 0.5 * d
-        tau_inf = roussel_coussot_tau0(mat.density, g_mag, g["volume"], R_spread)
+        tau_inf = roussel_coussot_tau0(mat.density, self.g_mag, g["volume"], R_spread)
         aspect = hf / R_spread
         tau0 = mat.tau0
         regime = tau0 > 0 and aspect <= SPREAD_ASPECT
@@ -327,14 +334,22 @@ def build(cfg: dict, rng: np.random.Generator) -> SceneSetup:
         return metrics, (err, "1", "relative difference of the Roussel-Coussot inferred yield stress from "
                                    "material.tau0 where the spread regime applies (spread_regime = 1), else NaN")
 
-    reach = 12.0 * g["d_bottom"] + 0.5
-    return SceneSetup(
-        x=x, aggregate_radius=r, mortar_thickness=hh, density=density, walls=walls,
-        needs=Needs(spin=True, orientation="q" in cfg["output"]["fields"], hard_contacts=True),
-        bounds=(np.array([-reach, -reach, -0.05 * g["height"]]),
-                np.array([reach, reach, g["height"] + g["lift_height"] + 0.5])),
-        events=[g["lift_start"], g["lift_end"]], on_event=on_event, measure=measure, finish=finish,
-    )
+    def setup(self) -> SceneSetup:
+        g = self.g
+        reach = 12.0 * g["d_bottom"] + 0.5
+        setup = SceneSetup(
+            x=self.x, aggregate_radius=self.r, mortar_thickness=self.hh, density=self.density, walls=self.walls,
+            needs=Needs(spin=True, orientation="q" in self.cfg["output"]["fields"], hard_contacts=True),
+            bounds=(np.array([-reach, -reach, -0.05 * g["height"]]),
+                    np.array([reach, reach, g["height"] + g["lift_height"] + 0.5])),
+            events=[g["lift_start"], g["lift_end"]], on_event=self.on_event, measure=self.measure, finish=self.finish,
+        )
+        setup.scene = self  # for tests and scripts
+        return setup
+
+
+def build(cfg: dict, rng: np.random.Generator) -> SceneSetup:
+    return SlumpCase(cfg, rng).setup()
 
 
 class SlumpScene(Scene):
