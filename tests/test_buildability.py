@@ -102,7 +102,8 @@ def test_roussel_layers_and_the_failure_criterion():
     assert creep_rate(t_s, 2e-4 + 1e-3 * t_s, 0.25) == pytest.approx(1e-3)  # the last 0.25 s only
     assert math.isnan(creep_rate(np.array([0.3, 0.3]), np.array([1.0, 2.0]), 0.25))
     assert not failed(float("nan"), float("nan"), t)
-    assert failed(1.01 * buildability.FAIL_BOTTOM * t, 0.0, t) and not failed(0.99 * buildability.FAIL_BOTTOM * t, 0.0, t)
+    assert failed(1.01 * buildability.FAIL_BOTTOM * t, 0.0, t) and \
+        not failed(0.99 * buildability.FAIL_BOTTOM * t, 0.0, t)
     assert failed(0.0, 1.01 * buildability.FAIL_TOP * t, t) and not failed(0.0, 0.99 * buildability.FAIL_TOP * t, t)
 
 
@@ -197,7 +198,8 @@ def test_column_collapses_without_build_up():
     assert res.series["layers_laid_t"].value[-1] == n
     drop = res.series["top_layer_drop_t"].value
     assert res.series["top_layer_drop_t"].units == "m"
-    assert np.nanmax(drop[res.times < 0.2 * (n - 1)]) < buildability.FAIL_TOP * COLUMN["layer_height"]  # stood until then
+    # stood until then
+    assert np.nanmax(drop[res.times < 0.2 * (n - 1)]) < buildability.FAIL_TOP * COLUMN["layer_height"]
 
 
 #: critical flow strain of the build-up runs: the low end of the "few percent" at which a cement

@@ -81,5 +81,6 @@ class BedScene(Scene):
             density=mat.density,
             walls=[box],
             needs=Needs(spin=True, orientation="q" in cfg["output"]["fields"], hard_contacts=True),
-            bounds=(np.array([-margin, -margin, -margin]), np.array([hi[0] + margin, hi[1] + margin, top + 10 * margin])),
+            bounds=(np.array([-margin, -margin, -margin]),
+                    np.array([hi[0] + margin, hi[1] + margin, top + 10 * margin])),
         )

@@ -284,7 +284,8 @@ class ShearCase:
                                       name=name))
         self.walls = [bottom, top] + fixed + rib_walls
         self.first_rib = len(self.walls) - len(rib_walls)
-        self.events = sorted({round(t, 12) for sched, _, _ in self.schedules for t in sched.switch_times(g["duration"])})
+        self.events = sorted({round(t, 12) for sched, _, _ in self.schedules
+                              for t in sched.switch_times(g["duration"])})
 
         self.half_window = 0.5 * g["window"]
         self.plate_v = {BOTTOM: -0.5 * V, TOP: 0.5 * V}

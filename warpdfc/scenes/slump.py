@@ -253,7 +253,8 @@ class SlumpCase:
         self.x = lattice_fill(g, r_max, h, float(sc["jitter"]), rng)
         self.n = n = len(self.x)
         if n == 0:
-            raise InputError("material.aggregate_radius", cfg["material"]["aggregate_radius"], "no particle fits the cone")
+            raise InputError("material.aggregate_radius", cfg["material"]["aggregate_radius"],
+                             "no particle fits the cone")
         self.r = r = mat.aggregate_radius.sample(n, rng)
         self.hh = hh = np.full(n, h)
         self.R = R = r + hh
