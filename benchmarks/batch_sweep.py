@@ -27,7 +27,7 @@ import warp as wp
 from warpdfc.validation.sweep import validate_config
 from warpdfc.run.simulation import Simulation
 from warpdfc.physics.stability import choose_dt
-from warpdfc import scenes
+from warpdfc.scenes import registry as scenes
 
 
 def configs(scene: str, n_cases: int, particles: int, duration: float, nozzle: float = 0.04) -> list:

@@ -151,9 +151,9 @@ def test_a_scene_that_steers_its_walls_gets_none(tmp_path, monkeypatch, capsys):
                                  velocity=np.zeros(3), padding=0.0, radius0=0.0, radius1=0.0, length=0.0,
                                  half=np.zeros(3), open_top=False)
     fake_setup = types.SimpleNamespace(walls_list=lambda: [spec], events=[0.1])
-    import warpdfc.scenes
+    import warpdfc.scenes.registry
 
-    monkeypatch.setattr(warpdfc.scenes, "build", lambda cfg: fake_setup)
+    monkeypatch.setattr(warpdfc.scenes.registry, "build", lambda cfg: fake_setup)
     walls, note = export.walls_of(cfg)
     assert walls == [] and "moves its walls during the run" in note
     fake_setup.events = []

@@ -178,7 +178,7 @@ def test_the_step_of_a_particle_file_is_made_for_its_smallest_particle():
     """``material.aggregate_radius`` (2 mm here) does not size a particles file's particles: the
     step follows the file's smallest (0.5 mm), as with the matching config."""
     from warpdfc.validation.sweep import load_config
-    from warpdfc.scenes import step_traits
+    from warpdfc.scenes.registry import step_traits
     from warpdfc.physics.stability import choose_dt
 
     mismatch = load_config(HERE / "ratio10_radius_mismatch.yaml")

@@ -75,7 +75,7 @@ def test_window_weight_integrates_to_the_window():
 
 
 def test_ribs_hold_the_plate_layers_at_the_zero_stress_distance():
-    from warpdfc.scenes import build
+    from warpdfc.scenes.registry import build
 
     cfg = _cfg()
     setup = build(cfg)

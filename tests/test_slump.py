@@ -66,7 +66,7 @@ def test_main_body_drops_particles_that_broke_away():
 
 
 def test_fill_is_inside_the_cone_and_weighs_the_cone_volume():
-    from warpdfc.scenes import build
+    from warpdfc.scenes.registry import build
 
     for cone in ("mini", "abrams"):
         cfg = _cfg(cone=cone) if cone == "mini" else validate_config({

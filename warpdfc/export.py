@@ -48,6 +48,7 @@ from warpdfc.study import output
 from warpdfc.errors import InputError
 from warpdfc.walls.registry import wall_type
 from warpdfc.walls.shape import SEGMENTS, unit  # noqa: F401  (SEGMENTS: facets of a round wall's mesh)
+from warpdfc.scenes import registry as scenes
 
 #: Point-array names of the case file's per-particle fields; others keep their variable names.
 FIELD_NAMES = {"v": "velocity", "w": "spin", "f": "force", "q": "orientation"}
@@ -154,8 +155,6 @@ def walls_of(cfg: dict) -> tuple[list, str | None]:
     h = (cfg.get("material") or {}).get("mortar_thickness")
     h = float(h) if isinstance(h, (int, float)) else None  # padding null: the mortar thickness, if known
     try:
-        from warpdfc import scenes
-
         listed = scenes.scene_class(kind).config_walls(cfg, h)
         if listed is not None:  # walls listed in the config: drawn from it (a particle file may be gone)
             return [_wall_from_spec(w) for w in listed], None

@@ -14,7 +14,7 @@ from typing import Callable, Optional
 import numpy as np
 import warp as wp
 
-from warpdfc import scenes
+from warpdfc.scenes import registry as scenes
 from warpdfc.engine import kernels_insertion as ki
 from warpdfc.engine import kernels_reduce as kr
 from warpdfc.engine.model import build as build_model

@@ -7,18 +7,16 @@ pre-run checks need to know of it, and turns a config into a `SceneSetup`. The e
 kernels and arrays to build; nothing else in the engine looks at the scene kind, and nothing
 outside a scene's module branches on it: the config, validation, study and export ask its class.
 
-Adding a scene is its module and its `register` line at the end of this file.
+Adding a scene is its module and its line in `warpdfc.scenes.registry`.
 """
 from __future__ import annotations
 
-import importlib
 from dataclasses import dataclass, field
 from typing import Callable, ClassVar, Optional
 
 import numpy as np
 
 from warpdfc.config.schema import Spec
-from warpdfc.errors import InputError
 from warpdfc.physics.material import MaterialParams
 from warpdfc.walls.base import WallSpec
 
@@ -189,49 +187,3 @@ class Scene:
     def build(cls, cfg: dict, rng: np.random.Generator) -> SceneSetup:
         """The `SceneSetup` of a validated case; the random draws of `rng` in a fixed order."""
         raise NotImplementedError
-
-
-# --------------------------------------------------------------------------------------------
-# the registry: scene.kind -> its class, imported on first use ("module:Class", as an entry point)
-
-_ENTRIES: dict[str, object] = {}
-_CLASSES: dict[str, type[Scene]] = {}
-
-
-def register(kind: str, target) -> None:
-    """Make `kind` a scene: `target` is its `Scene` subclass or ``"module:Class"``, imported when
-    first asked for. Kinds are listed in the order they are registered."""
-    _ENTRIES[kind] = target
-    _CLASSES.pop(kind, None)
-
-
-def kinds() -> tuple[str, ...]:
-    """The registered scene kinds, in order."""
-    return tuple(_ENTRIES)
-
-
-def scene_class(kind: str) -> type[Scene]:
-    """The `Scene` subclass of `kind`; `InputError` for a kind that is not registered."""
-    if kind not in _ENTRIES:
-        raise InputError("scene.kind", kind, "allowed: " + ", ".join(_ENTRIES))
-    if kind not in _CLASSES:
-        target = _ENTRIES[kind]
-        if isinstance(target, str):
-            module, _, name = target.partition(":")
-            target = getattr(importlib.import_module(module), name)
-        if target.kind != kind:
-            raise ValueError(f"scene {target.__name__} is registered as {kind!r} but its kind is {target.kind!r}")
-        _CLASSES[kind] = target
-    return _CLASSES[kind]
-
-
-def schemas() -> dict[str, dict[str, Spec]]:
-    """scene.kind -> its config keys, for the config layer (`warpdfc.config.keys.resolve`)."""
-    return {kind: scene_class(kind).schema for kind in _ENTRIES}
-
-
-register("print", "warpdfc.scenes.printing.scene:PrintScene")
-register("slump", "warpdfc.scenes.slump:SlumpScene")
-register("shear", "warpdfc.scenes.shear:ShearScene")
-register("particles", "warpdfc.scenes.particles:ParticlesScene")
-register("bed", "warpdfc.scenes.bed:BedScene")

@@ -30,7 +30,7 @@ import math
 
 import numpy as np
 
-from warpdfc.scenes import kinds, scene_class
+from warpdfc.scenes.registry import kinds, scene_class
 
 __all__ = ["CONVERGENCE_METRIC", "SIZE_KEY", "refinement_key", "co_refined", "refinement_value", "groups",
            "observed_order", "fitted_order", "annotate"]

@@ -72,7 +72,7 @@ import yaml
 
 from warpdfc.config.loading import dump_config
 from warpdfc.result import CaseResult
-from warpdfc.scenes import kinds, scene_class
+from warpdfc.scenes.registry import kinds, scene_class
 
 COMPRESSION = {"zlib": True, "complevel": 4}
 INT_FILL = -1

@@ -3,7 +3,7 @@
 check against the stability bound and the engine's limits (`warpdfc.validation.limits`)."""
 from __future__ import annotations
 
-from warpdfc import scenes
+from warpdfc.scenes import registry as scenes
 from warpdfc.config.schema import make_error
 from warpdfc.physics.stability import check_dt
 from warpdfc.validation import limits

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from warpdfc.config import keys, loading
 from warpdfc.config.schema import Spec
-from warpdfc.scenes import schemas
+from warpdfc.scenes.registry import schemas
 
 
 def resolve(cfg) -> dict:

@@ -40,7 +40,7 @@ from warpdfc.physics.material import MaterialParams
 from warpdfc.physics.sizes import radius_range
 from warpdfc.physics.stability import bounds_for, choose_dt, stable_dt_bounds
 from warpdfc.physics.tolerances import CHUNK, RUNAWAY_SPEED, SKIN_FRACTION, list_speed_limit
-from warpdfc.scenes import scene_class, step_traits
+from warpdfc.scenes.registry import scene_class, step_traits
 
 #: Most time steps one case may take (duration / dt).
 MAX_STEPS = 1.0e8
