@@ -29,7 +29,7 @@ def positions_after(dev: str, steps: int = 2000) -> np.ndarray:
     with wp.ScopedDevice(dev):
         sim.advance(steps)
         wp.synchronize_device(dev)
-    return sim.positions()
+    return sim.world.positions()
 
 
 def _nbytes(a: wp.array) -> int:
@@ -71,7 +71,7 @@ def throughput(dev: str, n: int, steps: int, repeats: int) -> tuple[float, int]:
             sim.advance(steps)
             wp.synchronize_device(dev)
             rates.append(n * steps / (time.perf_counter() - t0))
-        sim.check()
+        sim.world.check()
     used = (after - before) if before is not None and after is not None else array_bytes(sim)
     print(f"  {dev} N={n}: repeats {[f'{r:.3g}' for r in rates]}, list rebuilds {sim.solver.rebuilds}, "
           f"{used / n:.0f} B/particle ({'memory pool' if before is not None else 'arrays'}), "

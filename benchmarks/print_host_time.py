@@ -60,7 +60,7 @@ else:
     except Reached:
         pass
     if dump:
-        sim._flush_writes()
+        sim.flush_writes()
         d = {"state": {k: getattr(sim.state, k).numpy().copy() for k in STATE if getattr(sim.state, k, None) is not None},
              "worlds": [({k: v for k, v in w.setup.scene.__dict__.items() if k not in ("cfg", "g", "plan", "b")},
                          (w.store, w.wall_origin, w.wall_velocity, w.series, w._e0, w._scale), sim.model.wall_specs[w.index])
@@ -76,7 +76,7 @@ ARRAYS = ("x", "v", "active")
 
 def save(w):
     sc = w.setup.scene
-    sim._flush_writes()
+    sim.flush_writes()
     return (copy.deepcopy({k: v for k, v in sc.__dict__.items() if k not in ("cfg", "g", "plan", "b")}),
             {k: (v.copy() if isinstance(v, np.ndarray) else v) for k, v in sim._host_cache.items()},
             copy.deepcopy(sim._pending), set(sim._walls_dirty), copy.deepcopy(sim.model.wall_specs[w.index]),
@@ -93,7 +93,7 @@ def restore(w, s):
     sim.model.wall_specs[w.index][:] = copy.deepcopy(s[4])
     w.store = {k: list(v) for k, v in s[5].items()}; w.wall_origin = list(s[6]); w.wall_velocity = list(s[7])
     w.series = {k: (list(v[0]), v[1], v[2]) for k, v in s[8].items()}; w._e0, w._scale = s[9], s[10]
-    sim._flush_writes()
+    sim.flush_writes()
     for k in ARRAYS:
         np.copyto(getattr(sim.state, k).numpy(), s[11][k])  # a view on the CPU
 

@@ -55,10 +55,10 @@ def _compare_with_reference(x, v, w, r, h, planes, steps, dt, gravity=(0, 0, -9.
     sim = _sim(setup, dt=dt, check_dt=False, gravity=list(gravity))
     expected = ref.integrate(x, v, w, r, h, 2300.0, ref.Material(**MAT), dt, steps, g=gravity, planes=planes,
                              record_every=steps // 10)
-    got = [sim.positions().copy()]
+    got = [sim.world.positions().copy()]
     for _ in range(10):
         sim.advance(steps // 10)
-        got.append(sim.positions().copy())
+        got.append(sim.world.positions().copy())
     R = np.asarray(r) + np.asarray(h)
     err = np.abs(np.array(got) - expected["x"]).max(axis=(0, 2)) / R
     return err, expected
@@ -104,8 +104,8 @@ def _cluster(seed=5, n=40):
 def _momenta(sim):
     m = sim.model.mass_np
     j = sim.model.inertia_np
-    x = sim.positions()
-    v = sim.velocities()
+    x = sim.world.positions()
+    v = sim.world.velocities()
     w = sim.state.w.numpy().astype(np.float64)
     p = (m[:, None] * v).sum(0)
     c = (m[:, None] * x).sum(0) / m.sum()
@@ -123,7 +123,7 @@ def test_isolated_cluster_conserves_linear_and_angular_momentum():
     p_scale = (m * np.linalg.norm(v, axis=1)).sum()
     L_scale = (m * np.linalg.norm(v, axis=1) * 0.02).sum() + (sim.model.inertia_np * np.linalg.norm(w, axis=1)).sum()
     # something happened: contacts changed the velocities a lot
-    assert np.abs(sim.velocities() - v).max() > 0.01
+    assert np.abs(sim.world.velocities() - v).max() > 0.01
     assert np.linalg.norm(p1 - p0) < 1e-5 * p_scale
     assert np.linalg.norm(L1 - L0) < 1e-5 * L_scale
 
@@ -134,12 +134,12 @@ def test_dissipation_never_negative_and_energy_balance_closes():
     dissipated = []
     for _ in range(20):
         sim.advance(200)
-        e = sim.energies()
+        e = sim.world.energies()
         dissipated.append(e["dissipated"])
     per_particle = sim.state.energy.numpy()[:, 0]
     assert (per_particle >= 0).all()
     assert dissipated[-1] > 0 and np.all(np.diff(dissipated) >= 0)
-    residual, scale = sim.energy_residual()
+    residual, scale = sim.world.energy_residual()
     assert abs(residual) < 0.02 * scale
 
 
@@ -150,9 +150,9 @@ def test_resting_particle_reaches_static_equilibrium():
     sim = _sim(make_setup([[0, 0, gap + 3e-4]], r, h, walls=[_plane(padding=p)]))
     for _ in range(30):
         sim.advance(5000)
-        if abs(sim.velocities()[0, 2]) < 1e-6 and sim.time > 0.02:
+        if abs(sim.world.velocities()[0, 2]) < 1e-6 and sim.time > 0.02:
             break
-    z = sim.positions()[0, 2]
+    z = sim.world.positions()[0, 2]
     assert abs(z - gap) < 1e-4 * (r + h), (z, gap)
     # and the force balance itself: A(L) s_N(L) = m g on the engine's own contact force
     sim.solver.compute_forces()
@@ -163,7 +163,7 @@ def test_float64_positions_do_not_freeze_slow_creep_far_from_origin():
     sim = _sim(make_setup([[1.0, 0.0, 0.0]], 2e-3, 1.5e-3, v=[[1e-3, 0, 0]]), dt=1e-6, gravity=[0, 0, 0],
                check_dt=False)
     sim.advance(10000)
-    moved = sim.positions()[0, 0] - 1.0
+    moved = sim.world.positions()[0, 0] - 1.0
     assert moved == pytest.approx(1e-5, rel=0.01)
     # in float32 the same update rounds away entirely at 1 m: this is why positions are float64
     assert np.float32(1.0) + np.float32(1e-9) == np.float32(1.0)
@@ -196,7 +196,7 @@ def test_history_slot_overflow_stops_the_case_with_a_clear_reason():
     sim = _sim(make_setup(x, r, h), history_slots=1, gravity=[0, 0, 0])
     sim.advance(3)
     with pytest.raises(CaseFailure, match="history slots"):
-        sim.check()
+        sim.world.check()
 
 
 def test_nan_guard_trips_on_unstable_step():
@@ -209,7 +209,7 @@ def test_nan_guard_trips_on_unstable_step():
     with pytest.raises(CaseFailure, match="NaN|runaway|left the domain") as failure:
         for _ in range(50):
             sim.advance(10)
-            sim.check()
+            sim.world.check()
     assert 0 < failure.value.step <= 500
 
 
@@ -243,9 +243,9 @@ def test_moving_wall_culling_misses_no_contact(monkeypatch):
     culled, every = run(1.0), run(0.0)
     assert culled.solver._wall_margin > 0 and every.solver._wall_margin == 0
     assert culled.solver.rebuilds > 10  # rebuilt for the wall's travel, not for the particles
-    moved = culled.positions()[:, 2] - x[:, 2]
+    moved = culled.world.positions()[:, 2] - x[:, 2]
     assert np.all(moved > 1e-3)  # every particle was met and pushed
-    np.testing.assert_array_equal(culled.positions(), every.positions())
+    np.testing.assert_array_equal(culled.world.positions(), every.world.positions())
 
 
 def _short_print(interval: float) -> dict:
@@ -353,8 +353,8 @@ def test_flag_reads_overlapped_with_the_next_chunk_step_alike():
     plain, overlapped = plate(), plate(overlap_flag_reads=True)
     assert overlapped.solver.chunk == plain.solver.chunk // 2 and overlapped.solver.window == plain.solver.chunk
     assert plain.solver.rebuilds > 5 and overlapped.solver.rebuilds >= plain.solver.rebuilds
-    assert np.all(plain.positions()[:2, 2] - x[:2, 2] > 5e-4)  # the plate met them
-    np.testing.assert_array_equal(overlapped.positions(), plain.positions())
+    assert np.all(plain.world.positions()[:2, 2] - x[:2, 2] > 5e-4)  # the plate met them
+    np.testing.assert_array_equal(overlapped.world.positions(), plain.world.positions())
 
     cfg = _short_print(interval=0.011)
     runs = [Simulation(cfg, device="cpu", solver_options=o) for o in ({}, {"overlap_flag_reads": True})]
@@ -383,4 +383,4 @@ def test_list_kept_fresh_just_below_the_speed_limit(overlap):
         sim.advance(97)
         assert not sim.solver.list_went_stale()
     assert sim.solver.rebuilds > 10
-    assert abs(sim.positions()[0, 0] - 0.9 * v_max * dt * sim.steps) < 1e-9  # it coasted
+    assert abs(sim.world.positions()[0, 0] - 0.9 * v_max * dt * sim.steps) < 1e-9  # it coasted

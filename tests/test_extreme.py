@@ -144,7 +144,7 @@ def test_float32_floor_of_the_step_is_real():
                                 output={"interval": n * dt})
         sim = Simulation(cfg, device="cpu", setup=make_setup([[0, 0, 1.0]], 2e-3, 1.5e-3, v=[[0, 0, -v0]]))
         sim.advance(n)
-        dv = -(sim.velocities()[0, 2] + v0)
+        dv = -(sim.world.velocities()[0, 2] + v0)
         return abs(dv - 9.81 * n * float(np.float32(dt))) / (9.81 * n * dt)
 
     for v0, below in ((0.1, 1e-9), (1.0, 1.46e-8)):

@@ -88,13 +88,13 @@ def test_many_queries_in_one_launch_equal_the_numpy_lifts(sim):
     """Queries of both worlds, of every size (none included), answered in one launch."""
     rng = np.random.default_rng(11)
     queries = _random_queries(sim, rng, 30)
-    got = sim._clearance_lifts(queries)
+    got = sim.clearance_lifts(queries)
     want = [numpy_clearance(w.positions(), w.active_mask(), w.setup.aggregate_radius, q.new, q.r_new, q.gap, q.reach,
                             q.lower) if len(q.new) else 0.0 for w, q in queries]
     np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-15)
     assert sum(g > 0 for g in got) > 3 and sum(g == 0 for g in got) > 3 and any(len(q.new) == 0 for _, q in queries)
     # the same as each asked alone (a maximum: the order of the threads does not matter)
-    assert got == [sim._clearance_lifts([pair])[0] for pair in queries]
+    assert got == [sim.clearance_lifts([pair])[0] for pair in queries]
 
 
 def test_an_answer_ahead_is_used_only_for_the_same_question_and_state(sim):
@@ -127,8 +127,8 @@ def test_a_print_batch_asks_each_stops_clearances_in_one_launch(monkeypatch, mak
     launch, and the run equals one in which each event asks its own."""
     configs = make()
     launches = []
-    real = Simulation._clearance_lifts
-    monkeypatch.setattr(Simulation, "_clearance_lifts", lambda self, qs: launches.append(len(qs)) or real(self, qs))
+    real = Simulation.clearance_lifts
+    monkeypatch.setattr(Simulation, "clearance_lifts", lambda self, qs: launches.append(len(qs)) or real(self, qs))
     plain = Simulation(configs, device="cpu")
     for world in plain.worlds:
         world.setup.event_queries = None

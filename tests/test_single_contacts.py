@@ -43,7 +43,7 @@ def _incline(theta_deg, mu, mu_roll, duration):
     samples = []
     for _ in range(10):
         sim.advance(n)
-        samples.append((sim.time, sim.positions()[0, 0], sim.velocities()[0, 0]))
+        samples.append((sim.time, sim.world.positions()[0, 0], sim.world.velocities()[0, 0]))
     return sim, gap, np.array(samples)
 
 
@@ -55,7 +55,7 @@ def test_sticks_below_the_friction_angle():
     # after the spring has loaded (a few ms) the particle stands: no drift at all
     assert abs(s[-1, 2]) < 1e-8, s
     assert abs(s[-1, 1] - s[4, 1]) < 1e-9, s
-    assert np.all(np.abs(sim.spins()) < 1e-5)
+    assert np.all(np.abs(sim.world.spins()) < 1e-5)
 
 
 def test_slides_above_the_friction_angle_at_the_analytic_speed():
@@ -67,7 +67,7 @@ def test_slides_above_the_friction_angle_at_the_analytic_speed():
     v_terminal = gap * MASS * G * (math.sin(th) - 0.5 * math.cos(th)) / (area * ETA_INF)
     assert s[-1, 2] == pytest.approx(v_terminal, rel=3e-3)
     assert s[-1, 1] - s[4, 1] == pytest.approx(v_terminal * (s[-1, 0] - s[4, 0]), rel=1e-2)
-    residual, scale = sim.energy_residual()
+    residual, scale = sim.world.energy_residual()
     assert abs(residual) < 1e-3 * scale  # the friction work is booked in the energy balance
 
 
@@ -77,7 +77,7 @@ ROLLING_ANGLE = math.degrees(math.atan(0.4))  # 21.8 degrees
 def test_rolling_resistance_holds_below_its_angle():
     sim, _, s = _incline(ROLLING_ANGLE - 2.0, mu=2.0, mu_roll=0.4, duration=0.15)
     assert abs(s[-1, 2]) < 1e-8, s
-    assert np.all(np.abs(sim.spins()) < 1e-5)
+    assert np.all(np.abs(sim.world.spins()) < 1e-5)
 
 
 def test_rolls_above_its_angle_with_the_analytic_acceleration():
@@ -91,9 +91,9 @@ def test_rolls_above_its_angle_with_the_analytic_acceleration():
     accel = arm**2 * MASS * G * (math.sin(th) - 0.4 * math.cos(th)) / (j + MASS * arm**2)
     measured = np.polyfit(s[3:, 0], s[3:, 2], 1)[0]
     assert measured == pytest.approx(accel, rel=2e-2)
-    w = sim.spins()[0]
+    w = sim.world.spins()[0]
     assert w[1] == pytest.approx(s[-1, 2] / arm, rel=2e-2)  # it rolls: v = w a
-    residual, scale = sim.energy_residual()
+    residual, scale = sim.world.energy_residual()
     assert abs(residual) < 1e-3 * scale
 
 
@@ -122,7 +122,7 @@ def test_resting_pair_gains_strength_at_the_rate_a_thix():
     for _ in range(8):
         sim.advance(2500)
         sim.solver._forces()  # the force of the current state (t_rest = steps * dt so far)
-        x = sim.positions()
+        x = sim.world.positions()
         times.append(sim.steps * dt)
         pulls.append(sim.state.force.numpy()[0, 0])
         exp = ref.pair(x[0], x[1], np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3), R_AGG, R_AGG, H, H, mat,
@@ -292,4 +292,4 @@ def test_sheared_contact_reaches_the_structural_equilibrium():
     lam_eq = (1.0 / (th["T"] * th["beta_f"] * gdot)) ** (1.0 / (th["m"] + 1.0))
     slot = int(np.flatnonzero(sim.state.hist_id.numpy()[:, 0] == 1)[0])
     assert sim.state.hist_lambda.numpy()[slot, 0] == pytest.approx(lam_eq, rel=1e-3)
-    assert abs(sim.spins()[1, 2] - spin) < 1e-6 * spin  # the rate stayed as imposed
+    assert abs(sim.world.spins()[1, 2] - spin) < 1e-6 * spin  # the rate stayed as imposed

@@ -64,9 +64,9 @@ def test_creep_rate_equals_the_explicit_one():
         setup = make_setup([[0, 0, 3.9e-3]], r, h, walls=[plane], spin=False)
         sim = Simulation(cfg, device="cpu", setup=setup)
         sim.advance(int(0.04 / sim.dt))
-        v1 = sim.velocities()[0, 0]
+        v1 = sim.world.velocities()[0, 0]
         sim.advance(int(0.005 / sim.dt))
-        v2 = sim.velocities()[0, 0]
+        v2 = sim.world.velocities()[0, 0]
         assert abs(v2 - v1) < 1e-3 * abs(v2)  # terminal
         speeds[viscous] = v2
     assert speeds["explicit"] > 1e-4

@@ -132,7 +132,7 @@ class DeferredWork:
         sim = self.sim
         if self._chunk is None or self._chunk.version != sim.solver.version:
             steps, t = sim.solver.steps, sim.solver.time
-            self._chunk = HostChunk(cache=sim._cache(), steps=steps, time=t, version=sim.solver.version)
+            self._chunk = HostChunk(cache=sim.host_copies(), steps=steps, time=t, version=sim.solver.version)
             self._reads = set()
         self._reads.update(reads)
         with self._cv:
@@ -170,9 +170,9 @@ class DeferredWork:
         if chunk is not None and not chunk.sealed:
             chunk = None
         t0 = _time.perf_counter()
-        sim._local.frozen = chunk
         try:
-            work(world)
+            with sim.reading_copies(chunk):
+                work(world)
         except CaseFailure as failure:  # a scene stopped its case
             if len(sim.worlds) == 1 and chunk is None:
                 raise
@@ -182,7 +182,6 @@ class DeferredWork:
             with self._cv:
                 self._failures.append((world, failure))
         finally:
-            sim._local.frozen = None
             times = sim.timings if times is None else times
             times[phase] = times.get(phase, 0.0) + _time.perf_counter() - t0
 

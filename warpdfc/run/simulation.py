@@ -1,14 +1,15 @@
-"""`Simulation`: one case from config to `CaseResult` — the scene, the model, the stop time,
-snapshots at ``k * output.interval``, the run-time guard, and the scene's metrics.
+"""`Simulation`: one or more cases from config to `CaseResult` — the model, the time step,
+the stop time and the scheduled activities (the guard, the scenes' events, the snapshots) in
+one loop (`Simulation.run_all`), and the host access to the state that the worlds share.
 
 Public entry points used by the runner and the CLI: `run_case`, `run_batch`, `resolve_device`. The
 host API a scene sees of its case is `warpdfc.run.world.World`.
 """
 from __future__ import annotations
 
-import math
 import threading
 import time as _time
+from contextlib import contextmanager
 from typing import Callable, Optional
 
 import numpy as np
@@ -24,8 +25,12 @@ from warpdfc.errors import CaseFailure
 from warpdfc.physics.stability import choose_dt
 from warpdfc.physics.tolerances import GUARD_STEPS
 from warpdfc.result import CaseResult
+from warpdfc.run.activities import SceneEvents, Snapshots
 from warpdfc.run.deferred import DeferredWork, HostChunk
-from warpdfc.run.world import FIELDS, World
+from warpdfc.run.guard import Guard
+from warpdfc.run.schedules import StepInterval
+from warpdfc.run.world import World
+from warpdfc.run.writers import SnapshotWriter
 from warpdfc.scenes.base import SceneSetup
 
 def resolve_device(name: str = "auto") -> str:
@@ -61,14 +66,17 @@ class Simulation:
             (on the CPU the host runs the steps itself, so nothing overlaps).
         deferred_threaded: run that work on a worker thread, or (False) in turn on the main
             thread between chunk launches (`warpdfc.run.deferred`). None: threaded on CUDA.
+        writers: where each world's snapshots go (`warpdfc.run.writers`): a writer, or a list
+            of one per config (None entries and None: a `MemoryWriter`, the fields then in
+            the `CaseResult`).
 
     All worlds take the smallest of their time steps, so a world's result equals the same case
-    run alone with that ``solver.dt``. With one config, the `World` API is also available on
-    the simulation itself (``sim.positions()``, ``sim.check()``, ...).
+    run alone with that ``solver.dt``. A single-world simulation's `World` is ``sim.world``.
     """
 
     def __init__(self, config, *, device: str = "cpu", setup=None, solver_options: Optional[dict] = None,
-                 defer_host_work: Optional[bool] = None, deferred_threaded: Optional[bool] = None):
+                 defer_host_work: Optional[bool] = None, deferred_threaded: Optional[bool] = None,
+                 writers=None):
         configs = [config] if isinstance(config, dict) else list(config)
         setups = setup if isinstance(setup, (list, tuple)) else ([setup] if setup is not None else None)
         built_here = False
@@ -114,12 +122,18 @@ class Simulation:
             extent = np.max([_extent(s) for s in setups], axis=0)
             self.solver = Solver(self.model, self.state, extent=extent,
                                  min_neighbours=max(s.max_neighbours or 0 for s in setups), **(solver_options or {}))
+        if writers is None or not isinstance(writers, (list, tuple)):
+            writers = [writers] * len(configs) if len(configs) == 1 or writers is None else None
+            if writers is None:
+                raise ValueError("a simulation of several worlds takes a list of writers, one per world")
+        if len(writers) != len(configs):
+            raise ValueError(f"{len(writers)} writers for {len(configs)} worlds")
         self.worlds, start = [], 0
-        for k, (c, s) in enumerate(zip(configs, setups)):
-            self.worlds.append(World(self, k, c, s, slice(start, start + s.n_particles)))
+        for k, (c, s, writer) in enumerate(zip(configs, setups, writers)):
+            self.worlds.append(World(self, k, c, s, slice(start, start + s.n_particles), writer))
             start += s.n_particles
         self._walls_dirty: set = set()
-        self._written_worlds: set = set()  # worlds with host writes not sent yet
+        self._written_worlds: set = set()  # indices of worlds with host writes not sent yet (`mark_written`)
         self._radius64 = None  # aggregate radii in float64 on the device, made at the first clearance query
         self._query = None  # (host buffer, device buffer, recorded launch, positions it reads): `_make_query`
         self._widest_world = max(w.n_particles for w in self.worlds)  # a query's threads per world
@@ -129,7 +143,7 @@ class Simulation:
         self._table_inputs = dict(
             mass=wp.array(self.model.mass_np, dtype=wp.float64, device=device),
             inertia=wp.array(self.model.inertia_np, dtype=wp.float64, device=device),
-            gravity=w64([w._gravity for w in self.worlds]),
+            gravity=w64([w.gravity for w in self.worlds]),
             lo=w64([np.broadcast_to(np.asarray(w.setup.bounds[0], float), 3) for w in self.worlds]),
             hi=w64([np.broadcast_to(np.asarray(w.setup.bounds[1], float), 3) for w in self.worlds]),
         )
@@ -146,11 +160,32 @@ class Simulation:
         self.timings = dict.fromkeys(("advance", "table", "check", "snapshot", "events", "hidden", "prepare",
                                       "results", "run"), 0.0)
 
+    @property
+    def world(self) -> World:
+        """The world of a single-world simulation."""
+        if len(self.worlds) != 1:
+            raise AttributeError(f"a simulation of {len(self.worlds)} worlds has no single world: use sim.worlds")
+        return self.worlds[0]
+
+    def live_worlds(self) -> list:
+        """The worlds that have not failed, in order."""
+        return [w for w in self.worlds if w.failure is None]
+
     # -- shared host access ---------------------------------------------------------------
     @property
     def _frozen(self) -> Optional[HostChunk]:
         """The host copies that deferred work running in this thread reads, or None."""
         return getattr(self._local, "frozen", None)
+
+    @contextmanager
+    def reading_copies(self, chunk: Optional[HostChunk]):
+        """While open, the host views of this thread read `chunk`'s copies (deferred work of an
+        earlier stop, `warpdfc.run.deferred`); None: the live state."""
+        self._local.frozen = chunk
+        try:
+            yield
+        finally:
+            self._local.frozen = None
 
     @property
     def time(self) -> float:
@@ -165,8 +200,9 @@ class Simulation:
         """(simulation, solver version) of the host copies the host views read now."""
         return id(self), self.solver.version if self._frozen is None else self._frozen.version
 
-    def _cache(self) -> dict:
-        """Host copies of this chunk of steps (emptied whenever the solver steps)."""
+    def host_copies(self) -> dict:
+        """Host copies of this chunk of steps, state array name -> array, and ``"_table"``
+        (emptied whenever the solver steps); deferred work keeps the dict of its stop."""
         if self._host_cache.get("_epoch") != self.solver.version:
             self._host_cache = {"_epoch": self.solver.version}
         return self._host_cache
@@ -175,10 +211,10 @@ class Simulation:
         """A host copy of state array `name`, made once per chunk of steps for all worlds."""
         if self._frozen is not None:
             return self._frozen_entry(name)
-        cache = self._cache()
+        cache = self.host_copies()
         if name not in cache:
             if name in self._pending:
-                self._flush_writes()
+                self.flush_writes()
             cache[name] = getattr(self.state, name).numpy()
         return cache[name]
 
@@ -188,10 +224,10 @@ class Simulation:
         made once per chunk of steps (or after a host write)."""
         if self._frozen is not None:
             return self._frozen_entry("_table")
-        cache = self._cache()
+        cache = self.host_copies()
         if "_table" not in cache:
             t0 = _time.perf_counter()
-            self._flush_writes()
+            self.flush_writes()
             m, s, a = self.model, self.state, self._table_inputs
             self._table.zero_()
             wp.launch(self._sums, dim=m.n_particles, device=self.device,
@@ -210,16 +246,25 @@ class Simulation:
             raise RuntimeError(f"deferred host work read {name!r}, which it did not declare (World.later reads=, "
                                "SceneSetup.measure_reads)") from None
 
-    def _clearance_lifts(self, queries: list) -> list[float]:
-        """The lifts of (world, `ClearanceQuery`) pairs (`World.clearance_lift`), in one launch,
-        one copy each way and one wait, whatever their number."""
-        self._not_deferred("query the device")
+    def mark_written(self, world) -> None:
+        """`world` wrote the state on the host: its writes are sent before the next query of it
+        (`clearance_lifts`), and answers given ahead for it no longer hold."""
+        self._written_worlds.add(world.index)
+
+    def has_unsent_writes(self, world) -> bool:
+        """Whether `world` wrote the state since the host writes were last sent."""
+        return world.index in self._written_worlds
+
+    def clearance_lifts(self, queries: list) -> list[float]:
+        """The lifts of (world, `ClearanceQuery`) pairs (`World.clearance_lift`), m, in one
+        launch, one copy each way and one wait, whatever their number."""
+        self.ensure_not_deferred("query the device")
         out = [0.0] * len(queries)
         live = [(k, world, q) for k, (world, q) in enumerate(queries) if len(q.new)]
         if not live:
             return out
-        if any(world.index in self._written_worlds for _, world, _ in live):
-            self._flush_writes()
+        if any(self.has_unsent_writes(world) for _, world, _ in live):
+            self.flush_writes()
         n_q = len(live)
         starts = n_q + np.cumsum([0] + [ki.SPHERES + 4 * len(q.new) for _, _, q in live])
         size = int(starts[-1])
@@ -250,13 +295,13 @@ class Simulation:
         answers in turn (`World.clearance_lift`). Its state is not changed."""
         asked = []
         for world in worlds:
-            world._answers = []
+            world.forget_answers()
             ask = world.setup.event_queries
             if ask is not None and world.failure is None:
                 asked += [(world, q) for q in ask(world, t)]
         if asked:
-            for (world, q), lift in zip(asked, self._clearance_lifts(asked)):
-                world._answers.append((q, lift))
+            for (world, q), lift in zip(asked, self.clearance_lifts(asked)):
+                world.answered_ahead(q, lift)
 
     def _make_query(self, size: int) -> None:
         """The buffers and the recorded launch of clearance queries of up to `size` values
@@ -272,15 +317,17 @@ class Simulation:
                            inputs=[s.x, self._radius64, s.active, dev], record_cmd=True)
         self._query = (host, dev, launch, s.x)
 
-    def _not_deferred(self, what: str) -> None:
-        if self._frozen is not None:  # it may run while later steps are in flight
+    def ensure_not_deferred(self, what: str) -> None:
+        """Raise RuntimeError if deferred work (which may run while later steps are in flight)
+        is running in this thread: it must not `what` (write the state, move a wall, ...)."""
+        if self._frozen is not None:
             raise RuntimeError(f"deferred host work (World.later, snapshots) must not {what}")
 
     def write(self, name: str, index, values) -> None:
         """Set ``state.<name>[index] = values`` (between chunks of steps). A host copy made this
         chunk is updated at once; the device gets the writes of all worlds together, only the
         rows written, in one launch per array before the next step or device-side sum."""
-        self._not_deferred("write the state")
+        self.ensure_not_deferred("write the state")
         arr = getattr(self.state, name)
         idx = np.arange(arr.shape[0])[index] if isinstance(index, slice) else np.asarray(index, np.int64).ravel()
         if len(idx) == 0:
@@ -289,12 +336,13 @@ class Simulation:
         scalar = wp.dtype_to_numpy(getattr(arr.dtype, "_wp_scalar_type_", arr.dtype))
         vals = np.ascontiguousarray(np.broadcast_to(values, (len(idx),) + ((length,) if length > 1 else ())), scalar)
         self._pending.setdefault(name, []).append((idx, vals))
-        cache = self._cache()
+        cache = self.host_copies()
         if name in cache:
             cache[name][idx] = vals
         cache.pop("_table", None)
 
-    def _flush_writes(self) -> None:
+    def flush_writes(self) -> None:
+        """Send the host writes of all worlds to the device (one scatter per array written)."""
         for name, parts in self._pending.items():
             idx = np.concatenate([p[0] for p in parts])
             vals = np.concatenate([p[1] for p in parts])
@@ -317,9 +365,9 @@ class Simulation:
     def advance(self, n_steps: int) -> None:
         t0 = _time.perf_counter()
         for world, failure in self.deferred.take_failures():
-            self._retire(world, failure)
+            self.retire(world, failure)
         self.deferred.seal()
-        self._flush_writes()
+        self.flush_writes()
         if self._walls_dirty:
             upload_walls(self.model, sorted(self._walls_dirty))
             self._walls_dirty.clear()
@@ -334,20 +382,14 @@ class Simulation:
         # deferred work run here, in turn, is not time spent advancing
         self.timings["advance"] += _time.perf_counter() - t0 - (self.deferred.in_turn - in_turn0)
 
-    def __getattr__(self, name):  # a single-world simulation speaks for its world
-        worlds = self.__dict__.get("worlds")
-        if worlds is not None and len(worlds) == 1 and hasattr(World, name):
-            return getattr(worlds[0], name)
-        raise AttributeError(name)
-
     # -- failures of one world in a batch --------------------------------------------------
-    def _world_failed(self, world: World, failure: CaseFailure) -> None:
+    def world_failed(self, world: World, failure: CaseFailure) -> None:
         """A scene or the guard stopped `world`: alone, the run stops; in a batch, the world."""
         if len(self.worlds) == 1:
             raise failure
-        self._retire(world, failure)
+        self.retire(world, failure)
 
-    def _retire(self, world: World, failure: CaseFailure) -> None:
+    def retire(self, world: World, failure: CaseFailure) -> None:
         """Stop a failed world without disturbing the others: its particles are parked far
         away, spread out, at rest and without gravity."""
         world.failure = failure
@@ -358,7 +400,7 @@ class Simulation:
         park[:, 0] = np.arange(n) * spacing
         park[:, 1] = 1.0e3 * (world.index + 1)
         park[:, 2] = -1.0e3
-        self._written_worlds.add(world.index)
+        self.mark_written(world)
         self.write("x", sl, park)
         self.write("v", sl, 0.0)
         if self.model.features.spin:
@@ -368,81 +410,44 @@ class Simulation:
         self.model.gravity.assign(g)
         self.solver.request_rebuild()
 
-    def _check_all(self) -> None:
-        t0 = _time.perf_counter()
-        for world in self.worlds:
-            if world.failure is None:
-                try:
-                    world.check()
-                except CaseFailure as failure:
-                    self._world_failed(world, failure)
-        self.timings["check"] += _time.perf_counter() - t0
-
     # -- run ------------------------------------------------------------------------------
     def run_all(self, progress: Optional[Callable[[float, int], None]] = None) -> list:
-        """Run every world to the end; a `CaseResult` per world, or its `CaseFailure`."""
+        """Run every world to the end; a `CaseResult` per world, or its `CaseFailure`.
+
+        The stops are the steps some activity is due at, and the last step. Each activity
+        starts before the first step (events at t = 0, then the first snapshot); the steps to a
+        stop go in chunks of at most `GUARD_STEPS`, the guard after each; at a stop the guard,
+        then the events, then the snapshots run. Deferred work is drained at the end.
+        `progress(t, step)` is called after each chunk.
+        """
         dt = self.dt
-        total = self.total_steps
-        per_snapshot = self.interval / dt
-        snapshot_steps = [int(round(k * per_snapshot)) for k in range(int(math.floor(self.duration / self.interval + 1e-9)) + 1)]
-        events: dict = {}
-        for world in self.worlds:
-            for t in world.setup.events:
-                if 0 <= t < self.duration and world.setup.on_event is not None:
-                    events.setdefault(int(math.ceil(t / dt - 1e-9)), []).append(world)
+        guard = Guard(StepInterval(GUARD_STEPS))
+        activities = [SceneEvents(self), Snapshots(self)]  # in their order at a stop, after the guard
+        due = [activity.due(self) for activity in activities]
+        stops = sorted(set().union(*due) | {self.total_steps})
         start = _time.perf_counter()
-        live = lambda: [w for w in self.worlds if w.failure is None]  # noqa: E731
-        timings = self.timings
-
-        deferred = self.deferred
-
-        def run_events(worlds, t):
-            for world in worlds:
-                deferred.drain(world)  # its bookkeeping comes first
-            t0 = _time.perf_counter()
-            self.answer_ahead(worlds, t)  # every world's clearance queries in one launch
-            timings["events"] += _time.perf_counter() - t0
-            for world in worlds:
-                t0 = _time.perf_counter()
-                if world.failure is None:
-                    try:
-                        world.setup.on_event(world, t)
-                    except CaseFailure as failure:  # a scene stopped its case
-                        self._world_failed(world, failure)
-                world._answers = []  # answers not taken do not outlive their stop
-                timings["events"] += _time.perf_counter() - t0
-
-        # what a snapshot reads: the output fields, the scene's own reads and the energy table
-        reads = {"_table"} | {FIELDS[name][0] for w in self.worlds for name in w.fields}
-        reads |= {name for w in self.worlds for name in w.setup.measure_reads}
-
-        def snapshot():
-            for world in self.worlds:
-                deferred.add(world, World.snapshot, "snapshot", reads)
-
-        snapshots = set(snapshot_steps[1:])
+        timings, deferred = self.timings, self.deferred
         with wp.ScopedDevice(self.device):
             deferred.open()
             try:
+                for activity in activities:
+                    activity.start(self)
                 step = 0
-                run_events(events.get(0, []), 0.0)
-                snapshot()
-                stops = sorted(snapshots | set(events) | {total})
                 for stop in stops:
-                    while step < stop and live():
-                        n = min(stop - step, GUARD_STEPS)
+                    while step < stop and self.live_worlds():
+                        n = guard.schedule.chunk(stop - step)
                         self.advance(n)
                         step += n
                         if step < stop:
-                            self._check_all()
+                            guard(self, step)
                         if progress is not None:
                             progress(step * dt, step)
-                    if not live():
+                    if not self.live_worlds():
                         break
-                    self._check_all()
-                    run_events(events.get(stop, []), stop * dt)
-                    if stop in snapshots:
-                        snapshot()
+                    guard(self, stop)
+                    for activity, steps in zip(activities, due):
+                        if stop in steps:
+                            activity(self, stop)
                 deferred.drain()
             finally:
                 deferred.close()  # stops its worker, adds its time to the timings
@@ -471,14 +476,17 @@ def _extent(setup: SceneSetup) -> np.ndarray:
     return np.where(np.isfinite(hi - lo), np.minimum(hi - lo, span * 3 + 1e-9), span)
 
 
-def run_case(config: dict, *, device: str = "cpu", progress=None) -> CaseResult:
-    """Run one validated case config on `device`."""
+def run_case(config: dict, *, device: str = "cpu", progress=None,
+             writer: Optional[SnapshotWriter] = None) -> CaseResult:
+    """Run one validated case config on `device`; its snapshots go to `writer` (None: kept in
+    the result)."""
     device = resolve_device(device)
-    return Simulation(config, device=device).run(progress)
+    return Simulation(config, device=device, writers=writer).run(progress)
 
 
-def run_batch(configs: list, *, device: str = "cpu", progress=None) -> list:
+def run_batch(configs: list, *, device: str = "cpu", progress=None, writers: Optional[list] = None) -> list:
     """Run several validated case configs of one scene kind as one multi-world simulation; a
-    `CaseResult` or `CaseFailure` per config, in order."""
+    `CaseResult` or `CaseFailure` per config, in order. `writers`: one `SnapshotWriter` per
+    config (None: the snapshots are kept in the results)."""
     device = resolve_device(device)
-    return Simulation(configs, device=device).run_all(progress)
+    return Simulation(configs, device=device, writers=writers).run_all(progress)

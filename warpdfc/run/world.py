@@ -1,5 +1,6 @@
 """`World`: one case of a `Simulation` as its scene sees it — host views of its particles,
-insertion, wall motion, energies, the run-time guard and its snapshots and result."""
+insertion, wall motion, energies, the run-time guard and its snapshots and result. It reaches
+its simulation through the simulation's public host API only."""
 from __future__ import annotations
 
 from typing import Callable, Optional
@@ -8,8 +9,9 @@ import numpy as np
 
 from warpdfc.engine import kernels_reduce as kr
 from warpdfc.errors import CaseFailure
-from warpdfc.physics.tolerances import RUNAWAY_SPEED
 from warpdfc.result import CaseResult, Quantity
+from warpdfc.run.guard import check_world
+from warpdfc.run.writers import FieldSpec, MemoryWriter, SnapshotWriter
 from warpdfc.scenes.base import ClearanceQuery, SceneSetup
 
 #: Per-particle output fields: name -> (state attribute, units, long_name).
@@ -29,17 +31,23 @@ class World:
     Attributes:
         index: world index. config: resolved case config. setup: its `SceneSetup`.
         particles: slice of this world's particles in the model's arrays.
+        fields: the per-particle output fields (``output.fields``).
+        gravity: this world's gravity, m/s^2, (3,).
+        writer: where its snapshots' fields go (`warpdfc.run.writers`).
         failure: the `CaseFailure` that stopped this world, or None.
     """
 
-    def __init__(self, sim, index: int, config: dict, setup: SceneSetup, particles: slice):
+    def __init__(self, sim, index: int, config: dict, setup: SceneSetup, particles: slice,
+                 writer: Optional[SnapshotWriter] = None):
         self.sim, self.index, self.config, self.setup, self.particles = sim, index, config, setup, particles
         self.fields = list(config["output"]["fields"])
         self.failure: Optional[CaseFailure] = None
-        self._gravity = np.asarray(config["solver"]["gravity"], float)
+        self.gravity = np.asarray(config["solver"]["gravity"], float)
         self._e0 = None
         self._scale = 0.0
-        self.store = {name: [] for name in self.fields}
+        self.writer = MemoryWriter() if writer is None else writer
+        self.writer.open([FieldSpec(name, *FIELDS[name][1:], self._components(name)) for name in self.fields],
+                         self.n_particles)
         self.wall_origin, self.wall_velocity = [], []  # per snapshot: (W, 3) m and m/s
         self.series: dict = {}
         #: clearance queries of the current stop answered ahead, in one launch with the other
@@ -80,6 +88,14 @@ class World:
     @property
     def n_particles(self) -> int:
         return self.particles.stop - self.particles.start
+
+    def field_reads(self) -> set:
+        """The state arrays this world's output fields are copied from."""
+        return {FIELDS[name][0] for name in self.fields}
+
+    def _components(self, name: str) -> int:
+        """Values per particle of output field `name` (3 for a vector, 4 for a quaternion)."""
+        return int(getattr(getattr(self.state, FIELDS[name][0]).dtype, "_length_", 1))
 
     # -- host views of this world -------------------------------------------------------
     def positions(self) -> np.ndarray:
@@ -147,7 +163,7 @@ class World:
         self.sim.write("x", idx, np.asarray(x, float))
         self.sim.write("v", idx, 0.0 if v is None else np.asarray(v, float))
         self.sim.write("active", idx, 1)
-        self.sim._written_worlds.add(self.index)
+        self.sim.mark_written(self)
         self.solver.request_rebuild()
 
     def clearance_lift(self, new, r_new, gap: float, reach: float, *, lower: bool = False) -> float:
@@ -167,10 +183,18 @@ class World:
         """`clearance_lift` of a `ClearanceQuery` (what a scene announces in `event_queries`)."""
         if self._answers:
             ahead, lift = self._answers.pop(0)
-            if ahead == query and self.index not in self.sim._written_worlds:
+            if ahead == query and not self.sim.has_unsent_writes(self):
                 return lift
             self._answers = []  # the event asks otherwise than it announced: ask afresh
-        return self.sim._clearance_lifts([(self, query)])[0]
+        return self.sim.clearance_lifts([(self, query)])[0]
+
+    def answered_ahead(self, query: ClearanceQuery, lift: float) -> None:
+        """`query` of this stop was answered ahead with `lift`, m (`Simulation.answer_ahead`)."""
+        self._answers.append((query, lift))
+
+    def forget_answers(self) -> None:
+        """Drop the answers given ahead (they do not outlive their stop)."""
+        self._answers = []
 
     def later(self, work: Callable, reads=()) -> None:
         """Run ``work(world)`` on the host state of now, possibly while the device runs the
@@ -186,7 +210,7 @@ class World:
 
     def set_wall_motion(self, index: int, position, velocity) -> None:
         """Put wall `index`'s origin at `position` (m) now and move it with `velocity` (m/s)."""
-        self.sim._not_deferred("move a wall")
+        self.sim.ensure_not_deferred("move a wall")
         spec = self.model.wall_specs[self.index][index]
         spec.velocity = np.asarray(velocity, float).copy()
         spec.origin = np.asarray(position, float) - spec.velocity * self.time
@@ -202,43 +226,23 @@ class World:
     # -- guard ----------------------------------------------------------------------------
     def check(self) -> None:
         """Stop the case (CaseFailure) on NaN/Inf, runaway speed, lost particles, or a
-        neighbour list or history that overflowed; reads this world's row of the device-side
-        table (`Simulation.world_table`), so checking every world costs one copy."""
-        step = self.steps
-        row = self.sim.world_table()[self.index]
-        if row[kr.NONFINITE] > 0:
-            raise CaseFailure("NaN or Inf in positions or velocities: the step is unstable; lower solver.dt or solver.safety", step)
-        speed = float(row[kr.MAX_SPEED])
-        if speed > RUNAWAY_SPEED:
-            raise CaseFailure(f"runaway velocity {speed:.3g} m/s > {RUNAWAY_SPEED} m/s: unstable step or overlaps", step)
-        if row[kr.OUTSIDE] > 0:
-            lo, hi = self.setup.bounds
-            raise CaseFailure(f"{int(row[kr.OUTSIDE])} particle(s) left the domain {np.round(lo, 4).tolist()}.."
-                              f"{np.round(hi, 4).tolist()} m", step)
-        if row[kr.STALE]:
-            raise CaseFailure("particles moved more than half the neighbour skin within the "
-                              f"{self.solver.window} steps a list rebuild may take (faster than "
-                              f"{self.solver.skin / 4 / (self.solver.window * self.dt):.3g} m/s); "
-                              "lower solver.dt", step)
-        if row[kr.NEIGHBOUR_OVERFLOW]:
-            raise CaseFailure(
-                f"a particle had {int(row[kr.NEIGHBOUR_OVERFLOW])} neighbours, more than the "
-                f"{self.state.neighbours.shape[0]} its list holds (the packing compacted far beyond its start)", step)
-        if self.model.features.history and row[kr.HISTORY_OVERFLOW]:
-            raise CaseFailure(
-                f"a particle had more {'contacts' if self.model.features.all_contacts else 'hard contacts'} "
-                f"than its {self.state.hist_id.shape[0]} history slots; raise solver.history_slots", step)
+        neighbour list or history that overflowed (`warpdfc.run.guard`)."""
+        check_world(self)
 
     # -- output ---------------------------------------------------------------------------
     def snapshot(self) -> None:
+        """Hand this stop's output fields to the writer (NaN where a particle is not inserted)
+        and record its walls and time series."""
         act = self.active_mask()
         specs = self.model.wall_specs[self.index]  # host side: W is small
         self.wall_origin.append(np.array([s.position_at(self.time) for s in specs], np.float64).reshape(-1, 3))
         self.wall_velocity.append(np.array([s.velocity for s in specs], np.float64).reshape(-1, 3))
+        snapshot = {}
         for name in self.fields:
             a = self.sim.host(FIELDS[name][0])[self.particles].astype(np.float64).reshape(self.n_particles, -1)
             a[~act] = np.nan
-            self.store[name].append(a)
+            snapshot[name] = a
+        self.writer.write(snapshot)
         residual, scale = self.energy_residual()
         e = self.energies()
         rows = {
@@ -282,8 +286,8 @@ class World:
         n_snap = len(next(iter(self.series.values()))[0])
         return CaseResult(
             times=np.arange(n_snap) * self.sim.interval,
-            fields={k: np.stack(v) for k, v in self.store.items()},
-            field_units={k: FIELDS[k][1:] for k in self.store},
+            fields=self.writer.fields(),
+            field_units={k: FIELDS[k][1:] for k in self.fields},
             particle_data={
                 "aggregate_radius": Quantity(self.setup.aggregate_radius.astype(np.float64), "m", "aggregate radius r"),
                 "mortar_thickness": Quantity(self.setup.mortar_thickness.astype(np.float64), "m", "mortar layer thickness h"),

@@ -38,7 +38,7 @@ def bench(device: str = "auto", particles: int = 32000, steps: int = 200, *, war
             sim.advance(steps)
             wp.synchronize_device(device)
             rates.append(particles * steps / (_time.perf_counter() - t0))
-        sim.check()
+        sim.world.check()
     rate = float(np.median(rates))
     log(f"bench: device={device} particles={particles} steps={steps} dt={sim.dt:.3g} s "
         f"repeats={[f'{r:.3g}' for r in rates]}")
