@@ -67,7 +67,8 @@ def batch_key(job: Job) -> tuple:
 def batch(jobs, *, engine, workers, scheduler, progress):
     """Run the cases that share a scene kind (and duration, output interval, ...) as one
     multi-world simulation each: one launch per kernel for all of them. Every case still gets
-    its own file and row; a case that fails at run time is recorded and the others go on."""
+    its own file and row; a case that fails at run time is recorded and the others go on. Each
+    world streams its snapshots into its own case file (`output.CaseFileWriter`)."""
     from warpdfc.run.simulation import run_batch
 
     groups: dict = {}
@@ -76,17 +77,21 @@ def batch(jobs, *, engine, workers, scheduler, progress):
     for group in groups.values():
         progress.start_case(f"batch of {len(group)}" if len(group) > 1 else group[0].case_id, group[0].duration)
         start = time.perf_counter()
+        writers = [output.CaseFileWriter(j.path) for j in group]
         try:
-            outcomes = run_batch([j.config for j in group], device=group[0].device, progress=progress.step)
+            outcomes = run_batch([j.config for j in group], device=group[0].device, progress=progress.step,
+                                 writers=writers)
         except Exception as exc:  # the whole launch failed (e.g. out of memory): every case records it
             outcomes = [exc] * len(group)
-        for job, outcome in zip(group, outcomes):
-            yield job, record_outcome(job, outcome, start)
+        for job, outcome, writer in zip(group, outcomes, writers):
+            yield job, record_outcome(job, outcome, start, writer)
 
 
 def dask(jobs, *, engine, workers, scheduler, progress):
     """Run `jobs` as tasks of a Dask cluster: a `LocalCluster` of `workers` processes, or the
-    one at `scheduler`; the files are written here (`warpdfc.study.dask.run_on_dask`)."""
+    one at `scheduler`; the files are written here (`warpdfc.study.dask.run_on_dask`). The
+    snapshots are not streamed: a worker may be remote, so each result comes back whole, in
+    memory, and its file is written from it."""
     from warpdfc.study import dask as dask_executor
 
     yield from dask_executor.run_on_dask(jobs, engine=engine, workers=workers, scheduler=scheduler,

@@ -13,11 +13,12 @@ from warpdfc.errors import CaseFailure, InputError
 from warpdfc.study import output
 
 
-def run_case(config: dict, *, device: str, progress=None):
-    """Run one case on the engine (imported on first use, so the CLI starts without Warp)."""
+def run_case(config: dict, *, device: str, progress=None, writer=None):
+    """Run one case on the engine (imported on first use, so the CLI starts without Warp);
+    its snapshots go to `writer` (`warpdfc.run.writers`; None: into the result)."""
     from warpdfc.run import simulation
 
-    return simulation.run_case(config, device=device, progress=progress)
+    return simulation.run_case(config, device=device, progress=progress, writer=writer)
 
 
 def resolve_device(name: str) -> str:
@@ -64,20 +65,28 @@ def run_job(job: Job, engine=None, progress=None) -> dict:
 
     Never raises for a failure of the case: any exception of the engine or of writing its file
     becomes the row's status (and a file holding only the failure, when that can be written).
+    The engine of this module (`run_case`) streams the snapshots into the case file as they are
+    taken (`output.CaseFileWriter`); another engine (a test's, a script's) returns them in its
+    result.
     """
     engine = engine or run_case
     start = time.perf_counter()
+    writer = output.CaseFileWriter(job.path) if engine is run_case else None
     try:
-        outcome = engine(job.config, device=job.device, progress=progress)
+        if writer is None:
+            outcome = engine(job.config, device=job.device, progress=progress)
+        else:
+            outcome = engine(job.config, device=job.device, progress=progress, writer=writer)
     except Exception as exc:
         outcome = exc
-    return record_outcome(job, outcome, start)
+    return record_outcome(job, outcome, start, writer)
 
 
-def record_outcome(job: Job, outcome, start: float) -> dict:
+def record_outcome(job: Job, outcome, start: float, writer=None) -> dict:
     """Write the case file of `job` for `outcome` (a CaseResult, the exception that stopped the
     case, or a case dataset made elsewhere: `failed_dataset` on a Dask worker) and return its
-    sweep row; never raises."""
+    sweep row; never raises. `writer`: the `output.CaseFileWriter` the case streamed its
+    snapshots into (the file is then completed from the result), or None."""
     try:
         if isinstance(outcome, BaseException):
             raise outcome
@@ -85,9 +94,14 @@ def record_outcome(job: Job, outcome, start: float) -> dict:
             ds = outcome
         else:
             ds = output.case_dataset(outcome, job.case_id, job.config, job.meta)
-        output.write_netcdf(ds, job.path)
+        if writer is not None and not isinstance(outcome, xr.Dataset):
+            writer.finish(ds)
+        else:
+            output.write_netcdf(ds, job.path)
         return output.case_summary(ds)
     except Exception as exc:
+        if writer is not None:
+            writer.discard()
         ds = failed_dataset(job, exc, start)
         try:
             output.write_netcdf(ds, job.path)

@@ -8,7 +8,10 @@ Layout of a results directory ``DIR`` (see CONTRACT.md)::
 
 Every file is first written to ``.<name>.tmp-<pid>`` in the same directory, fsynced, then renamed
 over its final name (`os.replace`), so a killed run never leaves a half-written file under a final
-name; `remove_stale_temporaries` clears what a killed run left behind.
+name; `remove_stale_temporaries` clears what a killed run left behind. A case run by
+``warpdfc run`` streams its snapshots into that temporary file as they are taken
+(`CaseFileWriter`), so its ``time`` dimension is unlimited there; the file is otherwise the one
+`write_netcdf` makes of `case_dataset`.
 
 ``cases/<id>.nc``
     Dimensions ``time``, ``particle``, ``xyz`` (coordinates: ``time`` in s, ``particle`` index,
@@ -66,6 +69,7 @@ import re
 from contextlib import contextmanager
 from pathlib import Path
 
+import netCDF4
 import numpy as np
 import xarray as xr
 import yaml
@@ -85,6 +89,22 @@ _TMP = re.compile(r"^\.(?P<name>.+)\.tmp-(?P<pid>\d+)$")
 # atomic files
 
 
+def temporary_path(path) -> Path:
+    """The temporary name beside `path` that this process writes it under."""
+    path = Path(path)
+    return path.with_name(f".{path.name}.tmp-{os.getpid()}")
+
+
+def _commit(tmp: Path, path: Path) -> None:
+    """fsync `tmp` and rename it over `path`."""
+    fd = os.open(tmp, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+    os.replace(tmp, path)
+
+
 @contextmanager
 def atomic_path(path):
     """Yield a temporary path beside `path`; on success fsync it and rename it to `path`.
@@ -92,15 +112,10 @@ def atomic_path(path):
     On any exception the temporary file is removed and `path` is left as it was.
     """
     path = Path(path)
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    tmp = temporary_path(path)
     try:
         yield tmp
-        fd = os.open(tmp, os.O_RDONLY)
-        try:
-            os.fsync(fd)
-        finally:
-            os.close(fd)
-        os.replace(tmp, path)
+        _commit(tmp, path)
     finally:
         if tmp.exists():
             tmp.unlink()
@@ -127,16 +142,22 @@ def write_text(path, text: str):
             f.write(text)
 
 
-def write_netcdf(ds: xr.Dataset, path):
-    """Write `ds` to `path` atomically (netCDF4), compressing its numeric data variables."""
+def _encoding(ds: xr.Dataset) -> dict:
+    """The netCDF encoding of a results dataset: numeric data variables compressed, float
+    coordinates without a fill value."""
     encoding = {}
     for name, var in ds.data_vars.items():
         encoding[name] = dict(var.encoding, **(COMPRESSION if var.dtype.kind in "fiub" else {}))
     for name, var in ds.coords.items():
         if var.dtype.kind == "f":
             encoding[name] = {"_FillValue": None}  # coordinates have no missing values
+    return encoding
+
+
+def write_netcdf(ds: xr.Dataset, path):
+    """Write `ds` to `path` atomically (netCDF4), compressing its numeric data variables."""
     with atomic_path(path) as tmp:
-        ds.to_netcdf(tmp, engine="netcdf4", encoding=encoding)
+        ds.to_netcdf(tmp, engine="netcdf4", encoding=_encoding(ds))
 
 
 def remove_stale_temporaries(directory):
@@ -237,8 +258,7 @@ def case_dataset(result: CaseResult, case_id: str, config: dict, meta: dict) -> 
     for name, value in result.fields.items():
         units, long_name = result.field_units[name]
         value = np.asarray(value)
-        components = "xyz" if value.shape[-1:] == (3,) else f"{name}_component"  # e.g. a quaternion
-        add(name, ("time", "particle", components), value, units, long_name)
+        add(name, field_dims(name, value.shape[-1]), value, units, long_name)
     for name, q in result.particle_data.items():
         add(name, ("particle",), q.value, q.units, q.long_name)
     for name, q in result.series.items():
@@ -271,6 +291,70 @@ def case_dataset(result: CaseResult, case_id: str, config: dict, meta: dict) -> 
         "case": ((), case_id, {"units": "1", "long_name": "case id"}),
     }
     return xr.Dataset(data, coords=coords, attrs=attrs)
+
+
+def field_dims(name: str, components: int) -> tuple:
+    """The dimensions of per-particle field `name` of `components` values per particle."""
+    return ("time", "particle", "xyz" if components == 3 else f"{name}_component")  # e.g. a quaternion
+
+
+class CaseFileWriter:
+    """Streams a case's snapshots into its case file (a `warpdfc.run.writers.SnapshotWriter`).
+
+    `open` creates the file under its temporary name with the field variables along an
+    unlimited ``time`` dimension, each snapshot is appended as it comes (one snapshot per
+    chunk), `finish` adds the rest of the case dataset (`case_dataset` of the result, whose
+    fields are empty) and renames the file to `path`; `discard` removes it (a failed case).
+    Its variables, attributes and encodings are those `write_netcdf` gives the dataset made
+    from memory.
+    """
+
+    def __init__(self, path):
+        self.path = Path(path)
+        self.tmp = temporary_path(self.path)
+        self.snapshots = 0
+        self._file = None
+
+    def open(self, specs, n_particles: int) -> None:
+        self.discard()
+        variables, encoding = {}, {}
+        for spec in specs:
+            variables[spec.name] = xr.Variable(field_dims(spec.name, spec.components),
+                                               np.empty((0, n_particles, spec.components)),
+                                               {"units": spec.units, "long_name": spec.long_name})
+            encoding[spec.name] = dict(COMPRESSION, chunksizes=(1, max(n_particles, 1), spec.components))
+        xr.Dataset(variables).to_netcdf(self.tmp, engine="netcdf4", encoding=encoding, unlimited_dims=["time"])
+        self._file = netCDF4.Dataset(self.tmp, "a")
+        self.snapshots = 0
+
+    def write(self, snapshot: dict) -> None:
+        for name, values in snapshot.items():
+            self._file[name][self.snapshots] = values
+        self.snapshots += 1
+
+    def fields(self) -> dict:
+        return {}  # they are in the file
+
+    def finish(self, ds: xr.Dataset) -> None:
+        """Add `ds` (the case dataset without its fields) and rename the file to `path`."""
+        self._close()
+        try:
+            ds.to_netcdf(self.tmp, mode="a", engine="netcdf4", encoding=_encoding(ds))
+            _commit(self.tmp, self.path)
+        finally:
+            self.discard()
+        _fsync_dir(self.path.parent)
+
+    def discard(self) -> None:
+        """Close and remove the temporary file, if any."""
+        self._close()
+        if self.tmp.exists():
+            self.tmp.unlink()
+
+    def _close(self) -> None:
+        if self._file is not None:
+            self._file.close()
+            self._file = None
 
 
 def failed_case_dataset(case_id: str, config: dict, meta: dict, *, status: str, wall_time: float,
