@@ -40,7 +40,8 @@ def main():
             sim.advance(sim.total_steps - 10)
             wp.synchronize_device(a.device)
             wall = time.perf_counter() - t0
-            print(f"{eta:g} {viscous} {sim.dt:.3e} {sim.total_steps} {wall:.2f} {sim.world.positions()[:, 2].mean():.6f}")
+            z = sim.world.positions()[:, 2].mean()
+            print(f"{eta:g} {viscous} {sim.dt:.3e} {sim.total_steps} {wall:.2f} {z:.6f}")
 
 
 if __name__ == "__main__":

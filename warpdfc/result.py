@@ -22,7 +22,8 @@ class CaseResult:
     Attributes:
         times: snapshot times ``k * output.interval`` from 0, seconds, shape (T,).
         fields: per-particle vector fields named in ``output.fields``, each (T, N, 3) float64,
-            NaN where a particle is not yet inserted. Units in `field_units`.
+            NaN where a particle is not yet inserted. Units in `field_units`. Empty when the
+            snapshots were streamed to a writer (`warpdfc.run.writers`) instead.
         field_units: name -> (units, long_name) for `fields`.
         particle_data: per-particle constants, each a Quantity of shape (N,) (aggregate radius, ...).
         series: scalar metrics over time on the `times` axis, each a Quantity of shape (T,).

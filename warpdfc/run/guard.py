@@ -20,7 +20,8 @@ def check_world(world) -> None:
     row = world.sim.world_table()[world.index]
     solver = world.solver
     if row[kr.NONFINITE] > 0:
-        raise CaseFailure("NaN or Inf in positions or velocities: the step is unstable; lower solver.dt or solver.safety", step)
+        raise CaseFailure("NaN or Inf in positions or velocities: the step is unstable; "
+                          "lower solver.dt or solver.safety", step)
     speed = float(row[kr.MAX_SPEED])
     if speed > RUNAWAY_SPEED:
         raise CaseFailure(f"runaway velocity {speed:.3g} m/s > {RUNAWAY_SPEED} m/s: unstable step or overlaps", step)

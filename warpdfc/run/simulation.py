@@ -122,10 +122,10 @@ class Simulation:
             extent = np.max([_extent(s) for s in setups], axis=0)
             self.solver = Solver(self.model, self.state, extent=extent,
                                  min_neighbours=max(s.max_neighbours or 0 for s in setups), **(solver_options or {}))
-        if writers is None or not isinstance(writers, (list, tuple)):
-            writers = [writers] * len(configs) if len(configs) == 1 or writers is None else None
-            if writers is None:
+        if not isinstance(writers, (list, tuple)):
+            if writers is not None and len(configs) > 1:  # one writer cannot take several worlds
                 raise ValueError("a simulation of several worlds takes a list of writers, one per world")
+            writers = [writers] * len(configs)
         if len(writers) != len(configs):
             raise ValueError(f"{len(writers)} writers for {len(configs)} worlds")
         self.worlds, start = [], 0
