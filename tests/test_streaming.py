@@ -6,6 +6,7 @@ from __future__ import annotations
 import weakref
 
 import numpy as np
+import pytest
 import xarray as xr
 
 from warpdfc.run import simulation
@@ -47,12 +48,13 @@ def assert_same_case_file(streamed, memory):
                                    {**got, "_FillValue": None} == {**want, "_FillValue": None}), name
 
 
-def test_the_streamed_case_file_equals_the_one_written_from_memory(tmp_path):
-    config = _slump_case()
+@pytest.mark.parametrize("fields", [("x", "v", "w"), ()], ids=["fields", "metrics only"])
+def test_the_streamed_case_file_equals_the_one_written_from_memory(tmp_path, fields):
+    config = _slump_case(fields=fields)
     summary = run_job(Job("c0", config, str(tmp_path / "c0.nc"), "cpu", META))
     assert summary["status"] == "ok"
     res = _from_memory(config, tmp_path / "memory.nc", "c0")
-    assert res.fields["x"].shape[0] == 15
+    assert len(res.times) == 15 and res.fields.keys() == set(fields)
     assert_same_case_file(tmp_path / "c0.nc", tmp_path / "memory.nc")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["c0.nc", "memory.nc"]  # no temporary left
 

@@ -323,7 +323,9 @@ class CaseFileWriter:
                                                np.empty((0, n_particles, spec.components)),
                                                {"units": spec.units, "long_name": spec.long_name})
             encoding[spec.name] = dict(COMPRESSION, chunksizes=(1, max(n_particles, 1), spec.components))
-        xr.Dataset(variables).to_netcdf(self.tmp, engine="netcdf4", encoding=encoding, unlimited_dims=["time"])
+        # without fields `time` is made by `finish`, of fixed length as in `write_netcdf`'s file
+        xr.Dataset(variables).to_netcdf(self.tmp, engine="netcdf4", encoding=encoding,
+                                        unlimited_dims=["time"] if variables else None)
         self._file = netCDF4.Dataset(self.tmp, "a")
         self.snapshots = 0
 
