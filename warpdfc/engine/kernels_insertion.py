@@ -24,38 +24,40 @@ LIFT, PAIRS, FIRST, COUNT, NEW, GAP, FLOOR, SPHERES = 0, 1, 2, 3, 4, 5, 6, 7
 
 @wp.kernel
 def clearance_kernel(
-    # inputs
-    x: wp.array(dtype=wp.vec3d),
-    radius: wp.array(dtype=wp.float64),  # aggregate radius of every particle, m (float64, as the host's)
-    active: wp.array(dtype=wp.int32),
-    # inputs (the queries) and outputs (each block's LIFT and PAIRS)
-    query: wp.array(dtype=wp.float64),
+    # State in:
+    x_in: wp.array(dtype=wp.vec3d),
+    # Model: the aggregate radius of every particle, m (float64, as the host's)
+    radius: wp.array(dtype=wp.float64),
+    # State in:
+    active_in: wp.array(dtype=wp.int32),
+    # Scratch: the queries in, each block's LIFT and PAIRS out
+    query_out: wp.array(dtype=wp.float64),
 ):
     q, t = wp.tid()  # query q, the t-th particle of its world
-    b = int(query[q])  # its block
-    if t >= int(query[b + COUNT]):
+    b = int(query_out[q])  # its block
+    if t >= int(query_out[b + COUNT]):
         return
-    j = int(query[b + FIRST]) + t
-    if active[j] == 0:
+    j = int(query_out[b + FIRST]) + t
+    if active_in[j] == 0:
         return
-    xj = x[j]
-    if xj[2] <= query[b + FLOOR]:
+    xj = x_in[j]
+    if xj[2] <= query_out[b + FLOOR]:
         return
-    gap = query[b + GAP]
+    gap = query_out[b + GAP]
     best = wp.float64(0.0)
     pairs = int(0)
-    for i in range(int(query[b + NEW])):
+    for i in range(int(query_out[b + NEW])):
         k = b + SPHERES + 4 * i
-        dx = query[k] - xj[0]
-        dy = query[k + 1] - xj[1]
+        dx = query_out[k] - xj[0]
+        dy = query_out[k + 1] - xj[1]
         d2 = dx * dx + dy * dy
-        reach = query[k + 3] + radius[j] + gap
+        reach = query_out[k + 3] + radius[j] + gap
         L2 = reach * reach
         if d2 < L2:
-            need = xj[2] + wp.sqrt(wp.max(L2 - d2, wp.float64(0.0))) - query[k + 2]
+            need = xj[2] + wp.sqrt(wp.max(L2 - d2, wp.float64(0.0))) - query_out[k + 2]
             if pairs == 0 or need > best:
                 best = need
             pairs += 1
     if pairs > 0:
-        wp.atomic_max(query, b + LIFT, best)
-        wp.atomic_add(query, b + PAIRS, wp.float64(pairs))
+        wp.atomic_max(query_out, b + LIFT, best)
+        wp.atomic_add(query_out, b + PAIRS, wp.float64(pairs))

@@ -35,80 +35,85 @@ def integrate_kernel(*, spin: bool, orientation: bool, insertion: bool, verlet: 
 
     @wp.kernel(module="unique")
     def integrate(
+        # Model:
         inv_mass: wp.array(dtype=wp.float32),
         inv_inertia: wp.array(dtype=wp.float32),
+        mass: wp.array(dtype=wp.float32),
+        inertia: wp.array(dtype=wp.float32),
         world: wp.array(dtype=wp.int32),
         gravity: wp.array(dtype=wp.vec3f),
         dt: wp.float32,
-        force: wp.array(dtype=wp.vec3f),
-        torque: wp.array(dtype=wp.vec3f),
-        active: wp.array(dtype=wp.int32),
-        x: wp.array(dtype=wp.vec3d),
-        v: wp.array(dtype=wp.vec3f),
-        w: wp.array(dtype=wp.vec3f),
-        q: wp.array(dtype=wp.quatf),
-        step: wp.array(dtype=wp.int32),
-        time: wp.array(dtype=wp.float64),
-        x_ref: wp.array(dtype=wp.vec3d),
+        # In:
         trigger_sq: wp.float64,
         stale_sq: wp.float64,
         horizon_sq: wp.float64,
-        rebuild: wp.array(dtype=wp.int32),
-        stale: wp.array(dtype=wp.int32),
-        v_half: wp.array(dtype=wp.vec3f),
-        w_half: wp.array(dtype=wp.vec3f),
-        mass: wp.array(dtype=wp.float32),
-        inertia: wp.array(dtype=wp.float32),
-        damping: wp.array(dtype=wp.mat33f),
-        damping_rot: wp.array(dtype=wp.mat33f),
+        # State in:
+        force_in: wp.array(dtype=wp.vec3f),
+        torque_in: wp.array(dtype=wp.vec3f),
+        active_in: wp.array(dtype=wp.int32),
+        x_ref_in: wp.array(dtype=wp.vec3d),
+        damping_in: wp.array(dtype=wp.mat33f),
+        damping_rot_in: wp.array(dtype=wp.mat33f),
+        # State out:
+        x_out: wp.array(dtype=wp.vec3d),
+        v_out: wp.array(dtype=wp.vec3f),
+        w_out: wp.array(dtype=wp.vec3f),
+        q_out: wp.array(dtype=wp.quatf),
+        step_out: wp.array(dtype=wp.int32),
+        time_out: wp.array(dtype=wp.float64),
+        rebuild_out: wp.array(dtype=wp.int32),
+        stale_out: wp.array(dtype=wp.int32),
+        v_half_out: wp.array(dtype=wp.vec3f),
+        w_half_out: wp.array(dtype=wp.vec3f),
     ):
         i = wp.tid()
         if i == 0:
-            step[0] = step[0] + 1
-            time[0] = time[0] + wp.float64(dt)
+            step_out[0] = step_out[0] + 1
+            time_out[0] = time_out[0] + wp.float64(dt)
         if wp.static(insertion):
-            if active[i] == 0:
+            if active_in[i] == 0:
                 return
-        accel = force[i] * inv_mass[i] + gravity[world[i]]
+        accel = force_in[i] * inv_mass[i] + gravity[world[i]]
         if wp.static(implicit):
             eye = wp.identity(n=3, dtype=wp.float32)
             m_i = mass[i]
-            accel = wp.inverse(m_i * eye + (2.0 * dt) * damping[i]) * (m_i * accel)
-        v_new = v[i] + dt * accel
+            accel = wp.inverse(m_i * eye + (2.0 * dt) * damping_in[i]) * (m_i * accel)
+        v_new = v_out[i] + dt * accel
         if wp.static(verlet):
-            v_new = v[i] + 0.5 * dt * accel
-            v_half[i] = v_new
-            v[i] = v_new + 0.5 * dt * accel
+            v_new = v_out[i] + 0.5 * dt * accel
+            v_half_out[i] = v_new
+            v_out[i] = v_new + 0.5 * dt * accel
         else:
-            v[i] = v_new
-        x_new = x[i] + wp.vec3d(v_new * dt)
-        x[i] = x_new
-        moved = x_new - x_ref[i]
+            v_out[i] = v_new
+        x_new = x_out[i] + wp.vec3d(v_new * dt)
+        x_out[i] = x_new
+        moved = x_new - x_ref_in[i]
         moved_sq = wp.dot(moved, moved)
         # the distance covered by the end of the next chunk, |moved| + |v| horizon, bounded by
         # sqrt(2 (moved^2 + (|v| horizon)^2)) (no square root)
         ahead_sq = wp.float64(wp.dot(v_new, v_new)) * horizon_sq
         if moved_sq > trigger_sq or wp.float64(2.0) * (moved_sq + ahead_sq) > stale_sq:
-            rebuild[0] = 1  # rebuild the neighbour list at the next chunk boundary
+            rebuild_out[0] = 1  # rebuild the neighbour list at the next chunk boundary
             if moved_sq > stale_sq:
-                stale[world[i]] = 1  # past half the skin: the list may have missed a contact
+                stale_out[world[i]] = 1  # past half the skin: the list may have missed a contact
         if wp.static(spin):
-            alpha = inv_inertia[i] * torque[i]
+            alpha = inv_inertia[i] * torque_in[i]
             if wp.static(implicit):
                 j_i = inertia[i]
-                alpha = wp.inverse(j_i * wp.identity(n=3, dtype=wp.float32) + (2.0 * dt) * damping_rot[i]) * torque[i]
-            w_new = w[i] + dt * alpha
+                eye_rot = wp.identity(n=3, dtype=wp.float32)
+                alpha = wp.inverse(j_i * eye_rot + (2.0 * dt) * damping_rot_in[i]) * torque_in[i]
+            w_new = w_out[i] + dt * alpha
             if wp.static(verlet):
-                w_new = w[i] + 0.5 * dt * alpha
-                w_half[i] = w_new
-                w[i] = w_new + 0.5 * dt * alpha
+                w_new = w_out[i] + 0.5 * dt * alpha
+                w_half_out[i] = w_new
+                w_out[i] = w_new + 0.5 * dt * alpha
             else:
-                w[i] = w_new
+                w_out[i] = w_new
             if wp.static(orientation):
                 angle = wp.length(w_new) * dt
                 if angle > 0.0:
                     dq = wp.quat_from_axis_angle(wp.normalize(w_new), angle)
-                    q[i] = wp.normalize(dq * q[i])
+                    q_out[i] = wp.normalize(dq * q_out[i])
 
     return integrate
 
@@ -119,25 +124,50 @@ def verlet_kick_kernel(*, spin: bool, insertion: bool):
 
     @wp.kernel(module="unique")
     def verlet_kick(
+        # Model:
         inv_mass: wp.array(dtype=wp.float32),
         inv_inertia: wp.array(dtype=wp.float32),
         world: wp.array(dtype=wp.int32),
         gravity: wp.array(dtype=wp.vec3f),
         dt: wp.float32,
-        force: wp.array(dtype=wp.vec3f),
-        torque: wp.array(dtype=wp.vec3f),
-        active: wp.array(dtype=wp.int32),
-        v_half: wp.array(dtype=wp.vec3f),
-        w_half: wp.array(dtype=wp.vec3f),
-        v: wp.array(dtype=wp.vec3f),
-        w: wp.array(dtype=wp.vec3f),
+        # State in:
+        force_in: wp.array(dtype=wp.vec3f),
+        torque_in: wp.array(dtype=wp.vec3f),
+        active_in: wp.array(dtype=wp.int32),
+        v_half_in: wp.array(dtype=wp.vec3f),
+        w_half_in: wp.array(dtype=wp.vec3f),
+        # State out:
+        v_out: wp.array(dtype=wp.vec3f),
+        w_out: wp.array(dtype=wp.vec3f),
     ):
         i = wp.tid()
         if wp.static(insertion):
-            if active[i] == 0:
+            if active_in[i] == 0:
                 return
-        v[i] = v_half[i] + 0.5 * dt * (force[i] * inv_mass[i] + gravity[world[i]])
+        v_out[i] = v_half_in[i] + 0.5 * dt * (force_in[i] * inv_mass[i] + gravity[world[i]])
         if wp.static(spin):
-            w[i] = w_half[i] + 0.5 * dt * inv_inertia[i] * torque[i]
+            w_out[i] = w_half_in[i] + 0.5 * dt * inv_inertia[i] * torque_in[i]
 
     return verlet_kick
+
+
+def eval_integration(kernel, model, state, *, skin: float, look_ahead: float) -> None:
+    """Advance `state` by one step with `kernel` (`integrate_kernel`): a particle asks for a
+    list rebuild past a quarter of the `skin` (m), or when its speed would take it past half the
+    skin within `look_ahead` (s), and marks the list stale past half the skin."""
+    m, s = model, state
+    wp.launch(kernel, dim=m.n_particles,
+              inputs=[m.inv_mass, m.inv_inertia, m.mass, m.inertia, m.world, m.gravity, m.dt,
+                      (0.25 * skin) ** 2, (0.5 * skin) ** 2, look_ahead ** 2,
+                      s.force, s.torque, s.active, s.x_ref, s.damping, s.damping_rot],
+              outputs=[s.x, s.v, s.w, s.q, s.step, s.time, s.rebuild, s.stale, s.v_half, s.w_half],
+              device=m.device)
+
+
+def eval_verlet_kick(kernel, model, state) -> None:
+    """Complete a velocity-Verlet step of `state` with the new forces (`verlet_kick_kernel`)."""
+    m, s = model, state
+    wp.launch(kernel, dim=m.n_particles,
+              inputs=[m.inv_mass, m.inv_inertia, m.world, m.gravity, m.dt, s.force, s.torque, s.active, s.v_half,
+                      s.w_half],
+              outputs=[s.v, s.w], device=m.device)

@@ -38,68 +38,81 @@ def world_sums_kernel(*, spin: bool, insertion: bool, energy: bool):
 
     @wp.kernel(module="unique")
     def world_sums(
-        x: wp.array(dtype=wp.vec3d),
-        v: wp.array(dtype=wp.vec3f),
-        w: wp.array(dtype=wp.vec3f),
-        active: wp.array(dtype=wp.int32),
+        # State in:
+        x_in: wp.array(dtype=wp.vec3d),
+        v_in: wp.array(dtype=wp.vec3f),
+        w_in: wp.array(dtype=wp.vec3f),
+        active_in: wp.array(dtype=wp.int32),
+        # Model: the world of each particle; mass, inertia and gravity as float64 copies
         world: wp.array(dtype=wp.int32),
         mass: wp.array(dtype=wp.float64),
         inertia: wp.array(dtype=wp.float64),
         gravity: wp.array(dtype=wp.vec3d),
+        # In: each world's bounds, m
         lo: wp.array(dtype=wp.vec3d),
         hi: wp.array(dtype=wp.vec3d),
-        particle_energy: wp.array(dtype=wp.vec3d),
-        table: wp.array2d(dtype=wp.float64),
+        # State in:
+        energy_in: wp.array(dtype=wp.vec3d),
+        # Scratch:
+        table_out: wp.array2d(dtype=wp.float64),
     ):
         i = wp.tid()
         if wp.static(insertion):
-            if active[i] == 0:
+            if active_in[i] == 0:
                 return
         k = world[i]
-        xi = x[i]
-        vi = wp.vec3d(v[i])
+        xi = x_in[i]
+        vi = wp.vec3d(v_in[i])
         m = mass[i]
         one = wp.float64(1.0)
-        wp.atomic_add(table, k, ACTIVE, one)
+        wp.atomic_add(table_out, k, ACTIVE, one)
         ek = wp.float64(0.5) * m * wp.dot(vi, vi)
         if wp.static(spin):
-            wi = wp.vec3d(w[i])
+            wi = wp.vec3d(w_in[i])
             ek += wp.float64(0.5) * inertia[i] * wp.dot(wi, wi)
-        wp.atomic_add(table, k, KINETIC, ek)
-        wp.atomic_add(table, k, GRAVITATIONAL, -m * wp.dot(xi, gravity[k]))
+        wp.atomic_add(table_out, k, KINETIC, ek)
+        wp.atomic_add(table_out, k, GRAVITATIONAL, -m * wp.dot(xi, gravity[k]))
         if wp.static(energy):
-            e = particle_energy[i]
-            wp.atomic_add(table, k, DISSIPATED, e[0])
-            wp.atomic_add(table, k, STORED, e[1])
-            wp.atomic_add(table, k, SUPPLIED, e[2])
+            e = energy_in[i]
+            wp.atomic_add(table_out, k, DISSIPATED, e[0])
+            wp.atomic_add(table_out, k, STORED, e[1])
+            wp.atomic_add(table_out, k, SUPPLIED, e[2])
         if not (wp.isfinite(xi) and wp.isfinite(vi)):
-            wp.atomic_add(table, k, NONFINITE, one)
+            wp.atomic_add(table_out, k, NONFINITE, one)
             return
-        wp.atomic_max(table, k, MAX_SPEED, wp.length(vi))
+        wp.atomic_max(table_out, k, MAX_SPEED, wp.length(vi))
         a = lo[k]
         b = hi[k]
         if xi[0] < a[0] or xi[1] < a[1] or xi[2] < a[2] or xi[0] > b[0] or xi[1] > b[1] or xi[2] > b[2]:
-            wp.atomic_add(table, k, OUTSIDE, one)
+            wp.atomic_add(table_out, k, OUTSIDE, one)
 
     return world_sums
 
 
 @wp.kernel(module="unique")
 def world_flags_kernel(
-    stale: wp.array(dtype=wp.int32),
-    neighbour_overflow: wp.array(dtype=wp.int32),
-    history_overflow: wp.array(dtype=wp.int32),
-    table: wp.array2d(dtype=wp.float64),
+    # State in:
+    stale_in: wp.array(dtype=wp.int32),
+    neighbour_overflow_in: wp.array(dtype=wp.int32),
+    overflow_in: wp.array(dtype=wp.int32),
+    # Scratch:
+    table_out: wp.array2d(dtype=wp.float64),
 ):
     """The solver's per-world flags into columns STALE..HISTORY_OVERFLOW (one thread a world)."""
     k = wp.tid()
-    table[k, STALE] = wp.float64(stale[k])
-    table[k, NEIGHBOUR_OVERFLOW] = wp.float64(neighbour_overflow[k])
-    table[k, HISTORY_OVERFLOW] = wp.float64(history_overflow[k])
+    table_out[k, STALE] = wp.float64(stale_in[k])
+    table_out[k, NEIGHBOUR_OVERFLOW] = wp.float64(neighbour_overflow_in[k])
+    table_out[k, HISTORY_OVERFLOW] = wp.float64(overflow_in[k])
 
 
 @wp.kernel(module="unique")
-def scatter_kernel(index: wp.array(dtype=wp.int32), values: wp.array(dtype=Any), dest: wp.array(dtype=Any)):
-    """``dest[index[i]] = values[i]``."""
+def scatter_kernel(
+    # In:
+    index: wp.array(dtype=wp.int32),
+    values: wp.array(dtype=Any),
+    # State out:
+    dest_out: wp.array(dtype=Any),
+):
+    """``dest_out[index[i]] = values[i]``."""
     i = wp.tid()
-    dest[index[i]] = values[i]
+    dest_out[index[i]] = values[i]

@@ -1,5 +1,5 @@
-"""`Model` (static parameters) and `State` (time-varying arrays), and the one place that decides
-which features, kernels and arrays a run needs (`Features.decide`).
+"""`Model` (static parameters), `build` (a `Model` and its `State`, `warpdfc.engine.state`), and the
+one place that decides which features, kernels and arrays a run needs (`Features.decide`).
 
 Every per-particle array carries its world (case) index, so several cases of the same scene can
 run as one multi-world launch: particles of all worlds are concatenated, per-world parameters
@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 import warp as wp
 
+from warpdfc.engine.state import State, pair_history, slot_table, wall_history
 from warpdfc.physics.law import Material, make_material
 from warpdfc.physics.material import particle_mass, thixotropy_parameters, wall_material
 from warpdfc.walls.base import BOX_FACES, WallKind, write_wall_rows
@@ -146,99 +147,8 @@ class Model:
     history_follows_list: bool = False
 
 
-@dataclass
-class State:
-    """Time-varying arrays (N particles, K history slots).
-
-    Attributes:
-        x: centres, m, (N,) vec3d. v: velocity, m/s, (N,) vec3f. w: spin, 1/s, (N,) vec3f
-            (empty without spin). q: orientation, (N,) quatf (empty unless tracked).
-        force: N, torque: N m, (N,) vec3f; the contact forces of the last step.
-        active: 1 for inserted particles, (N,) int32 (empty without insertion).
-        hist_id, hist_eps, hist_stamp: contact history, (K, N): neighbour index,
-            tangential strain (1, vec3d: it accumulates steps below float32 resolution), step
-            of last use; empty without history.
-        hist_rest: step from which each slot's contact has been at rest, (K, N) int32 (its time at
-            rest is ``(step - hist_rest) dt``; empty without build-up).
-        hist_strain: strain each slot's contact has accumulated while flowing since its time at
-            rest last restarted, 1, (K, N) float64 (empty unless ``rest_strain``); wall_strain
-            likewise per wall contact.
-        hist_roll: rolling-resistance spring moment on the owner, N m, (K, N) vec3d (empty
-            without rolling resistance).
-        hist_lambda: structural parameter of each slot's contact, 1, (K, N) float64 (empty
-            without thixotropy); wall_lambda likewise per wall contact (-1: no contact).
-        structure_mean: per particle, the mean structural parameter of its contacts at the step
-            before, 1, (N,) float32 (what a new contact inherits); structure_sum (float32),
-            structure_count (int32): this step's sums for it.
-        wall_hist: tangential strain per particle-wall contact, (wall_slots, N) vec3d;
-            wall_rest (int32: the step the contact came to rest, plus 1; 0: no contact) and
-            wall_roll (N m, vec3d) likewise, when used.
-        energy: per particle (dissipated, stored elastic, supplied by moving walls), J, vec3d.
-        step: (1,) int32 steps taken. time: (1,) float64 simulated time, s.
-        overflow: (W,) int32, per world, hard contacts that found no free history slot.
-        neighbours: Verlet list, (M, N) int32 (see `slot_table`); neighbour_count: (N,) int32; x_ref: positions at
-            the last list build, m, (N,) vec3d; rebuild: (1,) int32 flag, rebuild wanted; stale: (W,) int32, 1 where a world's list went stale;
-            neighbour_overflow: (W,) int32, per world the largest count that did not fit M (0: none).
-        wall_near: per particle, a bit per wall contact it may touch before the next list build,
-            (N,) int32 (empty without walls).
-        v_half, w_half: mid-step velocity and spin of velocity Verlet (empty otherwise).
-        damping, damping_rot: summed linearised viscous resistance per particle, N s/m and
-            N m s, (N,) mat33f (empty unless the viscous stresses are implicit).
-    """
-
-    x: wp.array
-    v: wp.array
-    w: wp.array
-    q: wp.array
-    force: wp.array
-    torque: wp.array
-    active: wp.array
-    hist_id: wp.array
-    hist_eps: wp.array
-    hist_stamp: wp.array
-    hist_rest: wp.array
-    hist_strain: wp.array
-    hist_roll: wp.array
-    hist_lambda: wp.array
-    wall_hist: wp.array
-    wall_rest: wp.array
-    wall_strain: wp.array
-    wall_roll: wp.array
-    wall_lambda: wp.array
-    structure_mean: wp.array
-    structure_sum: wp.array
-    structure_count: wp.array
-    energy: wp.array
-    step: wp.array
-    time: wp.array
-    overflow: wp.array
-    neighbours: wp.array
-    neighbour_count: wp.array
-    x_ref: wp.array
-    rebuild: wp.array
-    stale: wp.array
-    neighbour_overflow: wp.array
-    wall_near: wp.array
-    v_half: wp.array
-    w_half: wp.array
-    damping: wp.array
-    damping_rot: wp.array
-
-
 def _empty(dtype, device, ndim=1):
     return wp.zeros((0,) * ndim, dtype=dtype, device=device)
-
-
-def slot_table(slots: int, n: int, dtype, device, fill=0) -> wp.array:
-    """A per-particle table of `slots` entries (neighbour list, history slots), shape
-    ``(slots, n)`` and indexed ``[slot, particle]`` by the kernels. On CUDA it is slot-major, so
-    that neighbouring threads read neighbouring addresses; on the CPU, where one thread walks
-    the slots of its particle, it is a transposed view of an ``(n, slots)`` array, so that a
-    particle's slots share cache lines instead of lying ``n`` entries apart."""
-    if wp.get_device(device).is_cuda:
-        return wp.full((slots, n), fill, dtype=dtype, device=device)
-    return wp.full((n, slots), fill, dtype=dtype, device=device).transpose()
-
 
 
 def build(
@@ -341,22 +251,8 @@ def build(
         active=arr(stack("active", lambda s: np.ones(s.n_particles, bool)).astype(np.int32), wp.int32)
         if f.insertion
         else _empty(wp.int32, device),
-        **history_arrays(f, pair_slots, n, device),
-        wall_hist=slot_table(max(wall_slots, 1), n, wp.vec3d, device, wp.vec3d(0.0))
-        if (f.history and f.walls)
-        else _empty(wp.vec3d, device, 2),
-        wall_rest=slot_table(max(wall_slots, 1), n, wp.int32, device)
-        if (f.build_up and f.walls)
-        else _empty(wp.int32, device, 2),
-        wall_strain=slot_table(max(wall_slots, 1), n, wp.float64, device, 0.0)
-        if (f.rest_strain and f.walls)
-        else _empty(wp.float64, device, 2),
-        wall_roll=slot_table(max(wall_slots, 1), n, wp.vec3d, device, wp.vec3d(0.0))
-        if (f.rolling and f.walls)
-        else _empty(wp.vec3d, device, 2),
-        wall_lambda=slot_table(max(wall_slots, 1), n, wp.float64, device, -1.0)
-        if (f.thixotropy and f.walls)
-        else _empty(wp.float64, device, 2),
+        pair_history=pair_history(f, pair_slots, n, device),
+        wall_history=wall_history(f, wall_slots, n, device),
         structure_mean=arr(np.concatenate([np.full(s.n_particles, thixotropy_parameters(materials[k])[3])
                                            for k, s in enumerate(setups)]), wp.float32)
         if f.thixotropy
@@ -384,30 +280,6 @@ def build(
     return model, state
 
 
-def history_arrays(f: Features, slots: int, n: int, device) -> dict:
-    """The pair-history arrays of `State` for `slots` slots per particle (empty where unused)."""
-    def table(dtype, fill, used):
-        if not used:
-            return _empty(dtype, device, 2)
-        return slot_table(slots, n, dtype, device, fill)
-
-    return {
-        "hist_id": table(wp.int32, -1, f.history),
-        "hist_eps": table(wp.vec3d, wp.vec3d(0.0), f.history),
-        "hist_stamp": table(wp.int32, -1000, f.history),
-        "hist_rest": table(wp.int32, 0, f.history and f.build_up),
-        "hist_strain": table(wp.float64, 0.0, f.history and f.rest_strain),
-        "hist_roll": table(wp.vec3d, wp.vec3d(0.0), f.history and f.rolling),
-        "hist_lambda": table(wp.float64, 0.0, f.history and f.thixotropy),
-    }
-
-
-def resize_history(model: Model, state: State, slots: int) -> None:
-    """Give every particle `slots` empty history slots (before the first step)."""
-    for name, arr in history_arrays(model.features, slots, model.n_particles, model.device).items():
-        setattr(state, name, arr)
-
-
 def upload_walls(model: Model, worlds=None) -> None:
     """Copy the host-side wall specs of `worlds` (world indices; None: all) to the device, after
     a scene changed a wall's motion; the rows of the other worlds stay as they are. The rows
@@ -419,5 +291,4 @@ def upload_walls(model: Model, worlds=None) -> None:
     model.walls.assign(model.wall_rows)
 
 
-__all__ = ["Features", "Model", "State", "build", "history_arrays", "resize_history", "upload_walls", "BOX_FACES",
-           "WallKind"]
+__all__ = ["Features", "Model", "State", "build", "slot_table", "upload_walls", "BOX_FACES", "WallKind"]

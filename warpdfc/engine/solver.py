@@ -1,7 +1,9 @@
 """`Solver`: advances a `Model`/`State` pair by whole steps, launching only the kernels that
-`Features` asks for: neighbour grid, pair forces, wall forces (when there are walls), integration.
+`Features` asks for: neighbour grid, pair forces, wall forces (when there are walls), integration,
+with the device's choices of `warpdfc.engine.policy`.
 
-The step is captured once in a graph and replayed (`wp.ScopedCapture`), on CUDA and on the CPU. Nothing here looks at the scene kind.
+The step is captured once in a graph and replayed (`wp.ScopedCapture`), on CUDA and on the CPU.
+Nothing here looks at the scene kind.
 """
 from __future__ import annotations
 
@@ -10,12 +12,17 @@ from typing import Callable
 import numpy as np
 import warp as wp
 
-from warpdfc.engine.kernels_contact import (neighbour_kernel, pair_kernel, shift_positions_kernel,
-                                            structure_mean_kernel, wall_cull_kernel, wall_kernel)
-from warpdfc.engine.kernels_integrate import integrate_kernel, verlet_kick_kernel
-from warpdfc.engine.model import Model, State, resize_history, slot_table
-from warpdfc.physics.tolerances import (CHUNK, CPU_CHUNK, CPU_SKIN_FRACTION, CPU_SMALL_SKIN_PARTICLES, LOOK_AHEAD_CHUNKS,
-                                  SKIN_FRACTION, WALL_MARGIN_SKINS)
+from warpdfc.engine.contact import ContactFlags
+from warpdfc.engine.kernels_contact import (clear_force_sums, eval_pair_forces, eval_structure_mean, eval_wall_forces,
+                                            pair_kernel, structure_mean_kernel, wall_kernel)
+from warpdfc.engine.kernels_integrate import eval_integration, eval_verlet_kick, integrate_kernel, verlet_kick_kernel
+from warpdfc.engine.kernels_neighbours import (eval_neighbour_list, eval_wall_masks, neighbour_kernel,
+                                               shift_positions_kernel, wall_cull_kernel)
+from warpdfc.engine.model import Model
+from warpdfc.engine.policy import policy_for
+from warpdfc.engine.state import State, resize_history, slot_table
+from warpdfc.physics.tolerances import (CHUNK, CPU_CHUNK, CPU_SKIN_FRACTION, CPU_SMALL_SKIN_PARTICLES,
+                                        LOOK_AHEAD_CHUNKS, SKIN_FRACTION, WALL_MARGIN_SKINS)
 
 #: Largest number of hash-grid cells per axis (the grid wraps beyond ``dims * cell``).
 MAX_GRID_DIM = 128
@@ -48,52 +55,39 @@ def grid_dims(extent: np.ndarray, cell: float, n_particles: int) -> tuple[int, i
 class Solver:
     """Time stepping for one model (one or many worlds).
 
+    A step is a short recipe of `eval_*` calls, each beside its kernels (`_step_kernels`):
+    pair forces (with the walls on the CPU), wall forces (CUDA), integration; the neighbour list
+    and the near-wall masks are rebuilt between chunks of steps when a particle asks for it.
+
     Args:
         model, state: from `warpdfc.engine.model.build`.
         extent: size (m) of the region the particles occupy, per axis, to size the grid.
-        use_graph: capture the step in a graph (CUDA graph, or Warp's CPU graph).
+        use_graph: capture the step in a graph (CUDA graph, or Warp's CPU graph); a replay skips
+            the launch overhead of every kernel.
         min_neighbours: give every neighbour list room for at least this many.
-        walls_in_pair: evaluate the wall contacts inside the pair kernel (None: on the CPU, where
-            a particle's data are then read once, in order) or in a kernel of their own (CUDA).
-        compact_walls: run that wall kernel over a list of the near-wall particles made at each
-            list build (None: whenever it runs) rather than over all particles. On an H100 this
-            and `series_log` made the 1M-particle bench step 30 % faster (docs/performance.md).
-        series_log: the contact strains ``ln(L / L0)`` by a series (None: on the CPU, where it
-            spares a library call in the contact loop) or by ``wp.log`` (CUDA, fast math).
-        pair_block_dim: threads per block of the pair kernel.
-        pair_max_registers: a cap on the pair kernel's registers per CUDA thread (None: none).
-        pair_prefetch: the pair kernel loads the next neighbour's centre and radius before it
-            evaluates the current contact (`pair_kernel`'s `prefetch`). None: off. On an H200
-            it made the 64-world print sweep's steps 3 % faster but the dense-bed bench 13 %
-            (1e5 particles) to 36 % (1e6) slower (docs/performance.md, session 6).
-        shifted_worlds: with several worlds, build the neighbour grid with each world shifted by
-            whole cells (`world_shifts`) and no groups, rather than as Warp's grouped grid (None:
-            shifted). Worlds of a sweep occupy the same region, so in a grouped grid a cell holds
-            the points of every world and each query pays two binary searches a cell to find its
-            own; shifted, a cell holds mostly one world's points. Lists are the same either way.
-        overlap_flag_reads: read the rebuild flag of a chunk while the next chunk runs, so that
-            the device never waits for the host between chunks (the flag read cost 8 % of a
-            step on an H100, alone as batched). The chunk is then half as long, so that a
-            request still gets its build within the same number of steps (`window`) and every
-            speed limit holds as before. Results equal the default's (lists are complete either
-            way and summed in index order). None: on CUDA (the 64-world print sweep on an H100:
-            a case alone 5.4 % faster, docs/performance.md), off on the CPU, where the copy is
-            synchronous anyway.
+        walls_in_pair, compact_walls, series_log, pair_block_dim, overlap_flag_reads,
+        shifted_worlds, pair_max_registers, pair_prefetch: overrides of the device's
+            `warpdfc.engine.policy.EnginePolicy` (None: the preset's choice), for A/B runs and
+            for tests that run CUDA's kernels on the CPU.
     """
 
     def __init__(self, model: Model, state: State, *, extent, use_graph: bool = True, min_neighbours: int = 0,
                  walls_in_pair: bool | None = None, compact_walls: bool | None = None,
-                 series_log: bool | None = None, pair_block_dim: int = 256, overlap_flag_reads: bool | None = None,
-                 shifted_worlds: bool | None = None, pair_max_registers: int | None = None,
-                 pair_prefetch: bool | None = None):
+                 series_log: bool | None = None, pair_block_dim: int | None = None,
+                 overlap_flag_reads: bool | None = None, shifted_worlds: bool | None = None,
+                 pair_max_registers: int | None = None, pair_prefetch: bool | None = None):
         self.model, self.state = model, state
         f = model.features
         self.device = model.device
+        self.policy = policy = policy_for(
+            self.device, walls_in_pair=walls_in_pair, compact_walls=compact_walls, series_log=series_log,
+            pair_block_dim=pair_block_dim, overlap_flag_reads=overlap_flag_reads, shifted_worlds=shifted_worlds,
+            pair_max_registers=pair_max_registers, pair_prefetch=pair_prefetch)
         cuda = wp.get_device(self.device).is_cuda
-        small_skin = not cuda and model.n_particles >= CPU_SMALL_SKIN_PARTICLES
+        small_skin = policy.small_skin and model.n_particles >= CPU_SMALL_SKIN_PARTICLES
         #: steps from a rebuild request to the build, at most; the skin and limits assume it
         self.window = CPU_CHUNK if small_skin else CHUNK
-        self.overlap_flag_reads = cuda if overlap_flag_reads is None else bool(overlap_flag_reads)
+        self.overlap_flag_reads = policy.overlap_flag_reads
         self.chunk = max(1, self.window // 2) if self.overlap_flag_reads else self.window
         self._pending_flags: list = []  # (host copy, event) of flags not read yet, oldest first
         # at most two copies are pending (the chunk in flight and the one before), so two host
@@ -104,8 +98,10 @@ class Solver:
         self._flag_copies = 0
         self.skin = (CPU_SKIN_FRACTION if small_skin else SKIN_FRACTION) * 2.0 * model.max_outer_radius
         self.cell = 2.0 * model.max_outer_radius + self.skin
+        #: with `window`: how far ahead (s) a particle's speed is looked at for a rebuild request
+        self._look_ahead = LOOK_AHEAD_CHUNKS * self.window * model.dt
         #: several worlds in one grid: shifted apart by whole cells (else Warp's grouped grid)
-        self.shifted_worlds = f.grouped and (shifted_worlds is None or bool(shifted_worlds))
+        self.shifted_worlds = f.grouped and policy.shifted_worlds
         extent = np.asarray(extent, float)
         if self.shifted_worlds:  # room for every world's region, within the cell budget
             extent = extent * model.n_worlds ** (1.0 / 3.0)
@@ -117,31 +113,17 @@ class Solver:
         self._world_shift = wp.array(world_shifts(model.n_worlds, dims, self.cell) if self.shifted_worlds
                                      else np.zeros((1, 3)), dtype=wp.vec3d, device=dev)
         self._grid_x = wp.empty(model.n_particles if self.shifted_worlds else 0, dtype=wp.vec3d, device=dev)
-        # each pair once (with atomics) on the CPU, where threads run in turn; a gather on GPUs
-        self.half_list = not cuda
+        self.half_list = policy.half_list
         self._neighbours = neighbour_kernel(grouped=grouped, insertion=f.insertion, half=self.half_list,
                                             shifted=self.shifted_worlds)
-        # on the CPU the pair kernel also evaluates the walls (one pass over the particles)
-        walls_in_pair = f.walls and (self.half_list if walls_in_pair is None else walls_in_pair)
-        series_log = not cuda if series_log is None else series_log
-        self._pair_block = int(pair_block_dim)
-        prefetch = bool(pair_prefetch)  # None: off (it slows dense beds far more than it speeds prints)
-        self._pair = pair_kernel(
-            history=f.history, spin=f.spin, insertion=f.insertion, track_energy=f.energy, half=self.half_list,
-            implicit=f.implicit_viscous, all_contacts=f.all_contacts, build_up=f.build_up, rolling=f.rolling,
-            thixotropy=f.thixotropy, walls=walls_in_pair, box_faces=f.box_faces, rest_strain=f.rest_strain,
-            series_log=series_log, max_registers=pair_max_registers, prefetch=prefetch,
-        )
-        # on CUDA the wall kernel runs over a list of the near-wall particles made at each build
-        compact = f.walls and not walls_in_pair and (compact_walls is None or compact_walls)
-        self._wall = (
-            wall_kernel(history=f.history, spin=f.spin, insertion=f.insertion, track_energy=f.energy,
-                        box_faces=f.box_faces, implicit=f.implicit_viscous, build_up=f.build_up, rolling=f.rolling,
-                        thixotropy=f.thixotropy, rest_strain=f.rest_strain, compact=compact, series_log=series_log)
-            if f.walls and not walls_in_pair
-            else None
-        )
-        self._cull = wall_cull_kernel(box_faces=f.box_faces, insertion=f.insertion, compact=compact) if f.walls else None
+        walls_in_pair = f.walls and policy.walls_in_pair
+        contact = ContactFlags.of(f, series_log=policy.series_log)
+        self._pair = pair_kernel(contact, half=self.half_list, walls_in_pair=walls_in_pair,
+                                 max_registers=policy.pair_max_registers, prefetch=policy.pair_prefetch)
+        compact = f.walls and not walls_in_pair and policy.compact_walls
+        self._wall = wall_kernel(contact, compact=compact) if f.walls and not walls_in_pair else None
+        self._cull = (wall_cull_kernel(box_faces=f.box_faces, insertion=f.insertion, compact=compact) if f.walls
+                      else None)
         self._near_list = wp.zeros(model.n_particles if compact else 1, dtype=wp.int32, device=dev)
         self._near_count = wp.zeros(1, dtype=wp.int32, device=dev)
         self._integrate = integrate_kernel(spin=f.spin, orientation=f.orientation, insertion=f.insertion,
@@ -154,8 +136,6 @@ class Solver:
         if f.thixotropy:
             kernels.append(structure_mean_kernel)
         wp.force_load(device=self.device, modules=[k.module for k in kernels if k is not None])
-        # Graphs pay on both devices: on the CPU a replay skips the Python launch overhead
-        # (about 3x faster for small scenes).
         self.use_graph = use_graph
         self._graphs: dict = {}
         self._warm = False
@@ -175,40 +155,21 @@ class Solver:
     # -- neighbour list -------------------------------------------------------------------
     def _build_neighbours(self) -> None:
         m, s = self.model, self.state
-        if self.shifted_worlds:
-            wp.launch(shift_positions_kernel, dim=m.n_particles, inputs=[s.x, m.world, self._world_shift],
-                      outputs=[self._grid_x], device=self.device)
-            self.grid.build(self._grid_x, self.cell)
-        else:
-            self.grid.build(s.x, self.cell, groups=m.world if m.features.grouped else None)
-        wp.launch(
-            self._neighbours,
-            dim=m.n_particles,
-            inputs=[self.grid.id, m.outer_radius, m.world, m.max_outer_radius, self.skin, s.x, s.active,
-                    self._world_shift],
-            outputs=[s.neighbours, s.neighbour_count, s.x_ref, s.neighbour_overflow],
-            device=self.device,
-        )
+        eval_neighbour_list(self._neighbours, m, s, self.grid, cell=self.cell, skin=self.skin,
+                            shifted=self.shifted_worlds, world_shift=self._world_shift, grid_x=self._grid_x)
         if self._cull is not None:
             self._fastest_wall = self._wall_speed()
             self._wall_margin = self._moving_wall_margin()
-            self._near_count.zero_()
-            wp.launch(
-                self._cull,
-                dim=m.n_particles,
-                inputs=[m.walls, m.walls_per_world, m.outer_radius, m.world, self.skin, self._wall_margin, s.time,
-                        s.x, s.active],
-                outputs=[s.wall_near, self._near_list, self._near_count],
-                device=self.device,
-            )
+            eval_wall_masks(self._cull, m, s, skin=self.skin, wall_margin=self._wall_margin,
+                            near_list=self._near_list, near_count=self._near_count)
         s.rebuild.zero_()
         self.rebuilds += 1
         self._steps_since_build = 0
 
     def _wall_speed(self) -> float:
         """The fastest wall's speed over all worlds, m/s, from the host copy of the wall rows
-        (float32 velocities, as the kernels move the walls; one NumPy reduction: a loop over the
-        specs of 64 worlds cost 0.2 ms at every list build)."""
+        (float32 velocities, as the kernels move the walls; one NumPy reduction, not a loop over
+        the worlds' specs, which a list build of a large batch would notice)."""
         v = self.model.wall_rows["velocity"].astype(np.float64)
         return float(np.sqrt(np.max(np.sum(v * v, axis=1)))) if len(v) else 0.0
 
@@ -239,7 +200,7 @@ class Solver:
             s.neighbours = slot_table(capacity, self.model.n_particles, wp.int32, self.device)
             s.neighbour_overflow.zero_()
             self._build_neighbours()
-        if self.model.history_follows_list and s.hist_id.shape[0] != capacity:
+        if self.model.history_follows_list and s.pair_history.neighbour.shape[0] != capacity:
             resize_history(self.model, s, capacity)  # every neighbour may become a contact
 
     def request_rebuild(self) -> None:
@@ -264,79 +225,27 @@ class Solver:
         self.version += 1
 
     def _step_kernels(self) -> None:
-        if self._kick is None:  # symplectic Euler: forces at t, then v(t+dt), x(t+dt)
-            self._forces()
-            self._integrate_step()
-            return
-        # velocity Verlet: the forces of the step before are in state.force (computed once
-        # at the start for the first step)
-        self._integrate_step()
-        self._forces()
+        """One step's launches: symplectic Euler takes the forces at t, then v(t+dt), x(t+dt);
+        velocity Verlet drifts with the forces of the step before (computed once at the start
+        for the first step), then takes the new forces and completes the velocities."""
         m, s = self.model, self.state
-        wp.launch(
-            self._kick,
-            dim=m.n_particles,
-            inputs=[m.inv_mass, m.inv_inertia, m.world, m.gravity, m.dt, s.force, s.torque, s.active, s.v_half,
-                    s.w_half],
-            outputs=[s.v, s.w],
-            device=self.device,
-        )
+        if self._kick is None:
+            self._forces()
+            eval_integration(self._integrate, m, s, skin=self.skin, look_ahead=self._look_ahead)
+            return
+        eval_integration(self._integrate, m, s, skin=self.skin, look_ahead=self._look_ahead)
+        self._forces()
+        eval_verlet_kick(self._kick, m, s)
 
     def _forces(self) -> None:
         m, s = self.model, self.state
-        n = m.n_particles
         if self.half_list:
-            s.force.zero_()
-            if m.features.spin:
-                s.torque.zero_()
-            if m.features.implicit_viscous:
-                s.damping.zero_()
-                if m.features.spin:
-                    s.damping_rot.zero_()
+            clear_force_sums(m, s)
         if m.features.thixotropy:
-            wp.launch(structure_mean_kernel, dim=n, inputs=[s.structure_sum, s.structure_count],
-                      outputs=[s.structure_mean], device=self.device)
-        wp.launch(
-            self._pair,
-            dim=n,
-            block_dim=self._pair_block,
-            inputs=[
-                m.outer_radius, m.aggregate_radius, m.mortar_thickness, m.inertia, m.world, m.materials,
-                m.materials_per_world, m.dt, s.neighbours, s.neighbour_count,
-                s.x, s.v, s.w, s.active, s.step,
-                s.hist_id, s.hist_eps, s.hist_stamp, s.hist_rest, s.hist_strain, s.hist_roll, s.hist_lambda,
-                s.structure_mean, s.energy,
-            ],
-            outputs=[s.force, s.torque, s.overflow, s.damping, s.damping_rot, s.structure_sum, s.structure_count,
-                     m.walls, m.walls_per_world, s.time, s.wall_hist, s.wall_rest, s.wall_strain, s.wall_roll,
-                     s.wall_lambda, s.wall_near],
-            device=self.device,
-        )
+            eval_structure_mean(m, s)
+        eval_pair_forces(self._pair, m, s, block_dim=self.policy.pair_block_dim)
         if self._wall is not None:
-            wp.launch(
-                self._wall,
-                dim=n,
-                inputs=[
-                    m.walls, m.walls_per_world, m.aggregate_radius, m.mortar_thickness, m.inertia, m.world,
-                    m.materials, m.materials_per_world, m.dt, s.time, s.x, s.v, s.w, s.active, s.wall_hist,
-                    s.wall_rest, s.wall_strain, s.step, s.wall_roll, s.wall_lambda, s.structure_mean, s.energy,
-                    s.wall_near, self._near_list, self._near_count,
-                ],
-                outputs=[s.force, s.torque, s.damping, s.damping_rot, s.structure_sum, s.structure_count],
-                device=self.device,
-            )
-
-    def _integrate_step(self) -> None:
-        m, s = self.model, self.state
-        wp.launch(
-            self._integrate,
-            dim=m.n_particles,
-            inputs=[m.inv_mass, m.inv_inertia, m.world, m.gravity, m.dt, s.force, s.torque, s.active],
-            outputs=[s.x, s.v, s.w, s.q, s.step, s.time, s.x_ref, (0.25 * self.skin) ** 2, (0.5 * self.skin) ** 2,
-                     (LOOK_AHEAD_CHUNKS * self.window * m.dt) ** 2,
-                     s.rebuild, s.stale, s.v_half, s.w_half, m.mass, m.inertia, s.damping, s.damping_rot],
-            device=self.device,
-        )
+            eval_wall_forces(self._wall, m, s, near_list=self._near_list, near_count=self._near_count)
 
     def advance(self, n_steps: int, *, while_busy: Callable | None = None) -> None:
         """Take `n_steps` steps: graph replays of `chunk` steps, the neighbour list rebuilt
@@ -418,10 +327,6 @@ class Solver:
                     self._step_kernels()
             self._graphs[k] = capture.graph  # capturing does not execute the steps
         wp.capture_launch(self._graphs[k])
-
-    def invalidate_graph(self) -> None:
-        """Drop the captured graphs (after arrays were replaced, not merely written)."""
-        self._graphs = {}
 
     # -- host views -----------------------------------------------------------------------
     def _clock(self) -> tuple[int, float]:
