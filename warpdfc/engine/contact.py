@@ -1,7 +1,7 @@
-"""The contact code that particle pairs and particle-wall contacts share: what a contact
-remembers (`ContactMemory`), loading it from its slot and storing it back, finding a pair's
-slot, and the DFC law with structural build-up, thixotropy and rolling resistance applied to it
-(`contact_law`). The geometry of each kind of contact (strains, areas, arms) stays with its
+"""The contact code that particle pairs and particle-wall contacts share: loading what a contact
+remembers (`warpdfc.engine.state.ContactMemory`) from its slot and storing it back, finding a
+pair's slot, and the DFC law with structural build-up, thixotropy and rolling resistance applied
+to it (`contact_law`). The geometry of each kind of contact (strains, areas, arms) stays with its
 kernel (`warpdfc.engine.kernels_contact`).
 
 Everything here is specialised at compile time for a `ContactFlags` value (`wp.static`): a
@@ -17,7 +17,7 @@ from typing import NamedTuple
 
 import warp as wp
 
-from warpdfc.engine.state import ContactHistory, PairHistory
+from warpdfc.engine.state import ContactHistory, ContactMemory, PairHistory
 from warpdfc.physics.law import Material, dfc_stress, rest_since, rest_since_strained, rolling_moment, structure_step
 
 
@@ -62,26 +62,6 @@ class ContactFlags:
                             thixotropy=features.thixotropy, spin=features.spin, insertion=features.insertion,
                             track_energy=features.energy, implicit=features.implicit_viscous,
                             box_faces=features.box_faces, series_log=bool(series_log))
-
-
-@wp.struct
-class ContactMemory:
-    """What one contact carries from step to step (the fields of `ContactHistory`, for one slot;
-    a field the run does not use stays 0).
-
-    Attributes:
-        tangential_strain: stored tangential strain, 1.
-        rest_since: the step from which the contact has been at rest.
-        flow_strain: strain accumulated while flowing since the time at rest last restarted, 1.
-        rolling_spring: rolling-resistance spring moment on the owning particle, N m.
-        structure: thixotropic structural parameter lambda, 1.
-    """
-
-    tangential_strain: wp.vec3d
-    rest_since: wp.int32
-    flow_strain: wp.float64
-    rolling_spring: wp.vec3d
-    structure: wp.float64
 
 
 class ContactFuncs(NamedTuple):

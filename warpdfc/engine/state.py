@@ -1,7 +1,8 @@
 """`State` (the time-varying arrays of a model) and the contact history it holds, as Warp structs:
 `ContactHistory` (what each contact slot remembers, one table per quantity), `PairHistory` (the
 slots of particle pairs: that memory plus the slot's neighbour and stamp) and `WallHistory` (the
-slots of particle-wall contacts). docs/contact-state.md tells how to add a quantity.
+slots of particle-wall contacts), and `ContactMemory`, the same quantities for one contact, as the
+kernels carry them (`warpdfc.engine.contact`). docs/contact-state.md tells how to add a quantity.
 
 Every table is a struct of arrays indexed ``[slot, particle]`` (`slot_table`); a quantity no
 material of the run uses is an empty array, so a kernel compiled without it reads nothing.
@@ -15,21 +16,15 @@ import warp as wp
 
 @wp.struct
 class ContactHistory:
-    """What the contact in each slot remembers from its last step, (K, N) tables for K slots per
-    particle (each empty where no material of the run uses it).
+    """What the contact in each slot remembers from its last step: one table per quantity, (K, N)
+    for K slots per particle, empty where no material of the run uses the quantity.
 
     Attributes:
-        tangential_strain: stored tangential strain, 1, vec3d (float64: it accumulates steps
-            below float32 resolution); zero when the contact is not sheared elastically.
-        rest_since: the step from which the contact has been at rest, int32 (its time at rest is
-            ``(step - rest_since) dt``); wall slots hold it plus 1, and 0 for no contact.
-            Structural build-up only.
-        flow_strain: strain the contact has accumulated while flowing since its time at rest
-            last restarted, 1, float64. Build-up with a critical flow strain only.
-        rolling_spring: rolling-resistance spring moment on the owning particle, N m, vec3d.
-            Rolling resistance only.
-        structure: thixotropic structural parameter lambda, 1, float64; wall slots hold -1 for
-            no contact. Thixotropy only.
+        tangential_strain: stored tangential strain, 1 (float64: steps below float32 resolution)            (K, N) vec3d
+        rest_since: step from which the contact has been at rest; wall slots: plus 1, 0 no contact          (K, N) int32
+        flow_strain: strain flowed since the time at rest last restarted, 1 (critical flow strain)        (K, N) float64
+        rolling_spring: rolling-resistance spring moment on the owning particle, N m                        (K, N) vec3d
+        structure: thixotropic structural parameter lambda, 1; wall slots: -1 no contact                  (K, N) float64
     """
 
     tangential_strain: wp.array2d(dtype=wp.vec3d)
@@ -51,15 +46,34 @@ CONTACT_TABLES = {
 
 
 @wp.struct
+class ContactMemory:
+    """What one contact carries from step to step: the fields of `ContactHistory` for one slot,
+    as the kernels use them (a wall slot's offset and no-contact values undone), 0 where unused.
+
+    Attributes:
+        tangential_strain: stored tangential strain, 1                                                             vec3d
+        rest_since: step from which the contact has been at rest                                                   int32
+        flow_strain: strain flowed since the time at rest last restarted, 1                                      float64
+        rolling_spring: rolling-resistance spring moment on the owning particle, N m                               vec3d
+        structure: thixotropic structural parameter lambda, 1                                                    float64
+    """
+
+    tangential_strain: wp.vec3d
+    rest_since: wp.int32
+    flow_strain: wp.float64
+    rolling_spring: wp.vec3d
+    structure: wp.float64
+
+
+@wp.struct
 class PairHistory:
     """The contact slots of particle pairs: K slots per particle, owned by its thread. A slot
     not used at the step before is free.
 
     Attributes:
-        neighbour: index of the slot's neighbour, (K, N) int32 (-1: never used).
-        stamp: step at which the slot was last used, (K, N) int32 (before first use: older
-            than any previous step).
-        memory: what the slot's contact remembers (`ContactHistory`).
+        neighbour: index of the slot's neighbour, -1 before first use                                       (K, N) int32
+        stamp: step at which the slot was last used, `NEVER_USED` before first use                          (K, N) int32
+        memory: what the slot's contact remembers                                                       `ContactHistory`
     """
 
     neighbour: wp.array2d(dtype=wp.int32)
