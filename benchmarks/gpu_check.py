@@ -38,13 +38,18 @@ def _nbytes(a: wp.array) -> int:
     return a.size * wp.types.type_size_in_bytes(a.dtype)
 
 
+def _arrays(obj):
+    """The arrays among `obj`'s attributes, those of Warp structs in it (the contact history) too."""
+    for v in vars(obj).values():
+        if isinstance(v, wp.array):
+            yield v
+        elif hasattr(v, "_ctype"):  # a Warp struct instance
+            yield from _arrays(v)
+
+
 def array_bytes(sim) -> int:
     """Bytes of the model's and state's arrays and of the per-world table's inputs."""
-    total = 0
-    for obj in (sim.model, sim.state):
-        for v in vars(obj).values():
-            if isinstance(v, wp.array):
-                total += _nbytes(v)
+    total = sum(_nbytes(v) for obj in (sim.model, sim.state) for v in _arrays(obj))
     return total + sum(_nbytes(a) for a in sim._table_inputs.values())
 
 
