@@ -130,26 +130,36 @@ def launch_problems(launches) -> list[str]:
     return bad
 
 
-def _record(monkeypatch, run):
+def _record(monkeypatch, run, *args, **kwargs):
+    """``(run(*args, **kwargs), launches)``: the result and the ``(kernel, inputs, outputs)`` it
+    launched."""
     import warp as wp
 
     launches = []
     real = wp.launch
 
-    def recording(kernel, dim=None, inputs=(), outputs=(), *args, **kwargs):
+    def recording(kernel, dim=None, inputs=(), outputs=(), *rest, **options):
         launches.append((kernel, list(inputs), list(outputs)))
-        return real(kernel, dim, inputs, outputs, *args, **kwargs)
+        return real(kernel, dim, inputs, outputs, *rest, **options)
 
     monkeypatch.setattr(wp, "launch", recording)
-    run()
-    monkeypatch.setattr(wp, "launch", real)
-    return launches
+    try:
+        result = run(*args, **kwargs)
+    finally:
+        monkeypatch.setattr(wp, "launch", real)
+    return result, launches
 
 
-ALL = dict(E_Nm=5e4, E_Na=1e8, alpha_a=0.25, beta=0.5, kappa0=100, sigma_t=800.0, tau0=100.0, eta_inf=20.0, n=1.0,
-           A_thix=3.0, rest_strain=2e-6, static_friction={"mu": 0.3, "k_t": 5e5},
-           rolling={"k": 1e-4, "damping_ratio": 0.5, "mu": 0.1},
-           thixotropy={"T": 5.0, "m": 0.0, "beta_f": 2.0, "lambda0": 0.0})
+def _steps(solver):
+    solver.advance(3)
+    solver.compute_forces()
+
+
+#: A material with every contact extension, so that every quantity of the history is in use.
+ALL = {"E_Nm": 5e4, "E_Na": 1e8, "alpha_a": 0.25, "beta": 0.5, "kappa0": 100, "sigma_t": 800.0, "tau0": 100.0,
+       "eta_inf": 20.0, "n": 1.0, "A_thix": 3.0, "rest_strain": 2e-6, "static_friction": {"mu": 0.3, "k_t": 5e5},
+       "rolling": {"k": 1e-4, "damping_ratio": 0.5, "mu": 0.1},
+       "thixotropy": {"T": 5.0, "m": 0.0, "beta_f": 2.0, "lambda0": 0.0}}
 
 
 @pytest.mark.parametrize("options", [{}, {"walls_in_pair": False, "series_log": False}])
@@ -164,11 +174,10 @@ def test_solver_launches_put_written_arrays_under_outputs(monkeypatch, options):
         cfg = validate_config({"name": "args", "scene": {"kind": "bed", "particles": 60}, "material": ALL,
                                "solver": {"duration": 1e-4, **solver_keys},
                                "output": {"interval": 1e-4, "fields": []}})
-        sims = []
-        launches += _record(monkeypatch, lambda: sims.append(
-            Simulation([cfg, cfg], device="cpu", solver_options={**options, "use_graph": False})))
-        solver = sims[0].solver
-        launches += _record(monkeypatch, lambda: (solver.advance(3), solver.compute_forces()))
+        sim, made = _record(monkeypatch, Simulation, [cfg, cfg], device="cpu",
+                            solver_options={**options, "use_graph": False})
+        _, stepped = _record(monkeypatch, _steps, sim.solver)
+        launches += made + stepped
     keys = {k.func.__name__ for k, _, _ in launches}
     assert {"build_neighbours", "shift_positions_kernel", "cull_walls", "pair_forces", "structure_mean_kernel",
             "integrate", "verlet_kick"} <= keys
@@ -186,8 +195,8 @@ def test_the_launch_check_fails_where_it_should():
         b_out[i] = a_in[i]
 
     arrays = [np.zeros(1), np.zeros(1)]
-    assert launch_problems([(probe, arrays, [])]) == [f"{probe.key}: written argument b_out passed under inputs= "
-                                                      "(position 1)"]
-    assert launch_problems([(probe, [], arrays)]) == [f"{probe.key}: argument a_in, not written, passed under "
-                                                      "outputs="]
+    written_in = f"{probe.key}: written argument b_out passed under inputs= (position 1)"
+    read_out = f"{probe.key}: argument a_in, not written, passed under outputs="
+    assert launch_problems([(probe, arrays, [])]) == [written_in]
+    assert launch_problems([(probe, [], arrays)]) == [read_out]
     assert launch_problems([(probe, arrays[:1], arrays[1:])]) == []
