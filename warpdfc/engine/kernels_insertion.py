@@ -8,7 +8,7 @@ active particles near it, a NumPy array of each, for every world in turn. Here o
 particle of the world (and query) skips those that are inactive or too low and checks the rest against the
 new spheres; the largest lift needed comes back in one copy (a maximum: no order dependence).
 Queries travel as one float64 array (the layout below), so that a stop's queries of every world
-cost one copy each way and one launch (`Simulation._clearance_lifts`).
+cost one copy each way and one launch (`warpdfc.run.simulation.Simulation.clearance_lifts`).
 """
 from __future__ import annotations
 

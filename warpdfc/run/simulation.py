@@ -233,9 +233,9 @@ class Simulation:
             self._table.zero_()
             wp.launch(self._sums, dim=m.n_particles, device=self.device,
                       inputs=[s.x, s.v, s.w, s.active, m.world, a["mass"], a["inertia"], a["gravity"], a["lo"], a["hi"],
-                              s.energy, self._table])
+                              s.energy], outputs=[self._table])
             wp.launch(kr.world_flags_kernel, dim=m.n_worlds, device=self.device,
-                      inputs=[s.stale, s.neighbour_overflow, s.overflow, self._table])
+                      inputs=[s.stale, s.neighbour_overflow, s.overflow], outputs=[self._table])
             cache["_table"] = self._table.numpy()
             self.timings["table"] += _time.perf_counter() - t0
         return cache["_table"]
@@ -315,7 +315,7 @@ class Simulation:
         dev = wp.empty(size, dtype=wp.float64, device=self.device) if self.device_is_cuda else host
         s = self.state
         launch = wp.launch(ki.clearance_kernel, dim=(1, self._widest_world), device=self.device,
-                           inputs=[s.x, self._radius64, s.active, dev], record_cmd=True)
+                           inputs=[s.x, self._radius64, s.active], outputs=[dev], record_cmd=True)
         self._query = (host, dev, launch, s.x)
 
     def ensure_not_deferred(self, what: str) -> None:
@@ -354,7 +354,7 @@ class Simulation:
             arr = getattr(self.state, name)
             wp.launch(kr.scatter_kernel, dim=len(idx), device=self.device,
                       inputs=[wp.array(idx.astype(np.int32), dtype=wp.int32, device=self.device),
-                              wp.array(vals, dtype=arr.dtype, device=self.device), arr])
+                              wp.array(vals, dtype=arr.dtype, device=self.device)], outputs=[arr])
         self._pending = {}
         self._written_worlds.clear()
 
