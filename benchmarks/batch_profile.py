@@ -119,7 +119,8 @@ def main():
     ap.add_argument("--overlap-flag-reads", action="store_true",
                     help="Solver(overlap_flag_reads=True), the CUDA default: read each chunk's rebuild flag while the "
                          "next runs (--solver overlap_flag_reads=false: the other way)")
-    ap.add_argument("--solver", action="append", metavar="KEY=VALUE", help="a Solver option (e.g. shifted_worlds=false)")
+    ap.add_argument("--solver", action="append", metavar="KEY=VALUE",
+                    help="a Solver option (e.g. shifted_worlds=false)")
     a = ap.parse_args()
     from batch_sweep import solver_options  # noqa: PLC0415
 
@@ -146,12 +147,14 @@ def main():
             us, rebuilds = graph_rate(sim, a.steps)
             nosync = nosync_rate(sim, a.steps)
             kern = kernel_times(sim, a.steps) if wp.get_device(a.device).is_cuda else {}
-        print(f"worlds={w} at={a.at} {summary} graph_us_per_step={us:.2f} no_flag_reads={nosync:.2f} rebuilds={rebuilds} "
+        print(f"worlds={w} at={a.at} {summary} graph_us_per_step={us:.2f} no_flag_reads={nosync:.2f} "
+              f"rebuilds={rebuilds} "
               f"kernels_us_per_step={ {k: round(v, 2) for k, v in sorted(kern.items(), key=lambda kv: -kv[1])} }",
               flush=True)
         table[w] = (us, rebuilds, kern, summary, nosync)
         del sim
-    names = sorted({k for _, _, kern, _, _ in table.values() for k in kern}, key=lambda k: -table[max(worlds)][2].get(k, 0))
+    names = sorted({k for _, _, kern, _, _ in table.values() for k in kern},
+                   key=lambda k: -table[max(worlds)][2].get(k, 0))
     print("\nmicroseconds a step (graph: as run; the rest: device time of each activity, no graph)")
     print("what " + " ".join(f"W={w}" for w in worlds))
     print("graph " + " ".join(f"{table[w][0]:.2f}" for w in worlds))

@@ -43,8 +43,9 @@ def configs(scene: str, n_cases: int, particles: int, duration: float, nozzle: f
             raw = {"name": "batch-bench", "seed": 1,
                    "material": {"density": 2300, "aggregate_radius": 0.0015, "mortar_thickness": 0.001, "E_Nm": 5e5,
                                 "tau0": float(tau0), "eta_inf": 5},
-                   "scene": {"kind": "print", "nozzle_diameter": nozzle, "nozzle_speed": speed, "extrusion_speed": speed,
-                             "layer_height": 0.5 * nozzle, "layers": layers, "path_length": length, "stations": 2},
+                   "scene": {"kind": "print", "nozzle_diameter": nozzle, "nozzle_speed": speed,
+                             "extrusion_speed": speed, "layer_height": 0.5 * nozzle, "layers": layers,
+                             "path_length": length, "stations": 2},
                    "solver": {"duration": round(t_print + 0.01, 4)},
                    "output": {"interval": round(t_print + 0.01, 4) / 10, "fields": ["x"]}}
         out.append(validate_config(raw))
@@ -59,7 +60,8 @@ def solver_options(pairs) -> dict:
     for pair in pairs or []:
         key, _, value = pair.partition("=")
         low = value.strip().lower()
-        out[key.strip()] = {"true": True, "false": False, "none": None}.get(low, int(low) if low.lstrip("-").isdigit() else value)
+        out[key.strip()] = {"true": True, "false": False, "none": None}.get(
+            low, int(low) if low.lstrip("-").isdigit() else value)
     return out
 
 
@@ -146,10 +148,11 @@ def main():
         n = sim.model.n_particles
         rate = n * sim.total_steps / wall
         rows.append((w, n, sim.total_steps, wall, rate, len(bad)))
+        untimed = timings["run"] - sum(v for k, v in timings.items() if k not in ("hidden", "run", "setup"))
         print(f"batch worlds={w} particles={n} steps={sim.total_steps} wall={wall:.3f} s "
               f"particle_steps_per_s={rate:.3e} failed={len(bad)} list_rebuilds={sim.solver.rebuilds} "
               + " ".join(f"{k}={v:.3f}" for k, v in timings.items())
-              + f" untimed={timings['run'] - sum(v for k, v in timings.items() if k not in ('hidden', 'run', 'setup')):.3f}",
+              + f" untimed={untimed:.3f}",
               flush=True)
         if w == n_max:
             largest = (results, wall, timings)
@@ -177,7 +180,8 @@ def main():
           f"particle_steps_per_s={n_case * steps / per_case:.3e} list_rebuilds={np.mean(alone_rebuilds):.0f}")
     print(f"case by case, {n_max} cases: {per_case * n_max:.2f} s (mean of {a.alone} run alone, times {n_max})")
     print(f"batched, {n_max} worlds:     {t_batch:.2f} s")
-    print(f"speed-up: {per_case * n_max / t_batch:.1f}x   max |x_batch - x_alone| over {len(pairs)} cases = {diff:.2e} m")
+    print(f"speed-up: {per_case * n_max / t_batch:.1f}x   "
+          f"max |x_batch - x_alone| over {len(pairs)} cases = {diff:.2e} m")
     print("worlds particles steps wall_s particle_steps_per_s speedup_vs_alone failed")
     for w, n, s, wall, rate, bad in rows:
         print(f"{w} {n} {s} {wall:.3f} {rate:.3e} {per_case * w / wall:.2f} {bad}")

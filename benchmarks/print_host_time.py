@@ -11,8 +11,16 @@ simulation's host state after each call; the solver version is bumped before eac
 every call sees a new chunk (as in a run: host copies and per-chunk caches are made again).
 Last, the events of the whole stop, each world asking its own clearance query against all of
 them answered in one launch first."""
-import copy, math, os, sys, time, pickle
-import numpy as np, warp as wp
+import copy
+import math
+import os
+import sys
+import time
+import pickle
+
+import numpy as np
+import warp as wp
+
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from batch_sweep import configs
 from warpdfc.run.simulation import Simulation
@@ -61,9 +69,11 @@ else:
         pass
     if dump:
         sim.flush_writes()
-        d = {"state": {k: getattr(sim.state, k).numpy().copy() for k in STATE if getattr(sim.state, k, None) is not None},
+        d = {"state": {k: getattr(sim.state, k).numpy().copy() for k in STATE
+                       if getattr(sim.state, k, None) is not None},
              "worlds": [({k: v for k, v in w.setup.scene.__dict__.items() if k not in ("cfg", "g", "plan", "b")},
-                         (w.store, w.wall_origin, w.wall_velocity, w.series, w._e0, w._scale), sim.model.wall_specs[w.index])
+                         (w.store, w.wall_origin, w.wall_velocity, w.series, w._e0, w._scale),
+                         sim.model.wall_specs[w.index])
                         for w in sim.worlds]}
         with open(dump, "wb") as f:
             pickle.dump(d, f)
@@ -89,10 +99,14 @@ def restore(w, s):
     sc = w.setup.scene
     sc.__dict__.update(copy.deepcopy(s[0]))
     sim._host_cache = {k: (v.copy() if isinstance(v, np.ndarray) else v) for k, v in s[1].items()}
-    sim._pending = copy.deepcopy(s[2]); sim._walls_dirty = set(s[3])
+    sim._pending = copy.deepcopy(s[2])
+    sim._walls_dirty = set(s[3])
     sim.model.wall_specs[w.index][:] = copy.deepcopy(s[4])
-    w.store = {k: list(v) for k, v in s[5].items()}; w.wall_origin = list(s[6]); w.wall_velocity = list(s[7])
-    w.series = {k: (list(v[0]), v[1], v[2]) for k, v in s[8].items()}; w._e0, w._scale = s[9], s[10]
+    w.store = {k: list(v) for k, v in s[5].items()}
+    w.wall_origin = list(s[6])
+    w.wall_velocity = list(s[7])
+    w.series = {k: (list(v[0]), v[1], v[2]) for k, v in s[8].items()}
+    w._e0, w._scale = s[9], s[10]
     sim.flush_writes()
     for k in ARRAYS:
         np.copyto(getattr(sim.state, k).numpy(), s[11][k])  # a view on the CPU
@@ -116,9 +130,11 @@ def timeit(w, call):
         sim.solver._clock_at = sim.solver.version  # the clock is the same (no steps were taken)
         sim.world_table()  # shared by all worlds of a chunk: not a per-world cost
         t0 = time.perf_counter()
-        if prof: prof.enable()
+        if prof:
+            prof.enable()
         call()
-        if prof: prof.disable()
+        if prof:
+            prof.disable()
         ts.append(time.perf_counter() - t0)
         sim.deferred.drain()  # what was queued (DEFER=1) is not part of the call's time
     for v, sv in zip(ws, s):

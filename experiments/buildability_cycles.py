@@ -52,7 +52,8 @@ def report(path: str, window: float) -> str:
         cycles.append(f"{k}: {at(times, top, start + 0.1) / t:.3f} / {at(times, top, start + last) / t:.3f}")
         if math.isfinite(n_fail) and k >= n_fail:
             break
-    n_w, t_w = (n_fail, t_fail) if window >= t_c - 1e-9 else rescored(times, laid, top, ds["bottom_layer_loss_t"].values,
+    n_w, t_w = (n_fail, t_fail) if window >= t_c - 1e-9 else rescored(times, laid, top,
+                                                                          ds["bottom_layer_loss_t"].values,
                                                                           t, t_c, window)
     fmt = lambda n, s: "stood" if math.isnan(n) else f"{n:g} ({s:.2f} s)"  # noqa: E731
     return (f"{path}: A_thix {mat['A_thix']:g} Pa/s, t_c {t_c:g} s, kappa0 {mat['kappa0']:g}, rest_strain "

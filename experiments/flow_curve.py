@@ -20,8 +20,8 @@ flow curve
 effective parameters of the groups as linear functions of the contact law's ``material.tau0`` and
 ``material.eta_inf`` (at least three groups not on a line, e.g. a 2 x 2 grid) and solve for the
 contact values that give the targets. The PNG (``flow_curve.png`` in the folder, or ``--out``)
-shows each curve (bars: the two plates' tractions) with its Bingham and Herschel-Bulkley fits; ``--measured`` (CSV with columns rate, stress) overlays a
-measured curve.
+shows each curve (bars: the two plates' tractions) with its Bingham and Herschel-Bulkley fits;
+``--measured`` (CSV with columns rate, stress) overlays a measured curve.
 """
 from __future__ import annotations
 

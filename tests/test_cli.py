@@ -72,8 +72,10 @@ def test_a_cpu_sweep_uses_every_usable_core_by_default(tmp_path, monkeypatch):
     config = write_config(tmp_path, grid={"material.tau0": [10.0, 20.0, 30.0]})
     pools = []
     real_pool = executors.ProcessPoolExecutor
-    monkeypatch.setattr(executors, "ProcessPoolExecutor", lambda **kw: pools.append(kw["max_workers"]) or real_pool(**kw))
-    runs = [([], 3, [3]), (["--workers", "1"], 1, []), (["--device", "cuda:1"], 1, []), (["--executor", "batch"], 1, [])]
+    monkeypatch.setattr(executors, "ProcessPoolExecutor",
+                        lambda **kw: pools.append(kw["max_workers"]) or real_pool(**kw))
+    runs = [([], 3, [3]), (["--workers", "1"], 1, []), (["--device", "cuda:1"], 1, []),
+            (["--executor", "batch"], 1, [])]
     for k, (args, workers, pool) in enumerate(runs):
         out = tmp_path / f"o{k}"
         pools.clear()
@@ -251,7 +253,8 @@ def test_bench_prints_the_rate_last(capsys, fake_simulation):
     assert cli.main(["bench", "--device", "cpu", "--particles", "100", "--steps", "10"]) == 0
     assert fake_simulation == [("cpu", 100, 10)]
     last = capsys.readouterr().out.strip().splitlines()[-1]
-    assert last.startswith("particle_steps_per_s=") and float(last.split("=")[1]) == pytest.approx(1234567.891, rel=1e-5)
+    assert (last.startswith("particle_steps_per_s=")
+            and float(last.split("=")[1]) == pytest.approx(1234567.891, rel=1e-5))
 
 
 @pytest.mark.parametrize("args", [["--particles", "0"], ["--steps", "-1"], ["--device", "tpu"]])

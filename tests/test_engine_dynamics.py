@@ -119,7 +119,7 @@ def test_isolated_cluster_conserves_linear_and_angular_momentum():
     p0, L0 = _momenta(sim)
     sim.advance(3000)
     p1, L1 = _momenta(sim)
-    m, R = sim.model.mass_np, r + h
+    m = sim.model.mass_np
     p_scale = (m * np.linalg.norm(v, axis=1)).sum()
     L_scale = (m * np.linalg.norm(v, axis=1) * 0.02).sum() + (sim.model.inertia_np * np.linalg.norm(w, axis=1)).sum()
     # something happened: contacts changed the velocities a lot
@@ -204,8 +204,8 @@ def test_nan_guard_trips_on_unstable_step():
 
     # a stiff mortar (E_Nm = 2 MPa, no tensile cap) at 500 times the elastic bound
     x, r, h, v, w = _cluster(seed=2, n=20)
-    sim = _sim(make_setup(x.mean(0) + (x - x.mean(0)) * 0.85, r, h, v=v), material={**MAT, "E_Nm": 2e6, "sigma_t": None},
-               dt=5e-4, check_dt=False, gravity=[0, 0, 0])
+    sim = _sim(make_setup(x.mean(0) + (x - x.mean(0)) * 0.85, r, h, v=v),
+               material={**MAT, "E_Nm": 2e6, "sigma_t": None}, dt=5e-4, check_dt=False, gravity=[0, 0, 0])
     with pytest.raises(CaseFailure, match="NaN|runaway|left the domain") as failure:
         for _ in range(50):
             sim.advance(10)

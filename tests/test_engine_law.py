@@ -178,8 +178,9 @@ def _wall_cases():
                                inside=True, padding=1e-3),
         "cone-outside": WallSpec(kind=WallKind.CONE, origin=np.array([0.01, 0.0, 0.0]), axis=np.array([0.0, 0.0, 1.0]),
                                  radius0=0.03, radius1=0.012, length=0.05, inside=False, padding=1e-3),
-        "box-outside": WallSpec(kind=WallKind.BOX, origin=np.array([0.0, 0.0, -0.01]), half=np.array([0.02, 0.01, 0.03]),
-                                inside=False, padding=1e-3, velocity=np.array([0.0, 0.0, -0.03])),
+        "box-outside": WallSpec(kind=WallKind.BOX, origin=np.array([0.0, 0.0, -0.01]),
+                                half=np.array([0.02, 0.01, 0.03]), inside=False, padding=1e-3,
+                                velocity=np.array([0.0, 0.0, -0.03])),
     }
 
 

@@ -12,13 +12,14 @@ import pytest
 import xarray as xr
 import yaml
 
-meshio = pytest.importorskip("meshio")
-
-from test_runner import FAIL_TAU0, fake_run_case, write_config  # noqa: E402
+from test_runner import FAIL_TAU0, fake_run_case, write_config
 from warpdfc import cli, export
 from warpdfc.study import runner
 from warpdfc.validation.sweep import load_config
 from warpdfc.validation.sweep import expand_sweep
+
+# the whole module reads the .vtu files back with meshio (warpdfc.export imports it only when it writes)
+meshio = pytest.importorskip("meshio")
 
 WALLS = [
     {"type": "plane", "point": [0, 0, 0], "normal": [0, 0, 1], "velocity": [0, 0, 0.5]},
@@ -95,7 +96,8 @@ def test_walls_as_surfaces(tmp_path):
         assert list(np.bincount(wall)) == [1, 6, 2 * export.SEGMENTS, 2 * export.SEGMENTS, 5]
 
         def of(w):
-            return [conn for (kind, conn), i in zip(cells, wall) if i == w], {kind for (kind, _), i in zip(cells, wall) if i == w}
+            return ([conn for (kind, conn), i in zip(cells, wall) if i == w],
+                    {kind for (kind, _), i in zip(cells, wall) if i == w})
 
         pts = mesh.points
         # the plane, moving up at 0.5 m/s, as a quad that covers every particle's footprint
@@ -147,9 +149,9 @@ def test_walls_of_a_built_in_scene(tmp_path):
 def test_a_scene_that_steers_its_walls_gets_none(tmp_path, monkeypatch, capsys):
     case = run_case_file(tmp_path)
     cfg = {"scene": {"kind": "slump"}}
-    spec = types.SimpleNamespace(kind=types.SimpleNamespace(name="PLANE"), origin=np.zeros(3), axis=np.array([0, 0, 1.0]),
-                                 velocity=np.zeros(3), padding=0.0, radius0=0.0, radius1=0.0, length=0.0,
-                                 half=np.zeros(3), open_top=False)
+    spec = types.SimpleNamespace(kind=types.SimpleNamespace(name="PLANE"), origin=np.zeros(3),
+                                 axis=np.array([0, 0, 1.0]), velocity=np.zeros(3), padding=0.0, radius0=0.0,
+                                 radius1=0.0, length=0.0, half=np.zeros(3), open_top=False)
     fake_setup = types.SimpleNamespace(walls_list=lambda: [spec], events=[0.1])
     import warpdfc.scenes.registry
 

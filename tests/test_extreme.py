@@ -104,7 +104,8 @@ def test_refusals_are_one_error_line_through_the_cli(capsys):
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and err[0].startswith(f"error: {key}"), (name, err)
         # it says what to change
-        assert any(w in err[0] for w in ("set ", "lower", "shorten", "use ", "keep ", "raise", "move ", "must be", "start ")), err
+        assert any(w in err[0] for w in ("set ", "lower", "shorten", "use ", "keep ", "raise", "move ", "must be",
+                                         "start ")), err
 
 
 # ----------------------------------------------------------------------------- the refusals are justified
@@ -211,7 +212,8 @@ def test_matrix_law_equals_the_oracle():
     for L in np.linspace(0.6 * (ri + rj), ri + rj + hi + hj - 1e-6, 40):
         res = ref.pair(np.zeros(3), np.array([L, 0, 0]), np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3),
                        ri, rj, hi, hj, oracle, np.zeros(3), 1e-6)
-        assert matrix.pair_force(np.array([L]), ri, rj, hi, hj, mat)[0] == pytest.approx(res["F_i"][0], rel=1e-9, abs=1e-12)
+        assert matrix.pair_force(np.array([L]), ri, rj, hi, hj, mat)[0] == pytest.approx(res["F_i"][0], rel=1e-9,
+                                                                                         abs=1e-12)
     r, h, p = 2e-3, 1.5e-3, 1e-3
     for L in np.linspace(0.5e-3, r + h + p - 1e-6, 40):
         res = ref.wall(np.zeros(3), np.zeros(3), np.zeros(3), r, h, oracle, L, (0.0, 0.0, -1.0), np.zeros(3), p,

@@ -40,7 +40,8 @@ def test_device_lift_equals_the_numpy_lift(sim, lower):
         top = x[act, 2].max()
         for trial in range(40):
             centre = x[act][rng.integers(act.sum())]
-            new = centre + rng.normal(0.0, 0.003, (30, 3)) * np.array([1.0, 1.0, 0.3]) + np.array([0.0, 0.0, rng.uniform(-0.004, 0.015)])
+            new = (centre + rng.normal(0.0, 0.003, (30, 3)) * np.array([1.0, 1.0, 0.3])
+                   + np.array([0.0, 0.0, rng.uniform(-0.004, 0.015)]))
             r_new = rng.uniform(0.001, 0.002, 30)
             gap, reach = rng.uniform(0.0, 0.001), rng.uniform(0.001, 0.004)
             got = world.clearance_lift(new, r_new, gap, reach, lower=lower)
@@ -58,7 +59,8 @@ def test_device_lift_equals_the_numpy_lift(sim, lower):
 def test_the_lift_sees_the_worlds_own_host_writes(sim):
     """A particle just inserted by the host (not yet sent) counts; other worlds' do not."""
     world, other = sim.worlds
-    x, act = world.positions(), world.active_mask()
+    world.positions()  # this chunk's host copy of x exists (activate updates it), as in a scene that reads x first
+    act = world.active_mask()
     spare = int(np.flatnonzero(~act)[0])
     spot = np.array([[0.5, 0.5, 0.5]])  # empty space
     assert world.clearance_lift(spot, [0.0015], 0.0005, 0.003) == 0.0
@@ -78,7 +80,8 @@ def _random_queries(sim, rng, n):
         x, act = world.positions(), world.active_mask()
         k = 0 if i % 7 == 3 else int(rng.integers(1, 25))
         centre = x[act][rng.integers(act.sum())]
-        new = centre + rng.normal(0.0, 0.003, (k, 3)) * np.array([1.0, 1.0, 0.3]) + np.array([0.0, 0.0, rng.uniform(-0.004, 0.015)])
+        new = (centre + rng.normal(0.0, 0.003, (k, 3)) * np.array([1.0, 1.0, 0.3])
+               + np.array([0.0, 0.0, rng.uniform(-0.004, 0.015)]))
         out.append((world, ClearanceQuery(new, rng.uniform(0.001, 0.002, k), rng.uniform(0.0, 0.001),
                                           rng.uniform(0.001, 0.004), bool(rng.integers(2)))))
     return out

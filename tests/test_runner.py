@@ -204,8 +204,8 @@ def test_progress_lines(tmp_path):
     rc, *_ = run(tmp_path, quiet=False, stream=stream)
     lines = stream.getvalue().splitlines()
     assert rc == 0
-    assert any(l.startswith("[0/2]  case ") and "t=0/0.01 s" in l and "ETA" in l for l in lines), lines
-    assert any(l.startswith("[2/2]") for l in lines)
+    assert any(line.startswith("[0/2]  case ") and "t=0/0.01 s" in line and "ETA" in line for line in lines), lines
+    assert any(line.startswith("[2/2]") for line in lines)
     assert lines[-1].startswith("2 of 2 cases ok")
 
 

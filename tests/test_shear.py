@@ -83,7 +83,8 @@ def test_ribs_hold_the_plate_layers_at_the_zero_stress_distance():
     rg = shear.rib_geometry(g, 0.002, 0.001)
     ribs = [w for w in setup.walls if "rib" in w.name]
     z_top = setup.walls[shear.TOP].origin[2]
-    working = [w for w in ribs if min(abs(w.origin[2] - rg["z_work"]), abs(w.origin[2] - (z_top - rg["z_work"]))) < 1e-12]
+    working = [w for w in ribs
+               if min(abs(w.origin[2] - rg["z_work"]), abs(w.origin[2] - (z_top - rg["z_work"]))) < 1e-12]
     assert len(working) >= 2 * int(2 * g["ribbed"] / rg["a"])
     # no particle closer to a rib core than r + padding; the rows beside a working rib touch it
     # near its zero-stress distance r + h/2 + padding (jitter: 5 % of the spacing per axis)

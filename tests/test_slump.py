@@ -37,7 +37,8 @@ def _cfg(tau0=100.0, **scene):
 
 def test_cone_volume_and_roussel_coussot_formula():
     # the mini cone: pi H / 3 (Rb^2 + Rb Rt + Rt^2)
-    assert slump.cone_volume(0.038, 0.019, 0.057) == pytest.approx(math.pi * 0.057 / 3 * (0.019**2 + 0.019 * 0.0095 + 0.0095**2))
+    assert slump.cone_volume(0.038, 0.019, 0.057) == pytest.approx(
+        math.pi * 0.057 / 3 * (0.019**2 + 0.019 * 0.0095 + 0.0095**2))
     # tau0 = 225 rho g Omega^2 / (128 pi^2 R^5): R^-5 scaling and a hand value
     tau = slump.roussel_coussot_tau0(2300.0, 9.81, 3.77e-5, 0.05)
     assert tau == pytest.approx(225 * 2300 * 9.81 * 3.77e-5**2 / (128 * math.pi**2 * 0.05**5))

@@ -78,8 +78,9 @@ def open_case(path):
     if ds.attrs.get("status") != "ok":
         raise InputError("case file", str(path), f"a finished case; this one's status is {ds.attrs.get('status')!r}")
     if "x" not in ds.variables or ds["x"].dims != ("time", "particle", "xyz"):
-        raise InputError("case file", str(path), "a case that stored positions (x in output.fields); this one "
-                                                 f"stored {sorted(v for v in ds.data_vars if 'particle' in ds[v].dims)}")
+        raise InputError("case file", str(path),
+                         "a case that stored positions (x in output.fields); this one "
+                         f"stored {sorted(v for v in ds.data_vars if 'particle' in ds[v].dims)}")
     return ds
 
 

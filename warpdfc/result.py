@@ -42,7 +42,8 @@ class CaseResult:
         error: the case's error estimate (dimensionless unless `error_units` says otherwise).
         error_description: what `error` measures, for the netCDF attribute.
         steps: time steps taken. dt: time step, seconds. n_particles: particles (inserted or not).
-        wall_time: seconds of wall clock spent simulating (kernel compilation not included). device: the Warp device that ran it.
+        wall_time: seconds of wall clock spent simulating (kernel compilation not included).
+        device: the Warp device that ran it.
     """
 
     times: np.ndarray

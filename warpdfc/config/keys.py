@@ -1,10 +1,10 @@
 """The config keys: a declarative table of every key, its default, range and units.
 
 The user-facing entry points, `warpdfc.validation.load_config` (YAML file plus ``--set KEY=VALUE``
-overrides) and `warpdfc.validation.validate_config` (a dict), both return the fully resolved config: every default filled in, plain
-dicts, lists, floats, ints, bools, strings and None, in schema key order. Resolving is idempotent:
-``validate_config(validate_config(c)) == validate_config(c)``. Keys whose default is ``null``
-(``scene.walls[i].padding``, ``scene.lattice_spacing``, ``material.sigma_t``, ...) stay ``None``
+overrides) and `warpdfc.validation.validate_config` (a dict), both return the fully resolved config:
+every default filled in, plain dicts, lists, floats, ints, bools, strings and None, in schema key order.
+Resolving is idempotent: ``validate_config(validate_config(c)) == validate_config(c)``. Keys whose
+default is ``null`` (``scene.walls[i].padding``, ``scene.lattice_spacing``, ``material.sigma_t``, ...) stay ``None``
 in the resolved config; the code that uses them applies the documented meaning of ``null``.
 
 Every problem raises `warpdfc.errors.InputError` with a one-line message of the form
@@ -20,8 +20,8 @@ from __future__ import annotations
 from collections.abc import Mapping
 
 from warpdfc.errors import InputError
-from warpdfc.config.schema import (GroupSpec, REQUIRED, Spec, _is_number, _missing, _section, _unknown, choice, custom, flag,
-                            group, integer, make_error, num, text, vec3)
+from warpdfc.config.schema import (GroupSpec, REQUIRED, Spec, _is_number, _missing, _section, _unknown, choice,
+                                   custom, flag, group, integer, make_error, num, text, vec3)
 
 # --- material -------------------------------------------------------------------------------
 

@@ -308,8 +308,9 @@ class Simulation:
         """The buffers and the recorded launch of clearance queries of up to `size` values
         (pinned host memory and a device copy on CUDA; one host array on the CPU)."""
         if self._radius64 is None:  # the hosts' radii in float64 (the model's are float32)
-            self._radius64 = wp.array(np.concatenate([w.setup.aggregate_radius for w in self.worlds]).astype(np.float64),
-                                      dtype=wp.float64, device=self.device)
+            self._radius64 = wp.array(
+                np.concatenate([w.setup.aggregate_radius for w in self.worlds]).astype(np.float64),
+                dtype=wp.float64, device=self.device)
         size = max(size, 2 * (self._query[0].shape[0] if self._query is not None else 256))
         host = wp.empty(size, dtype=wp.float64, device="cpu", pinned=self.device_is_cuda)
         dev = wp.empty(size, dtype=wp.float64, device=self.device) if self.device_is_cuda else host

@@ -147,7 +147,8 @@ class World:
         supplied = const``; the residual is the time-discretisation error of the explicit
         scheme (zero in exact time), the scale the largest energy that moved."""
         e = self.energies()
-        total = e["kinetic"] + e["gravitational"] + e.get("stored", 0.0) + e.get("dissipated", 0.0) - e.get("supplied", 0.0)
+        total = (e["kinetic"] + e["gravitational"] + e.get("stored", 0.0) + e.get("dissipated", 0.0)
+                 - e.get("supplied", 0.0))
         if self._e0 is None:
             self._e0 = (total, e["gravitational"])
         self._scale = max(
@@ -247,7 +248,8 @@ class World:
         e = self.energies()
         rows = {
             "kinetic_energy": (e["kinetic"], "J", "kinetic energy (translation and spin)"),
-            "dissipated_energy": (e.get("dissipated", np.nan), "J", "energy dissipated by viscous stresses since t = 0"),
+            "dissipated_energy": (e.get("dissipated", np.nan), "J",
+                                  "energy dissipated by viscous stresses since t = 0"),
             "energy_residual": (residual / scale if scale > 0 else 0.0, "1",
                                 "energy-balance residual over the largest energy moved (time-discretisation error)"),
             "active_particles": (float(act.sum()), "1", "number of inserted particles"),
@@ -290,7 +292,8 @@ class World:
             field_units={k: FIELDS[k][1:] for k in self.fields},
             particle_data={
                 "aggregate_radius": Quantity(self.setup.aggregate_radius.astype(np.float64), "m", "aggregate radius r"),
-                "mortar_thickness": Quantity(self.setup.mortar_thickness.astype(np.float64), "m", "mortar layer thickness h"),
+                "mortar_thickness": Quantity(self.setup.mortar_thickness.astype(np.float64), "m",
+                                             "mortar layer thickness h"),
                 "mass": Quantity(self.masses().astype(np.float64), "kg", "particle mass"),
             },
             series={k: Quantity(np.asarray(vals), u, ln) for k, (vals, u, ln) in self.series.items()},

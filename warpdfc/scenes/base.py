@@ -52,7 +52,8 @@ class ClearanceQuery:
     lower: bool = False
 
     def __eq__(self, other) -> bool:
-        return (isinstance(other, ClearanceQuery) and (self.gap, self.reach, self.lower) == (other.gap, other.reach, other.lower)
+        return (isinstance(other, ClearanceQuery)
+                and (self.gap, self.reach, self.lower) == (other.gap, other.reach, other.lower)
                 and np.array_equal(self.new, other.new) and np.array_equal(self.r_new, other.r_new))
 
 

@@ -114,7 +114,7 @@ def contact_pairs(x: np.ndarray, R: np.ndarray) -> tuple[np.ndarray, np.ndarray]
     key = (cell[:, 0] * dims[1] + cell[:, 1]) * dims[2] + cell[:, 2]
     order = np.argsort(key, kind="stable")
     skey = key[order]
-    I, J = [], []
+    i_parts, j_parts = [], []
     for dx in (-1, 0, 1):
         for dy in (-1, 0, 1):
             for dz in (-1, 0, 1):
@@ -126,9 +126,9 @@ def contact_pairs(x: np.ndarray, R: np.ndarray) -> tuple[np.ndarray, np.ndarray]
                 start = np.repeat(lo - np.cumsum(cnt) + cnt, cnt)
                 j = order[np.arange(len(i)) + start]
                 keep = i < j
-                I.append(i[keep])
-                J.append(j[keep])
-    i, j = np.concatenate(I), np.concatenate(J)
+                i_parts.append(i[keep])
+                j_parts.append(j[keep])
+    i, j = np.concatenate(i_parts), np.concatenate(j_parts)
     d = np.linalg.norm(x[i] - x[j], axis=1)
     touch = d < R[i] + R[j]
     return i[touch], j[touch]

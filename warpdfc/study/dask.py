@@ -334,8 +334,9 @@ def run_on_dask(jobs, *, engine, workers, scheduler, progress, plan: ClusterPlan
     if plan.scheduler is None and plan.workers > len(jobs):  # no idle workers to start
         plan = dataclasses.replace(plan, workers=len(jobs), gpus=plan.gpus[:len(jobs)])
     if progress.enabled:
-        where = f"the dask cluster at {plan.scheduler}" if plan.scheduler else \
-            f"a dask LocalCluster of {plan.workers} worker(s)" + (f" on GPUs {','.join(plan.gpus)}" if plan.gpus else "")
+        where = (f"the dask cluster at {plan.scheduler}" if plan.scheduler else
+                 f"a dask LocalCluster of {plan.workers} worker(s)"
+                 + (f" on GPUs {','.join(plan.gpus)}" if plan.gpus else ""))
         progress.message(f"running {len(jobs)} case(s) on {where}")
     stack = ExitStack()
     try:

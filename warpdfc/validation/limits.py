@@ -234,9 +234,10 @@ def check_start_overlaps(cfg: dict, data, dt: float) -> None:
                 "scene.file", sc["file"],
                 f"the overlaps at the start store {per[p]:.3g} J on particle {p}, enough to throw it at "
                 f"{v[p]:.3g} m/s (sqrt(2 U / m)), more than the {limit:.3g} m/s the run-time guard and the "
-                f"neighbour list allow ({'runaway speed' if limit == RUNAWAY_SPEED else 'a quarter skin per 10 steps'});"
-                f" start the particles further apart (the energy grows with E_Na = {float(cfg['material']['E_Na']):.3g} "
-                f"Pa and the square of the overlap)")
+                f"neighbour list allow ("
+                f"{'runaway speed' if limit == RUNAWAY_SPEED else 'a quarter skin per 10 steps'});"
+                f" start the particles further apart (the energy grows with "
+                f"E_Na = {float(cfg['material']['E_Na']):.3g} Pa and the square of the overlap)")
     else:
         scene_class(sc["kind"]).check_start(cfg, MAX_START_INTERPENETRATION)
 

@@ -176,7 +176,8 @@ class Layers:
             "strand_height": Quantity(s["height"], "m", "layer height of the strand (top minus the top of the layer "
                                                        "below), mean over stations and layers"),
             "area_ratio": Quantity(s["area"], "1", "strand cross-section (volume represented / slab thickness) over "
-                                                  "the mass-conservation area (pi D^2/4) U/V, mean over stations and layers"),
+                                                  "the mass-conservation area (pi D^2/4) U/V, mean over stations "
+                                                  "and layers"),
             "stadium_width": Quantity(g.W_st, "m", "width of a stadium of the extruded area and the layer height, "
                                                    "A/t + t (1 - pi/4)"),
             "width_ratio": Quantity(s["width"] / g.W_st, "1", "strand width over the stadium width"),
@@ -188,18 +189,21 @@ class Layers:
                                                       f"layer heights or wider than {COLLAPSE_WIDTH:g} stadium widths"),
             "torn": Quantity(s["torn"], "1", f"1 if a layer has a gap: a station with less than {TORN_AREA:g} of "
                                              "the expected cross-section"),
-            "bottom_layer_loss": Quantity(bottom, "m", "height loss of the bottom layer between the time it was laid and "
-                                                       "the end of the run: twice the drop of the mean height of its "
-                                                       "particles over the stations' slabs"),
-            "cycle_time": Quantity(g.T_cycle, "s", "layer cycle time: from the start of one layer to the start of the next"),
-            "layers_printed": Quantity(float(self.layers_on(sim.time)), "1", "layers on the substrate at the end of the run"),
+            "bottom_layer_loss": Quantity(bottom, "m", "height loss of the bottom layer between the time it was laid "
+                                                       "and the end of the run: twice the drop of the mean height of "
+                                                       "its particles over the stations' slabs"),
+            "cycle_time": Quantity(g.T_cycle, "s",
+                                   "layer cycle time: from the start of one layer to the start of the next"),
+            "layers_printed": Quantity(float(self.layers_on(sim.time)), "1",
+                                       "layers on the substrate at the end of the run"),
             "layers_at_failure": Quantity(float(n_fail), "1",
-                                          f"layers on the substrate when the wall first failed (bottom-layer height loss "
-                                          f"> {FAIL_BOTTOM:g} t, or the highest layer sunk by > {FAIL_TOP:g} t since it "
-                                          f"was laid); NaN: it stood"),
+                                          f"layers on the substrate when the wall first failed (bottom-layer height "
+                                          f"loss > {FAIL_BOTTOM:g} t, or the highest layer sunk by > {FAIL_TOP:g} t "
+                                          f"since it was laid); NaN: it stood"),
             "failure_time": Quantity(float(t_fail), "s", "time of the first failure (NaN: the wall stood)"),
-            "bottom_layer_creep_rate": Quantity(rate, "m s-1", "rate of the bottom layer's height loss over the last "
-                                                               "cycle time of the run (least squares over the snapshots)"),
+            "bottom_layer_creep_rate": Quantity(rate, "m s-1", "rate of the bottom layer's height loss over the "
+                                                               "last cycle time of the run (least squares over the "
+                                                               "snapshots)"),
             "roussel_layers": Quantity(n_max, "1", "Roussel's layers at failure n_max = sqrt(3) tau0 / (rho g t - "
                                                    "sqrt(3) A t_c) of the contact tau0 and A = A_thix (+ tau0 / T with "
                                                    "thixotropy of m = 0; NaN for m > 0) (inf: never fails)"),

@@ -124,7 +124,8 @@ def plan(g: Geometry) -> Plan:
         direction = 1.0 if k % 2 == 0 else -1.0
         x0 = 0.0 if direction > 0 else g.Lp
         z = (k + 1) * g.t
-        segs.append(Segment(t0, t0 + g.T_pass, np.array([x0, 0.0, z]), np.array([direction * g.V, 0, 0]), k, True, "pass"))
+        segs.append(Segment(t0, t0 + g.T_pass, np.array([x0, 0.0, z]), np.array([direction * g.V, 0, 0]), k, True,
+                            "pass"))
         t0 += g.T_pass
         if k < g.layers - 1:
             x1 = g.Lp if direction > 0 else 0.0
@@ -133,5 +134,6 @@ def plan(g: Geometry) -> Plan:
     last = segs[-1]
     p_end = last.p0 + last.vel * (last.t1 - last.t0)
     segs.append(Segment(t0, t0 + g.T_lift, p_end, np.array([0, 0, g.V]), g.layers - 1, False, "lift"))
-    segs.append(Segment(t0 + g.T_lift, math.inf, p_end + np.array([0, 0, g.D]), np.zeros(3), g.layers - 1, False, "rest"))
+    segs.append(Segment(t0 + g.T_lift, math.inf, p_end + np.array([0, 0, g.D]), np.zeros(3), g.layers - 1, False,
+                        "rest"))
     return Plan(segs)

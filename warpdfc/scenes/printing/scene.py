@@ -161,9 +161,9 @@ class NozzlePrint(Layers):
         sub = substrate(g, self.cfg)
         # the tube's core starts one padding above the tip, so that the material surface under
         # its rim (core minus padding) is at the tip height, as for the substrate and the bore
-        bore = WallSpec(kind=WallKind.CYLINDER, origin=tip + np.array([0.0, 0.0, g.p_n]), axis=np.array([0.0, 0.0, 1.0]),
-                        velocity=vel.copy(), radius0=0.5 * g.D + g.p_n, length=self.bore_length - g.p_n, inside=True,
-                        padding=g.p_n, name="nozzle")
+        bore = WallSpec(kind=WallKind.CYLINDER, origin=tip + np.array([0.0, 0.0, g.p_n]),
+                        axis=np.array([0.0, 0.0, 1.0]), velocity=vel.copy(), radius0=0.5 * g.D + g.p_n,
+                        length=self.bore_length - g.p_n, inside=True, padding=g.p_n, name="nozzle")
         piston = WallSpec(kind=WallKind.PLANE, origin=tip + np.array([0.0, 0.0, self.piston_top]),
                           axis=np.array([0.0, 0.0, -1.0]),
                           velocity=vel + np.array([0.0, 0.0, -self.b.speeds[0]]), padding=g.p_n, name="piston")
@@ -289,7 +289,8 @@ class NozzlePrint(Layers):
         t = sim.time
         nozzle_outside = self._outside_count(sim)
         return {
-            "deposited_volume_t": (self.deposited_volume(sim), "m3", "volume of concrete out of the nozzle since t = 0"),
+            "deposited_volume_t": (self.deposited_volume(sim), "m3",
+                                   "volume of concrete out of the nozzle since t = 0"),
             "extruded_volume_t": (self.extruded_volume(t), "m3", "flux times extrusion time, Q min(t, T)"),
             **self.layer_series(sim),
             "nozzle_outside": (float(nozzle_outside), "1",
@@ -302,7 +303,8 @@ class NozzlePrint(Layers):
         V_dep = self.V_dep_end if self.V_dep_end is not None else self.deposited_volume(sim)
         T = min(sim.time, g.T_ext)
         V_ext = g.Q * T
-        metrics["deposited_volume"] = Quantity(V_dep, "m3", "volume of concrete out of the nozzle at the end of extrusion")
+        metrics["deposited_volume"] = Quantity(V_dep, "m3",
+                                               "volume of concrete out of the nozzle at the end of extrusion")
         metrics["extruded_volume"] = Quantity(V_ext, "m3", "extrusion flux times extrusion time")
         err = abs(V_dep - V_ext) / V_ext if V_ext > 0 else float("nan")
         return metrics, (err, "1", "mass-conservation residual |V_deposited - Q T| / (Q T) at the end of extrusion T "
@@ -342,8 +344,8 @@ class NozzlePrint(Layers):
         events = sorted({0.0, *b.times.tolist(), *self.plan.boundaries})
         setup = SceneSetup(
             x=x, aggregate_radius=b.r.copy(), mortar_thickness=np.full(n, g.h), density=b.rho_s, v=v, active=active,
-            walls=walls, needs=Needs(spin=spins(cfg), orientation=spins(cfg) and "q" in cfg["output"]["fields"], hard_contacts=True,
-                                     insertion=True),
+            walls=walls, needs=Needs(spin=spins(cfg), orientation=spins(cfg) and "q" in cfg["output"]["fields"],
+                                     hard_contacts=True, insertion=True),
             bounds=bounds, events=events, on_event=self.on_event, event_queries=self.event_queries,
             measure=self.measure, finish=self.finish,
             max_neighbours=NEIGHBOUR_CAPACITY,
@@ -431,7 +433,8 @@ class BlockPrint(Layers):
         x[:, 2] = -1.0 - 10 * R_out
         # room for a wall that spreads as it collapses: its whole volume one particle thick
         margin = g.D + g.W_st + g.layers * g.A_th * g.Lp / (2.0 * g.Re_max * g.Lp)
-        bounds = (np.array([-margin, -margin, -(g.p_s + R_out)]), np.array([g.Lp + margin, margin, (g.layers + 2) * g.t + g.D]))
+        bounds = (np.array([-margin, -margin, -(g.p_s + R_out)]),
+                  np.array([g.Lp + margin, margin, (g.layers + 2) * g.t + g.D]))
         setup = SceneSetup(
             x=x, aggregate_radius=self.b.r.copy(), mortar_thickness=np.full(n, g.h), density=self.b.rho_s,
             v=np.zeros((n, 3)), active=np.zeros(n, bool), walls=self.walls(),
@@ -449,7 +452,8 @@ def substrate(g: Geometry, cfg: dict) -> WallSpec:
     """The rough substrate: a padded plane whose material surface is z = 0 (`SUBSTRATE_GRIP`)."""
     return WallSpec(kind=WallKind.PLANE, origin=np.array([0.0, 0.0, -g.p_s]), axis=np.array([0.0, 0.0, 1.0]),
                     padding=g.p_s, name="substrate",
-                    material={"tau0": SUBSTRATE_GRIP * MaterialParams.from_config(cfg["material"]).tau0} if SUBSTRATE_GRIP != 1 else {})
+                    material=({"tau0": SUBSTRATE_GRIP * MaterialParams.from_config(cfg["material"]).tau0}
+                              if SUBSTRATE_GRIP != 1 else {}))
 
 
 def build(cfg: dict, rng: np.random.Generator) -> SceneSetup:

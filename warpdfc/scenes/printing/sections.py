@@ -40,9 +40,9 @@ def _cluster(lo: np.ndarray, hi: np.ndarray, gap: float) -> np.ndarray:
     """Mask of the largest group of intervals [lo, hi] along a line in which no gap between
     neighbours exceeds `gap` (a stray particle that has rolled away does not widen the strand)."""
     order = np.argsort(lo)
-    l, h = lo[order], np.maximum.accumulate(hi[order])
-    cut = np.flatnonzero(l[1:] - h[:-1] > gap)
-    edges = np.concatenate([[0], cut + 1, [len(l)]])
+    lo_sorted, hi_so_far = lo[order], np.maximum.accumulate(hi[order])
+    cut = np.flatnonzero(lo_sorted[1:] - hi_so_far[:-1] > gap)
+    edges = np.concatenate([[0], cut + 1, [len(lo_sorted)]])
     k = int(np.argmax(np.diff(edges)))
     keep = np.zeros(len(lo), bool)
     keep[order[edges[k]:edges[k + 1]]] = True
