@@ -19,6 +19,18 @@ def _warp_cpu():
     yield
 
 
+@pytest.fixture(params=["cpu", pytest.param("cuda", marks=pytest.mark.cuda)])
+def device(request):
+    """The Warp device a law-against-oracle test runs on: the CPU always, CUDA where there is
+    one (``pytest -m cuda`` runs only those, as a GPU machine's check; they skip elsewhere)."""
+    if request.param == "cuda":
+        import warp as wp
+
+        if not wp.is_cuda_available():
+            pytest.skip("no CUDA device")
+    return request.param
+
+
 def engine_config(material=None, solver=None, output=None):
     """A resolved config (bed scene as a placeholder: tests hand their own SceneSetup)."""
     from warpdfc.validation.sweep import validate_config

@@ -23,11 +23,11 @@ REGIMES = ("tension", "soft", "hard", "none")
 DT = 1e-6
 
 
-def _sim(setup, material):
+def _sim(setup, material, device="cpu"):
     from warpdfc.run.simulation import Simulation
 
     cfg = engine_config(material=material, solver={"dt": DT, "check_dt": False})
-    return Simulation(cfg, device="cpu", setup=setup)
+    return Simulation(cfg, device=device, setup=setup)
 
 
 def _random_pairs(rng, n_pairs, material):
@@ -71,11 +71,11 @@ def _random_pairs(rng, n_pairs, material):
 
 
 @pytest.mark.parametrize("name", list(MATERIALS))
-def test_pair_law_matches_numpy_reference(name):
+def test_pair_law_matches_numpy_reference(name, device):
     material = MATERIALS[name]
     rng = np.random.default_rng(sum(map(ord, name)))
     x, r, h, v, w, regimes = _random_pairs(rng, 80, material)
-    sim = _sim(make_setup(x, r, h, v=v, w=w), material)
+    sim = _sim(make_setup(x, r, h, v=v, w=w), material, device)
     state = sim.state
     # stored shear strain of hard pairs from "the last step": random, in any direction (the law
     # must turn it into the current tangent plane), owned by each side with opposite signs
@@ -185,7 +185,7 @@ def _wall_cases():
 
 
 @pytest.mark.parametrize("wall_name", list(_wall_cases()))
-def test_wall_law_matches_numpy_reference(wall_name):
+def test_wall_law_matches_numpy_reference(wall_name, device):
     """Particles near one wall, each in a regime (tension, soft, hard) against it; the wall
     carries its own material for the cylinder cases."""
     spec = _wall_cases()[wall_name]
@@ -235,7 +235,7 @@ def test_wall_law_matches_numpy_reference(wall_name):
         ws.append(rng.normal(size=3) * 10.0)
         want.append(regime)
     x, r, h, v, w = map(np.array, (xs, rs, hs, vs, ws))
-    sim = _sim(make_setup(x, r, h, v=v, w=w, walls=[spec]), material)
+    sim = _sim(make_setup(x, r, h, v=v, w=w, walls=[spec]), material, device)
     # the pair forces between these particles are not the subject: keep only the wall part
     sim.solver._build_neighbours()
     sim.state.neighbour_count.zero_()  # no pairs: wall contact alone
@@ -261,7 +261,7 @@ def test_wall_law_matches_numpy_reference(wall_name):
 
 
 @pytest.mark.parametrize("squared", [False, True])
-def test_log_ratio_matches_float64_log(squared):
+def test_log_ratio_matches_float64_log(squared, device):
     """`law.log_ratio` (ln(a / b)) and `law.half_log_ratio` (ln(sqrt(a / b)), the pair strain
     from L^2) against float64 NumPy, over the series range [1/2, 2], the library fallback beyond
     it and near a = b (where the relative error of ln(a / b) computed from a float32 quotient
@@ -288,9 +288,9 @@ def test_log_ratio_matches_float64_log(squared):
     ratio = np.concatenate([rng.uniform(0.5, 2.0, n // 4), rng.uniform(0.02, 0.5, n // 4),
                             rng.uniform(2.0, 3.0, n // 4), 1.0 + rng.uniform(-1e-3, 1e-3, n // 4)])
     a = (b * ratio).astype(np.float32)
-    out = wp.zeros(n, dtype=wp.float32, device="cpu")
+    out = wp.zeros(n, dtype=wp.float32, device=device)
     wp.launch(eval_half_log_ratio if squared else eval_log_ratio, n,
-              inputs=[wp.array(a, device="cpu"), wp.array(b, device="cpu")], outputs=[out], device="cpu")
+              inputs=[wp.array(a, device=device), wp.array(b, device=device)], outputs=[out], device=device)
     exact = np.log(a.astype(np.float64) / b.astype(np.float64)) * (0.5 if squared else 1.0)
     err = np.abs(out.numpy().astype(np.float64) - exact)
     assert np.all(err <= 4 * np.finfo(np.float32).eps * np.maximum(np.abs(exact), 1e-30) + 1e-12), err.max()

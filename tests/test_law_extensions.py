@@ -37,11 +37,11 @@ def _inertia(r, h):
     return ref.inertia(DENSITY, r, h)
 
 
-def _sim(setup, material):
+def _sim(setup, material, device="cpu"):
     from warpdfc.run.simulation import Simulation
 
     cfg = engine_config(material=material, solver={"dt": DT, "check_dt": False})
-    return Simulation(cfg, device="cpu", setup=setup)
+    return Simulation(cfg, device=device, setup=setup)
 
 
 def _random_history(rng, res, mat):
@@ -89,7 +89,7 @@ def _count_rest(counts, res, flowed):
 
 
 @pytest.mark.parametrize("name", list(EXTENDED))
-def test_pair_extensions_match_numpy_reference(name):
+def test_pair_extensions_match_numpy_reference(name, device):
     material = EXTENDED[name]
     mat = ref.Material(**material)
     rng = np.random.default_rng(sum(map(ord, name)))
@@ -127,7 +127,7 @@ def test_pair_extensions_match_numpy_reference(name):
                           flowed=flowed, spring=spring, lam=lam, new=new, means=means, res=res))
     x = np.array([p["x"][k] for p in pairs for k in (0, 1)])
     cols = {key: np.array([p[key][k] for p in pairs for k in (0, 1)]) for key in ("r", "h", "v", "w")}
-    sim = _sim(make_setup(x, cols["r"], cols["h"], v=cols["v"], w=cols["w"]), material)
+    sim = _sim(make_setup(x, cols["r"], cols["h"], v=cols["v"], w=cols["w"]), material, device)
     state, f = sim.state, sim.model.features
     assert f.all_contacts and f.history
     assert f.build_up == (mat.A_thix > 0) and f.rolling == (mat.rolling is not None)
@@ -212,7 +212,7 @@ def test_pair_extensions_match_numpy_reference(name):
 
 
 @pytest.mark.parametrize("name", list(EXTENDED))
-def test_wall_extensions_match_numpy_reference(name):
+def test_wall_extensions_match_numpy_reference(name, device):
     """Particles on a padded plane, each with stored wall history, in every regime."""
     from warpdfc.walls.base import WallKind, WallSpec
 
@@ -251,7 +251,7 @@ def test_wall_extensions_match_numpy_reference(name):
         rows.append(dict(x=x, r=r, h=h, v=v, w=w, eps=eps, t_rest=t_rest, flowed=flowed, spring=spring, lam=lam,
                          new=new, mean=mean, res=res))
     col = {k: np.array([row[k] for row in rows]) for k in ("x", "r", "h", "v", "w")}
-    sim = _sim(make_setup(col["x"], col["r"], col["h"], v=col["v"], w=col["w"], walls=[spec]), material)
+    sim = _sim(make_setup(col["x"], col["r"], col["h"], v=col["v"], w=col["w"], walls=[spec]), material, device)
     state, f = sim.state, sim.model.features
     state.wall_hist.assign(np.array([row["eps"] for row in rows], np.float64)[None])
     state.step.assign(np.array([NOW], np.int32))
