@@ -24,8 +24,8 @@ import time
 import numpy as np
 import warp as wp
 
-from warpdfc.validation.sweep import validate_config
-from warpdfc.run.simulation import Simulation
+from warpdfc import validate_config
+from warpdfc import Simulation
 from warpdfc.physics.stability import choose_dt
 from warpdfc.scenes import registry as scenes
 

@@ -18,8 +18,8 @@ import warp as wp
 
 import warpdfc.engine.solver as solver
 from warpdfc.run import simulation
-from warpdfc.validation.sweep import load_config
-from warpdfc.validation.sweep import expand_sweep
+from warpdfc import load_config
+from warpdfc import expand_sweep
 
 
 class _Stop(Exception):

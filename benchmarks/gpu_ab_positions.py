@@ -16,7 +16,7 @@ def main(config: str, out: str) -> None:
     try:  # the restructured tree's public face; an older tree has the same names deeper
         load, expand = warpdfc.load_config, warpdfc.expand_sweep
         run_case, Simulation = warpdfc.run_case, warpdfc.Simulation
-        from warpdfc.study.bench import bench_config
+        from warpdfc import bench_config
     except AttributeError:
         from warpdfc.config import load_config as load
         from warpdfc.simulation import Simulation, bench_config, run_case

@@ -19,8 +19,8 @@ import time
 import numpy as np
 import warp as wp
 
-from warpdfc.run.simulation import Simulation
-from warpdfc.study.bench import bench_config
+from warpdfc import Simulation
+from warpdfc import bench_config
 
 
 def copy_bandwidth(device: str, nbytes: int = 1 << 30, repeats: int = 10) -> float:

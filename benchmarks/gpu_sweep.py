@@ -23,7 +23,7 @@ sys.path.insert(0, str(ROOT))
 def _run(args):
     index, params, config, device = args
     from warpdfc.errors import CaseFailure
-    from warpdfc.run.simulation import run_case
+    from warpdfc import run_case
 
     t0 = time.perf_counter()
     try:
@@ -38,8 +38,8 @@ def _run(args):
 
 
 def main(argv=None) -> int:
-    from warpdfc.validation.sweep import load_config
-    from warpdfc.validation.sweep import expand_sweep
+    from warpdfc import load_config
+    from warpdfc import expand_sweep
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("config")

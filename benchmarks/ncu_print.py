@@ -15,7 +15,7 @@ import warp as wp
 
 from batch_profile import run_to
 from batch_sweep import configs, solver_options
-from warpdfc.run.simulation import Simulation
+from warpdfc import Simulation
 
 
 def main():

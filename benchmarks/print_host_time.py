@@ -23,7 +23,7 @@ import warp as wp
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from batch_sweep import configs
-from warpdfc.run.simulation import Simulation
+from warpdfc import Simulation
 
 wp.config.log_level = 30
 wp.init()

@@ -11,8 +11,8 @@ import time
 
 import warp as wp
 
-from warpdfc.validation.sweep import validate_config
-from warpdfc.run.simulation import Simulation
+from warpdfc import validate_config
+from warpdfc import Simulation
 
 
 def main():

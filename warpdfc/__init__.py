@@ -32,6 +32,7 @@ _PUBLIC = {
     "validate_config": "warpdfc.validation.sweep",
     "expand_sweep": "warpdfc.validation.sweep",
     "bench": "warpdfc.study.bench",
+    "bench_config": "warpdfc.study.bench",
     "run_sweep": "warpdfc.study.runner",
     "CaseResult": "warpdfc.result",
     "InputError": "warpdfc.errors",
