@@ -22,15 +22,15 @@ PLACE = {
     "result": (1.4, 0, "CaseResult, Quantity"),
     "physics": (0.7, 1, "law (Warp), law_np, material,\nstability, tolerances, sizes"),
     "toolpath": (2.5, 1, "paths, G-code"),
-    "config": (-1.6, 2, "schema, keys, loading"),
-    "walls": (0.7, 2, "base, plane, cylinder, cone,\nbox, device (Warp)"),
-    "engine": (2.5, 3, "model, state, contact,\nkernels_*, policy, solver"),
-    "scenes": (-0.2, 3, "base (Scene, SceneSetup),\nbed, particles, slump, shear, print"),
-    "validation": (-1.6, 4, "case, limits, sweep"),
-    "run": (1.4, 4, "simulation, world, schedules,\nguard, writers, deferred"),
-    "study": (0.0, 5, "runner, jobs, executors, dask,\noutput, convergence, bench"),
-    "export": (1.9, 6, "VTK"),
-    "cli": (0.0, 6.8, "warpdfc run | validate | bench | export"),
+    "config": (-1.6, 1.9, "schema, keys, loading"),
+    "walls": (0.7, 2.8, "base, plane, cylinder, cone,\nbox, device (Warp)"),
+    "engine": (2.5, 3.8, "model, state, contact,\nkernels_*, policy, solver"),
+    "scenes": (-0.2, 3.8, "base (Scene, SceneSetup),\nbed, particles, slump, shear, print"),
+    "validation": (-1.6, 4.8, "case, limits, sweep"),
+    "run": (1.4, 4.8, "simulation, world, schedules,\nguard, writers, deferred"),
+    "study": (0.0, 5.8, "runner, jobs, executors, dask,\noutput, convergence, bench"),
+    "export": (1.9, 6.7, "VTK"),
+    "cli": (0.0, 7.5, "warpdfc run | validate | bench | export"),
 }
 WARP = {"physics", "walls", "engine", "run", "study"}
 
@@ -64,7 +64,7 @@ def reduced(rules: dict) -> dict:
 def main() -> None:
     rules = allowed()
     arrows = reduced(rules)
-    fig, ax = plt.subplots(figsize=(11, 8.5))
+    fig, ax = plt.subplots(figsize=(11, 9.5))
     w, h = 1.25, 0.55
     for name, (x, y, what) in PLACE.items():
         if name not in rules:
@@ -81,7 +81,7 @@ def main() -> None:
             ax.add_patch(FancyArrowPatch((xa, ya - h / 2), (xb, yb + h / 2), arrowstyle="-|>", mutation_scale=12,
                                          color="#555", lw=0.9, connectionstyle="arc3,rad=0.05"))
     ax.set_xlim(-2.6, 3.4)
-    ax.set_ylim(-0.6, 7.4)
+    ax.set_ylim(-0.6, 8.1)
     ax.axis("off")
     ax.set_title("warpdfc: each part may import those its arrows reach (blue: may use Warp)\n"
                  "the rule is tests/test_architecture.py (ALLOWED); shortcuts the rule allows are not drawn",
