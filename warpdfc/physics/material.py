@@ -12,7 +12,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
-from typing import Optional
+from typing import ClassVar, Optional
 
 from warpdfc.physics.sizes import AggregateSizes
 
@@ -22,41 +22,43 @@ WALL_MATERIAL_KEYS = ("E_Nm", "E_Na", "alpha_a", "sigma_t", "tau0", "eta_inf", "
                       "rest_strain", "static_friction", "rolling", "thixotropy")
 
 
+class _Group:
+    """An optional group of the law's extensions (``material.static_friction`` ...): a frozen
+    dataclass of floats, made from the config's mapping; `OPTIONAL` holds the defaults of the
+    fields the config may leave out."""
+
+    OPTIONAL: ClassVar[dict] = {}
+
+    @classmethod
+    def from_config(cls, group):
+        if isinstance(group, cls):
+            return group
+        values = {**cls.OPTIONAL, **group}
+        return cls(**{f.name: float(values[f.name]) for f in dataclasses.fields(cls)})
+
+
 @dataclass(frozen=True)
-class StaticFriction:
+class StaticFriction(_Group):
     """Static friction of soft contacts: a tangential spring `k_t` (Pa per unit tangential
     strain) capped at `mu` |s_N| (1)."""
 
     mu: float
     k_t: float
 
-    @classmethod
-    def from_config(cls, group) -> "StaticFriction":
-        if isinstance(group, cls):
-            return group
-        values = {**{}, **group}
-        return cls(**{f.name: float(values[f.name]) for f in dataclasses.fields(cls)})
-
 
 @dataclass(frozen=True)
-class Rolling:
+class Rolling(_Group):
     """Rolling resistance (seed paper Eq. 6): stiffness `k` (N m rad-1), `damping_ratio` (1),
     coefficient `mu` (1)."""
 
     k: float
     damping_ratio: float
     mu: float
-
-    @classmethod
-    def from_config(cls, group) -> "Rolling":
-        if isinstance(group, cls):
-            return group
-        values = {**{"damping_ratio": 0.0}, **group}
-        return cls(**{f.name: float(values[f.name]) for f in dataclasses.fields(cls)})
+    OPTIONAL: ClassVar[dict] = {"damping_ratio": 0.0}
 
 
 @dataclass(frozen=True)
-class Thixotropy:
+class Thixotropy(_Group):
     """Per-contact structural parameter: flocculation time `T` (s) and exponent `m` (1),
     destructuration coefficient `beta_f` (1), structure of fresh material `lambda0` (1)."""
 
@@ -64,13 +66,7 @@ class Thixotropy:
     m: float
     beta_f: float
     lambda0: float
-
-    @classmethod
-    def from_config(cls, group) -> "Thixotropy":
-        if isinstance(group, cls):
-            return group
-        values = {**{"m": 0.0, "lambda0": 0.0}, **group}
-        return cls(**{f.name: float(values[f.name]) for f in dataclasses.fields(cls)})
+    OPTIONAL: ClassVar[dict] = {"m": 0.0, "lambda0": 0.0}
 
 
 @dataclass(frozen=True)
