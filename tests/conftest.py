@@ -19,16 +19,27 @@ def _warp_cpu():
     yield
 
 
-@pytest.fixture(params=["cpu", pytest.param("cuda", marks=pytest.mark.cuda)])
+#: CUDA's kernel choices (`warpdfc.engine.policy.CUDA`: a gather instead of the half list, the
+#: wall kernel, wp.log strains) run on the CPU, so CI checks that code path against the oracle
+CUDA_PATH_ON_CPU = {"half_list": False, "walls_in_pair": False, "series_log": False, "overlap_flag_reads": False}
+
+
+@pytest.fixture(params=["cpu", "cpu-cuda-path", pytest.param("cuda", marks=pytest.mark.cuda)])
 def device(request):
-    """The Warp device a law-against-oracle test runs on: the CPU always, CUDA where there is
-    one (``pytest -m cuda`` runs only those, as a GPU machine's check; they skip elsewhere)."""
+    """Where a law-against-oracle test runs: the CPU with its own kernel choices, the CPU with
+    CUDA's (`CUDA_PATH_ON_CPU`), and CUDA where there is one (``pytest -m cuda`` runs only those,
+    as a GPU machine's check; they skip elsewhere). See `engine_device`."""
     if request.param == "cuda":
         import warp as wp
 
         if not wp.is_cuda_available():
             pytest.skip("no CUDA device")
     return request.param
+
+
+def engine_device(name: str) -> tuple[str, dict]:
+    """(Warp device, `Solver` options) of a `device` fixture value."""
+    return ("cpu", dict(CUDA_PATH_ON_CPU)) if name == "cpu-cuda-path" else (name, {})
 
 
 def engine_config(material=None, solver=None, output=None):

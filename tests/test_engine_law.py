@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import reference_dfc as ref
-from conftest import engine_config, make_setup
+from conftest import engine_config, engine_device, make_setup
 
 MATERIALS = {
     "bingham": dict(E_Nm=5e4, E_Na=1e8, alpha_a=0.25, beta=0.5, kappa0=100, sigma_t=None, tau0=100, eta_inf=20,
@@ -27,7 +27,8 @@ def _sim(setup, material, device="cpu"):
     from warpdfc.run.simulation import Simulation
 
     cfg = engine_config(material=material, solver={"dt": DT, "check_dt": False})
-    return Simulation(cfg, device=device, setup=setup)
+    warp_device, solver_options = engine_device(device)
+    return Simulation(cfg, device=warp_device, setup=setup, solver_options=solver_options)
 
 
 def _random_pairs(rng, n_pairs, material):
@@ -288,6 +289,7 @@ def test_log_ratio_matches_float64_log(squared, device):
     ratio = np.concatenate([rng.uniform(0.5, 2.0, n // 4), rng.uniform(0.02, 0.5, n // 4),
                             rng.uniform(2.0, 3.0, n // 4), 1.0 + rng.uniform(-1e-3, 1e-3, n // 4)])
     a = (b * ratio).astype(np.float32)
+    device = engine_device(device)[0]  # a kernel of its own: the solver's choices do not apply
     out = wp.zeros(n, dtype=wp.float32, device=device)
     wp.launch(eval_half_log_ratio if squared else eval_log_ratio, n,
               inputs=[wp.array(a, device=device), wp.array(b, device=device)], outputs=[out], device=device)

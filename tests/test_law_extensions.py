@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import reference_dfc as ref
-from conftest import engine_config, make_setup
+from conftest import engine_config, engine_device, make_setup
 
 DT = 1e-6
 BASE = dict(E_Nm=5e4, E_Na=1e8, alpha_a=0.25, beta=0.5, kappa0=100, sigma_t=800.0, tau0=100.0, eta_inf=20.0,
@@ -41,7 +41,8 @@ def _sim(setup, material, device="cpu"):
     from warpdfc.run.simulation import Simulation
 
     cfg = engine_config(material=material, solver={"dt": DT, "check_dt": False})
-    return Simulation(cfg, device=device, setup=setup)
+    warp_device, solver_options = engine_device(device)
+    return Simulation(cfg, device=warp_device, setup=setup, solver_options=solver_options)
 
 
 def _random_history(rng, res, mat):
@@ -139,20 +140,26 @@ def test_pair_extensions_match_numpy_reference(name, device):
               for k in ("hist_id", "hist_eps", "hist_stamp", "hist_rest", "hist_strain", "hist_roll", "hist_lambda")}
     if f.thixotropy:
         state.structure_mean.assign(np.array([pr["means"][k] for pr in pairs for k in (0, 1)], np.float32))
+    # the lower index owns the pair with a half list (the CPU's); a gather (CUDA's) evaluates it
+    # from both sides, each from its own slot: the other side holds the mirror of the history
+    # (tangential strain and rolling spring of opposite sign, the same time at rest, flow strain
+    # and structure)
+    owners = ((0, 1, 1.0),) if sim.solver.half_list else ((0, 1, 1.0), (1, 0, -1.0))
     for p, pair in enumerate(pairs):
-        i, j = 2 * p, 2 * p + 1  # the lower index owns the pair on the CPU (half list)
         if pair["new"]:
             continue
-        tables["hist_id"][0, i], tables["hist_stamp"][0, i] = j, now - 1
-        tables["hist_eps"][0, i] = pair["eps"]
-        if f.build_up:
-            tables["hist_rest"][0, i] = now - round(pair["t_rest"] / DT)  # the step it came to rest
-        if f.rest_strain:
-            tables["hist_strain"][0, i] = pair["flowed"]
-        if f.rolling:
-            tables["hist_roll"][0, i] = pair["spring"]
-        if f.thixotropy:
-            tables["hist_lambda"][0, i] = pair["lam"]
+        for own, other, sign in owners:
+            i, j = 2 * p + own, 2 * p + other
+            tables["hist_id"][0, i], tables["hist_stamp"][0, i] = j, now - 1
+            tables["hist_eps"][0, i] = sign * np.asarray(pair["eps"])
+            if f.build_up:
+                tables["hist_rest"][0, i] = now - round(pair["t_rest"] / DT)  # the step it came to rest
+            if f.rest_strain:
+                tables["hist_strain"][0, i] = pair["flowed"]
+            if f.rolling:
+                tables["hist_roll"][0, i] = sign * np.asarray(pair["spring"])
+            if f.thixotropy:
+                tables["hist_lambda"][0, i] = pair["lam"]
     for k, table in tables.items():
         if table.size:
             getattr(state, k).assign(table)

@@ -75,14 +75,15 @@ class Solver:
                  walls_in_pair: bool | None = None, compact_walls: bool | None = None,
                  series_log: bool | None = None, pair_block_dim: int | None = None,
                  overlap_flag_reads: bool | None = None, shifted_worlds: bool | None = None,
-                 pair_max_registers: int | None = None, pair_prefetch: bool | None = None):
+                 pair_max_registers: int | None = None, pair_prefetch: bool | None = None,
+                 half_list: bool | None = None):
         self.model, self.state = model, state
         f = model.features
         self.device = model.device
         self.policy = policy = policy_for(
             self.device, walls_in_pair=walls_in_pair, compact_walls=compact_walls, series_log=series_log,
             pair_block_dim=pair_block_dim, overlap_flag_reads=overlap_flag_reads, shifted_worlds=shifted_worlds,
-            pair_max_registers=pair_max_registers, pair_prefetch=pair_prefetch)
+            pair_max_registers=pair_max_registers, pair_prefetch=pair_prefetch, half_list=half_list)
         cuda = wp.get_device(self.device).is_cuda
         small_skin = policy.small_skin and model.n_particles >= CPU_SMALL_SKIN_PARTICLES
         #: steps from a rebuild request to the build, at most; the skin and limits assume it
