@@ -226,7 +226,6 @@ def check_start_overlaps(cfg: dict, data, dt: float) -> None:
         m = mat.mass(r + h)
         v = np.sqrt(2.0 * per / m)
         p = int(np.argmax(v))
-
         follow = list_speed_limit(float(r.max()) + h, dt)
         limit = min(RUNAWAY_SPEED, follow)
         if v[p] > limit:
@@ -235,9 +234,9 @@ def check_start_overlaps(cfg: dict, data, dt: float) -> None:
                 f"the overlaps at the start store {per[p]:.3g} J on particle {p}, enough to throw it at "
                 f"{v[p]:.3g} m/s (sqrt(2 U / m)), more than the {limit:.3g} m/s the run-time guard and the "
                 f"neighbour list allow ("
-                f"{'runaway speed' if limit == RUNAWAY_SPEED else 'a quarter skin per 10 steps'});"
+                f"{'runaway speed' if limit == RUNAWAY_SPEED else f'a quarter skin per {CHUNK} steps'});"
                 f" start the particles further apart (the energy grows with "
-                f"E_Na = {float(cfg['material']['E_Na']):.3g} Pa and the square of the overlap)")
+                f"E_Na = {mat.E_Na:.3g} Pa and the square of the overlap)")
     else:
         scene_class(sc["kind"]).check_start(cfg, MAX_START_INTERPENETRATION)
 
