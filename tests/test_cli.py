@@ -283,7 +283,9 @@ def test_end_to_end_on_the_real_engine(tmp_path):
     """`python -m warpdfc run` of a tiny `particles` scene on the CPU, then --resume."""
     config = write_config(tmp_path, zip={"material.tau0": [50.0, 500.0], "material.n": [0.8, 1.2]})
     out = tmp_path / "out"
-    base = [sys.executable, "-m", "warpdfc", "run", str(config), "--device", "cpu"]
+    # one fixed step for both cases (their auto steps differ with tau0 and n), so that the batch
+    # executor can run them as one two-world launch (`executors.batch_key`)
+    base = [sys.executable, "-m", "warpdfc", "run", str(config), "--device", "cpu", "--set", "solver.dt=3.125e-7"]
     cmd = base + ["--out", str(out)]
     p = subprocess.run(cmd, capture_output=True, text=True)
     assert p.returncode == 0, p.stderr

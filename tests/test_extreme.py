@@ -113,7 +113,6 @@ def test_refusals_are_one_error_line_through_the_cli(capsys):
 
 @pytest.mark.parametrize("name,failure", [
     ("overlap_aggregate_deep.yaml", "runaway|left the domain|NaN"),       # thrown apart at > 50 m/s
-    ("e_nm_1e7_e_na_1e6_eta_0.1.yaml", "NaN|runaway|neighbour skin"),    # soft-contact bound exceeded
     ("overlap_slight_e_na_1e11.yaml", "runaway|left the domain|NaN"),     # 5 % of r, but E_Na = 1e11 Pa
 ])
 def test_refused_configs_forced_to_run_trip_the_guard(name, failure):
@@ -165,11 +164,12 @@ def test_float32_floor_of_the_step_is_real():
 def test_step_count_refusal_counts_right():
     from warpdfc.validation.sweep import load_config
     from warpdfc.physics.stability import choose_dt
+    from warpdfc.scenes.registry import step_traits
     from warpdfc.validation.limits import MAX_STEPS
 
     with matrix._limits_off():
         cfg = load_config(HERE / "e_na_1e11_long.yaml")
-    steps = cfg["solver"]["duration"] / choose_dt(cfg)
+    steps = cfg["solver"]["duration"] / choose_dt(cfg, **step_traits(cfg))
     assert steps > MAX_STEPS
     o = matrix.run_config(HERE / "e_na_1e11_long.yaml")
     assert f"{steps:.3g} steps" in o.message

@@ -1,5 +1,5 @@
-# Shear-thickening mortar (n = 2) hit by a wall at 5 m/s.
-# expect: refused scene.walls[1].velocity
+# Shear-thickening mortar (n = 2) hit by a wall at 5 m/s: at the rate it drives (about 1e3 1/s) the viscosity is ten times eta0, and the explicit step it needs is below the float32 floor of 5 m/s (and the drive would crush the skeleton: scene.walls[1].velocity is refused next).
+# expect: refused solver.dt
 name: extreme-n_2_wall_5ms
 device: cpu
 seed: 1

@@ -1,45 +1,91 @@
 """The explicit stability bounds of the model page (`stable_dt_bounds`), and choosing and
-checking a case's time step (``solver.dt``) from them."""
+checking a case's time step (``solver.dt``) from them.
+
+The bounds hold for every contact the run can reach (docs/stability.md, "The step bound"):
+
+- each wall with its own padding and its own material (`WallContact`);
+- the hard (aggregate) contact at the deepest interpenetration the pre-run limits allow
+  (`MAX_INTERPENETRATION` of the smaller radius), where its area and strain are largest;
+- the largest viscosity of the law over the rates it reaches (`peak_viscosity`): just above the
+  regularisation rate, where ``tau0 / gdot0 + eta_inf gdot0^(n-1)`` exceeds eta0, and for
+  ``n > 1`` at the fastest rate the scene drives (`drive_rate`).
+"""
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
+from typing import Sequence
 
 from warpdfc.errors import InputError
+from warpdfc.physics.law_np import viscosity
 from warpdfc.physics.material import MaterialParams, particle_mass
+from warpdfc.physics.tolerances import MAX_INTERPENETRATION
 
 
-def bounds_for(cfg: dict, *, walls: bool = True, spin: bool = True, aggregate_radius: float | None = None) -> dict:
+@dataclass(frozen=True)
+class WallContact:
+    """What the step bound needs of a wall: its padding (m) and the material of its contacts
+    (the mortar with the wall's overrides)."""
+
+    padding: float
+    material: MaterialParams
+
+
+def wall_contacts(material: MaterialParams, walls) -> tuple[WallContact, ...]:
+    """The distinct `WallContact`s of `walls`: (padding m, material overrides dict) pairs, as
+    `warpdfc.scenes.step_traits` gives them."""
+    seen = {}
+    for padding, overrides in walls:
+        key = (float(padding), tuple(sorted((overrides or {}).items())))
+        seen.setdefault(key, WallContact(float(padding), material.with_overrides(dict(overrides or {}))))
+    return tuple(seen.values())
+
+
+def bounds_for(cfg: dict, *, walls=(), spin: bool = True, aggregate_radius: float | None = None,
+               drive_rate: float = 0.0) -> dict:
     """Stable-step bounds (s) for a validated case config (smallest particle, see
-    `stable_dt_bounds`). `aggregate_radius`: the smallest aggregate radius of
-    the scene (`warpdfc.scenes.step_traits`; default: the smallest ``material.aggregate_radius``
-    allows)."""
+    `stable_dt_bounds`). `walls`: the scene's walls as (padding m, material overrides) pairs,
+    `aggregate_radius`: its smallest aggregate radius (default: the smallest
+    ``material.aggregate_radius`` allows), `drive_rate`: the fastest strain rate its imposed
+    speeds drive, 1/s (all from `warpdfc.scenes.step_traits`)."""
     mat = MaterialParams.from_config(cfg["material"])
     r_min = mat.aggregate_radius.smallest if aggregate_radius is None else float(aggregate_radius)
+    implicit = cfg["solver"].get("viscous", "explicit") == "implicit"
+    contacts = wall_contacts(mat, walls)
+    if not implicit:
+        for m in (mat,) + tuple(w.material for w in contacts):
+            if m.tau0 == 0.0 and m.n < 1.0:
+                raise InputError(
+                    "material.n", m.n,
+                    "must be >= 1 with tau0 = 0 and explicit viscous stresses: without a yield stress the "
+                    "viscosity eta_inf gdot^(n-1) of a shear-thinning mortar grows without bound as the rate "
+                    "falls, and no explicit step is stable; give tau0 > 0, n >= 1, or solver.viscous: implicit")
     return stable_dt_bounds(
         mat,
         aggregate_radius=r_min,
         coordination=int(cfg["solver"].get("coordination", 12)),
         spin=spin,
-        wall_padding=mat.mortar_thickness if walls else None,
-        implicit_viscous=cfg["solver"].get("viscous", "explicit") == "implicit",
+        walls=contacts,
+        implicit_viscous=implicit,
+        drive_rate=drive_rate,
     )
 
 
-def choose_dt(cfg: dict, *, walls: bool = True, spin: bool = True, aggregate_radius: float | None = None) -> float:
+def choose_dt(cfg: dict, **traits) -> float:
     """The step to use: ``safety * bound`` for ``dt: auto`` (shortened so that
-    ``output.interval`` is a whole number of steps), else the given step."""
+    ``output.interval`` is a whole number of steps), else the given step. `traits`: the scene's
+    (`warpdfc.scenes.step_traits`, keywords of `bounds_for`)."""
     dt = cfg["solver"]["dt"]
     interval = float(cfg["output"]["interval"])
     if dt == "auto":
-        raw = float(cfg["solver"].get("safety", 0.5)) * bounds_for(
-            cfg, walls=walls, spin=spin, aggregate_radius=aggregate_radius)["bound"]
+        raw = float(cfg["solver"].get("safety", 0.5)) * bounds_for(cfg, **traits)["bound"]
         return interval / math.ceil(interval / raw - 1e-9)
     return float(dt)
 
 
-def check_dt(cfg: dict, *, walls: bool = True, spin: bool = True, aggregate_radius: float | None = None) -> None:
+def check_dt(cfg: dict, **traits) -> None:
     """Refuse a fixed ``solver.dt`` above the stable bound (unless ``solver.check_dt: false``),
-    and combinations the integrators do not offer."""
+    and combinations the integrators do not offer. `traits` as for `choose_dt`."""
     if cfg["solver"].get("viscous") == "implicit" and cfg["solver"].get("integrator") == "velocity_verlet":
         raise InputError("solver.viscous", "implicit",
                          "implicit viscous stresses go with integrator symplectic_euler only; "
@@ -47,7 +93,7 @@ def check_dt(cfg: dict, *, walls: bool = True, spin: bool = True, aggregate_radi
     dt = cfg["solver"]["dt"]
     if dt == "auto" or not cfg["solver"].get("check_dt", True):
         return
-    b = bounds_for(cfg, walls=walls, spin=spin, aggregate_radius=aggregate_radius)
+    b = bounds_for(cfg, **traits)
     if float(dt) > b["bound"]:
         rule = "viscous" if b["bound"] == b["viscous"] < b["elastic"] else "elastic"
         raise InputError(
@@ -59,22 +105,46 @@ def check_dt(cfg: dict, *, walls: bool = True, spin: bool = True, aggregate_radi
         )
 
 
+def peak_viscosity(material: MaterialParams, drive_rate: float = 0.0) -> float:
+    """The largest viscosity (Pa s) the regularised law reaches at rates up to `drive_rate`
+    (1/s): eta0 up to the regularisation rate gdot0, and just above it
+    ``tau0 / gdot0 + eta_inf gdot0^(n-1) = eta0 + eta_inf gdot0^(n-1)`` (far above eta0 for a
+    shear-thinning mortar of small yield stress); for ``n > 1`` the viscosity falls and then
+    grows again with the rate, to ``eta(drive_rate)``. The explicit update multiplies a
+    contact's relative velocity by ``1 - dt c / m`` with ``c`` this (secant) viscosity's
+    coefficient, so the largest one sets the bound."""
+    gdot0 = material.regularisation_rate
+    peak = material.eta0
+    if gdot0 > 0.0:
+        peak = max(peak, material.eta0 + material.eta_inf * gdot0 ** (material.n - 1.0))
+    if material.n > 1.0 and drive_rate > gdot0:
+        peak = max(peak, viscosity(material, drive_rate))
+    return peak
+
+
 def stable_dt_bounds(
     material: MaterialParams,
     *,
     aggregate_radius: float,
     coordination: int,
     spin: bool = True,
-    wall_padding: float | None = None,
+    walls: Sequence[WallContact] = (),
     implicit_viscous: bool = False,
+    interpenetration: float = MAX_INTERPENETRATION,
+    drive_rate: float = 0.0,
 ) -> dict:
     """Explicit stability bounds (s) of the model page for the smallest particle.
 
-    Pairs are taken at the hard-contact threshold ``L = 2 r`` (largest stiffness before the
-    aggregates touch: E_Na acts there), walls at ``L = r``; a particle with `coordination`
-    contacts sees that many times the stiffness. Tangential modes use the effective mass that
-    includes rotation (``1/m_t = 1/m_i + 1/m_j + a_i^2/j_i + a_j^2/j_j``), which is 3.5 times
-    smaller than the normal one for equal particles and so often rules.
+    A pair's hard contact is taken at its deepest, ``L = (2 - interpenetration) r``, a wall's at
+    ``L = (1 - interpenetration) r`` with the wall's padding and material: the contact area, and
+    with it the stiffness ``E_Na A / L + |s_N| |dA/dL|`` (the normal force ``A s_N`` stiffens
+    with the area too), grow as the aggregates interpenetrate. ``interpenetration = 0`` is the
+    hard-contact threshold. Where the mortar is stiffer than the aggregates (``E_Nm > E_Na``),
+    the soft contact just above the threshold rules instead. A particle with `coordination`
+    contacts sees that many times the stiffness. Tangential modes use the effective mass that includes rotation
+    (``1/m_t = 1/m_i + 1/m_j + a_i^2/j_i + a_j^2/j_j``), which is 3.5 times smaller than the
+    normal one for equal particles and so often rules. The viscous bound takes each material's
+    `peak_viscosity` (up to `drive_rate`, 1/s) on the contact at the hard-contact threshold.
 
     Static friction adds a tangential spring ``k_t A / L``; rolling resistance a rotational
     spring ``k`` and damper ``d = 2 xi sqrt(j* k)`` on the pair inertia ``j* = j/2`` (``j`` at a
@@ -86,42 +156,48 @@ def stable_dt_bounds(
     r, h = float(aggregate_radius), material.mortar_thickness
     R = r + h
     m, j = particle_mass(material.density, R)
-    eta0 = material.eta0
-    beta = material.beta
-    E_a = material.E_Na
-    alpha = material.alpha_a
     Z = float(coordination)
 
-    contacts = []
-    # particle pair at L = 2r
-    L = 2.0 * r
-    a = L / 2.0
-    area = math.pi * max(R * R - a * a, 0.0)
-    m_n = m / 2.0
-    m_t = 1.0 / (2.0 / m + (2.0 * a * a / j if spin else 0.0))
-    contacts.append((L, area, m_n, m_t))
-    if wall_padding is not None:
-        L = r
-        a = L - wall_padding
-        area = math.pi * (R * R if a < 0 else max(R * R - a * a, 0.0))
-        contacts.append((L, area, m, 1.0 / (1.0 / m + (a * a / j if spin else 0.0))))
+    def pair_area(L):  # equal radii: the contact circle at a = L / 2, dA/dL = -pi a
+        a = L / 2.0
+        return math.pi * max(R * R - a * a, 0.0), (math.pi * a if R > a else 0.0), a
 
-    friction = material.static_friction
-    rolling = material.rolling if spin else None
+    def wall_area(L, padding):  # the circle at a = L - p; the whole section once a < 0
+        a = L - padding
+        if a < 0:
+            return math.pi * R * R, 0.0, a
+        return math.pi * max(R * R - a * a, 0.0), (2.0 * math.pi * a if R > a else 0.0), a
+
+    # (material, L at the threshold, L deepest, L0, area(L), m_n, m_t(a))
+    contacts = [(material, 2.0 * r, (2.0 - interpenetration) * r, 2.0 * r + h, pair_area, m / 2.0,
+                 lambda a: 1.0 / (2.0 / m + (2.0 * a * a / j if spin else 0.0)))]
+    for wall in walls:
+        p = wall.padding
+        contacts.append((wall.material, r, (1.0 - interpenetration) * r, r + 0.5 * h + p,
+                         lambda L, p=p: wall_area(L, p), m, lambda a: 1.0 / (1.0 / m + (a * a / j if spin else 0.0))))
+
     elastic, viscous = math.inf, math.inf
-    for L, area, m_n, m_t in contacts:
-        k_n = Z * E_a * area / L
+    for mat, L_hard, L_deep, L0, area, m_n, m_t_of in contacts:
+        A, dA, a = area(L_deep)
+        eps_a = math.log(L_hard / L0)
+        s_N = abs(mat.E_Nm * eps_a + mat.E_Na * (math.log(L_deep / L0) - eps_a))
+        A_v, dA_v, a_v = area(L_hard)
+        # the soft contact just above the threshold is the stiffer where the mortar is (E_Nm > E_Na)
+        k_n = Z * max(mat.E_Na * A / L_deep + s_N * dA, mat.E_Nm * A_v / L_hard + abs(mat.E_Nm * eps_a) * dA_v)
+        m_t = m_t_of(a)
         elastic = min(elastic, 2.0 * math.sqrt(m_n / k_n))
-        if alpha > 0:
-            elastic = min(elastic, 2.0 * math.sqrt(m_t / (alpha * k_n)))
-        if friction is not None:
-            elastic = min(elastic, 2.0 * math.sqrt(m_t / (Z * friction.k_t * area / L)))
-        c_n = Z * beta * eta0 * area / L
-        c_t = Z * eta0 * area / L
-        viscous = min(viscous, 2.0 * m_n / c_n, 2.0 * m_t / c_t)
+        if mat.alpha_a > 0:
+            elastic = min(elastic, 2.0 * math.sqrt(m_t / (Z * mat.alpha_a * mat.E_Na * A / L_deep)))
+        if mat.static_friction is not None:
+            elastic = min(elastic, 2.0 * math.sqrt(m_t / (Z * mat.static_friction.k_t * A / L_deep)))
+        eta = peak_viscosity(mat, drive_rate)
+        c_n = Z * mat.beta * eta * A_v / L_hard
+        c_t = Z * eta * A_v / L_hard
+        viscous = min(viscous, 2.0 * m_n / c_n, 2.0 * m_t_of(a_v) / c_t)
+    rolling = material.rolling if spin else None
     if rolling is not None:
         k_r = rolling.k
-        for j_star in ((j / 2.0, j) if wall_padding is not None else (j / 2.0,)):
+        for j_star in ((j / 2.0, j) if walls else (j / 2.0,)):
             elastic = min(elastic, 2.0 * math.sqrt(j_star / (Z * k_r)))
             d_r = 2.0 * rolling.damping_ratio * math.sqrt(j_star * k_r)
             if d_r > 0:

@@ -39,3 +39,7 @@ def list_speed_limit(max_outer_radius: float, dt: float, *, skin_fraction: float
     """Fastest speed (m/s) the neighbour list follows: a quarter of the skin
     (``skin_fraction * 2 R_max``) within one chunk of `chunk` steps of `dt` seconds."""
     return skin_fraction * 2.0 * max_outer_radius / (4.0 * chunk * dt)
+#: Deepest aggregate interpenetration, fraction of the smaller radius, that the pre-run limits
+#: let a case reach (start overlaps, impacts: `warpdfc.validation.limits`) and the extreme
+#: matrix holds runs to; the step bound takes the hard contact's stiffness there.
+MAX_INTERPENETRATION = 0.1

@@ -96,7 +96,7 @@ class Simulation:
         # each world's step: the one its pre-run checks saw (`scenes.step_traits`), or for a
         # setup handed in, from that setup's own walls, spin and radii
         self.dt = min(choose_dt(c, **(scenes.step_traits(c) if built_here else
-                                      {"walls": bool(s.walls), "spin": s.needs.spin,
+                                      {"walls": [(w.padding, w.material) for w in s.walls], "spin": s.needs.spin,
                                        "aggregate_radius": float(np.min(s.aggregate_radius))}))
                       for c, s in zip(configs, setups))
         self.duration = float(sol["duration"])

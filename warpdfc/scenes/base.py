@@ -155,10 +155,17 @@ class Scene:
     def traits(cls, cfg: dict) -> dict:
         """What the time-step bound needs to know of the scene before it is built (``walls=``,
         ``spin=``, ``aggregate_radius=`` of `warpdfc.physics.stability.choose_dt`): the same
-        values `Simulation` takes from the built scene. Default: walls, spin, and the smallest
-        radius ``material.aggregate_radius`` allows (m)."""
-        return {"walls": True, "spin": True,
+        values `Simulation` takes from the built scene. Default: the walls of `step_walls`,
+        spin, and the smallest radius ``material.aggregate_radius`` allows (m)."""
+        return {"walls": cls.step_walls(cfg), "spin": True,
                 "aggregate_radius": MaterialParams.from_config(cfg["material"]).aggregate_radius.smallest}
+
+    @classmethod
+    def step_walls(cls, cfg: dict) -> list[tuple[float, dict]]:
+        """(padding m, material overrides) of each wall the scene will make, for the step bound
+        (each wall's own padding and material; `tests/test_step_bounds.py` checks them against
+        the built scene's walls). Default: one wall with the mortar's padding and material."""
+        return [(MaterialParams.from_config(cfg["material"]).mortar_thickness, {})]
 
     @classmethod
     def particle_data(cls, cfg: dict) -> Optional[dict]:

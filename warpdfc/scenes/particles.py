@@ -82,8 +82,14 @@ class ParticlesScene(Scene):
     @classmethod
     def traits(cls, cfg: dict) -> dict:
         # the smallest aggregate radius of the file sets the stable step
-        return {"walls": bool(cfg["scene"].get("walls")), "spin": True,
+        return {"walls": cls.step_walls(cfg), "spin": True,
                 "aggregate_radius": float(load_npz(cfg["scene"]["file"])["r"].min())}
+
+    @classmethod
+    def step_walls(cls, cfg: dict) -> list[tuple[float, dict]]:
+        h = MaterialParams.from_config(cfg["material"]).mortar_thickness
+        return [(h if w.get("padding") is None else float(w["padding"]), dict(w.get("material") or {}))
+                for w in cfg["scene"].get("walls") or []]
 
     @classmethod
     def particle_data(cls, cfg: dict) -> dict:

@@ -11,6 +11,8 @@ import numpy as np
 
 from warpdfc.config.schema import Spec
 from warpdfc.errors import InputError
+from warpdfc.physics.material import MaterialParams
+from warpdfc.physics.sizes import radius_range
 from warpdfc.scenes.base import Scene, SceneSetup
 from warpdfc.scenes.bed import BedScene
 from warpdfc.scenes.particles import ParticlesScene
@@ -41,13 +43,44 @@ def schemas() -> dict[str, dict[str, Spec]]:
 
 
 def step_traits(cfg: dict) -> dict:
-    """What the time-step bound needs to know of a case's scene before it is built: whether
-    it has walls, whether particle spin is integrated and its smallest aggregate radius
-    (``walls=``, ``spin=``, ``aggregate_radius=`` of `warpdfc.physics.stability.choose_dt`;
+    """What the time-step bound needs to know of a case's scene before it is built: its walls
+    as (padding m, material overrides) pairs, whether particle spin is integrated, its smallest
+    aggregate radius and the fastest strain rate its imposed speeds drive, 1/s (``walls=``,
+    ``spin=``, ``aggregate_radius=``, ``drive_rate=`` of `warpdfc.physics.stability.choose_dt`;
     `Scene.traits`)."""
-    traits = scene_class(cfg["scene"]["kind"]).traits(cfg)
-    return {"walls": bool(traits["walls"]), "spin": bool(traits["spin"]),
-            "aggregate_radius": float(traits["aggregate_radius"])}
+    cls = scene_class(cfg["scene"]["kind"])
+    traits = cls.traits(cfg)
+    speeds = imposed_speeds(cfg, cls.particle_data(cfg))
+    return {"walls": [(float(p), dict(m)) for p, m in traits["walls"]], "spin": bool(traits["spin"]),
+            "aggregate_radius": float(traits["aggregate_radius"]),
+            "drive_rate": max((v / L0 for _, v, L0 in speeds), default=0.0)}
+
+
+def particle_radii(cfg: dict, data) -> tuple[float, float]:
+    """Smallest and largest aggregate radius (m): of the particle file `data`, else of
+    ``material.aggregate_radius``."""
+    if data is not None:
+        return float(data["r"].min()), float(data["r"].max())
+    return radius_range(MaterialParams.from_config(cfg["material"]).aggregate_radius)
+
+
+def imposed_speeds(cfg: dict, data) -> list[tuple[str, float, float]]:
+    """(config key, speed m/s, contact zero-stress distance m) of every speed the config
+    imposes: wall velocities, nozzle, plates, cone lift, initial particle velocities (`data`:
+    the scene's particle file, `Scene.particle_data`)."""
+    sc = cfg["scene"]
+    h = MaterialParams.from_config(cfg["material"]).mortar_thickness
+    r = particle_radii(cfg, data)[0]
+    out = []
+    for k, w in enumerate(sc.get("walls") or []):
+        v = float(np.linalg.norm(w.get("velocity") or [0.0, 0.0, 0.0]))
+        p = h if w.get("padding") is None else float(w["padding"])
+        if v > 0:
+            out.append((f"scene.walls[{k}].velocity", v, r + 0.5 * h + p))
+    # the scene's own: a wall of its making has the mortar's padding; particles meet particles
+    L0 = {"wall": r + 1.5 * h, "particles": 2 * r + h}
+    out += [(key, v, L0[driven]) for key, v, driven in scene_class(sc["kind"]).imposed_speeds(cfg, data, h)]
+    return out
 
 
 def build(cfg: dict, rng: np.random.Generator | None = None) -> SceneSetup:

@@ -203,6 +203,14 @@ def window_weight(x: np.ndarray, half: float, taper: float) -> np.ndarray:
     return np.clip((half + 0.5 * taper - np.abs(x)) / taper, 0.0, 1.0)
 
 
+def smooth_material(mat: MaterialParams) -> dict:
+    """The end and side walls' material overrides: smooth, a Newtonian fluid of a hundredth of
+    the plastic viscosity (Newtonian so that, without a yield stress, its viscosity stays bounded
+    at low rates whatever the mortar's n)."""
+    return {"tau0": 0.0, "eta_inf": SMOOTH_ETA_RATIO * mat.eta_inf, "sigma_t": 1.0e-3 * mat.E_Nm, "alpha_a": 0.0,
+            "n": 1.0}
+
+
 def rib_geometry(g: dict, r: float, h: float) -> dict:
     """Where the ribs work: on the plate's layer the lattice rows lie at x = k a/2
     (a = sqrt(2) (2r + h)); a rib takes the place of every other row (x = m a), its axis at the
@@ -272,8 +280,7 @@ class ShearCase:
                           velocity=np.array([-0.5 * V, 0.0, 0.0]), padding=p, material=dict(plate), name="bottom plate")
         top = WallSpec(kind=WallKind.PLANE, origin=np.array([0.0, 0.0, z_top]), axis=np.array([0.0, 0.0, -1.0]),
                        velocity=np.array([0.5 * V, 0.0, 0.0]), padding=p, material=dict(plate), name="top plate")
-        smooth = {"tau0": 0.0, "eta_inf": SMOOTH_ETA_RATIO * mat.eta_inf,
-                  "sigma_t": 1.0e-3 * mat.E_Nm, "alpha_a": 0.0}
+        smooth = smooth_material(mat)
         fixed = []
         for axis, half, name in ((0, 0.5 * L, "end wall"), (1, 0.5 * W, "side wall")):
             for sign in (-1.0, 1.0):
@@ -421,6 +428,14 @@ class ShearScene(Scene):
     def imposed_speeds(cls, cfg: dict, data, mortar_thickness: float) -> list[tuple[str, float, str]]:
         sc = cfg["scene"]
         return [("scene.shear_rate", float(sc["shear_rate"]) * float(sc["gap"]) / 2.0, "wall")]
+
+    @classmethod
+    def step_walls(cls, cfg: dict) -> list[tuple[float, dict]]:
+        g = geometry(cfg)
+        plate = {"tau0": float(cfg["scene"]["plate_tau0"])}
+        rib_padding = rib_geometry(g, g["r_max"], g["h"])["pad"]
+        return [(g["padding"], plate), (rib_padding, plate),
+                (g["h"], smooth_material(MaterialParams.from_config(cfg["material"])))]
 
     @classmethod
     def check(cls, cfg: dict) -> None:

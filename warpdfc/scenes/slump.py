@@ -236,6 +236,20 @@ def lattice_fill(g: dict, r: float, h: float, jitter: float, rng: np.random.Gene
     return best + rng.uniform(-jitter, jitter, best.shape) * s
 
 
+def base_material(cfg: dict) -> dict:
+    """The base plate's material overrides (``scene.base_tau0``)."""
+    tau0 = cfg["scene"]["base_tau0"]
+    return {} if tau0 is None else {"tau0": float(tau0)}
+
+
+def cone_material(cfg: dict) -> dict:
+    """The cone's material overrides: a smooth mould (``scene.cone_tau0``, ``cone_eta_ratio``),
+    Newtonian so that its viscosity stays bounded at low rates even where ``cone_tau0`` is 0."""
+    sc, mat = cfg["scene"], MaterialParams.from_config(cfg["material"])
+    return {"tau0": float(sc["cone_tau0"]), "eta_inf": mat.eta_inf * float(sc["cone_eta_ratio"]),
+            "sigma_t": 1.0e-3 * mat.E_Nm, "alpha_a": 0.0, "n": 1.0}
+
+
 def _cone_wall(g: dict) -> WallSpec:
     return WallSpec(kind=WallKind.CONE, origin=np.zeros(3), axis=np.array([0.0, 0.0, 1.0]),
                     radius0=g["d_bottom"] / 2, radius1=g["d_top"] / 2, length=g["height"], inside=True,
@@ -262,10 +276,9 @@ class SlumpCase:
 
         base = WallSpec(kind=WallKind.PLANE, origin=np.zeros(3), axis=np.array([0.0, 0.0, 1.0]),
                         padding=g["base_padding"], name="base",
-                        material={} if sc["base_tau0"] is None else {"tau0": float(sc["base_tau0"])})
+                        material=base_material(cfg))
         cone = _cone_wall(g)
-        cone.material = {"tau0": float(sc["cone_tau0"]), "eta_inf": mat.eta_inf * float(sc["cone_eta_ratio"]),
-                         "sigma_t": 1.0e-3 * mat.E_Nm, "alpha_a": 0.0}
+        cone.material = cone_material(cfg)
         self.walls = [base, cone]
 
         gravity = np.asarray(cfg["solver"]["gravity"], float)
@@ -380,6 +393,11 @@ class SlumpScene(Scene):
     @classmethod
     def imposed_speeds(cls, cfg: dict, data, mortar_thickness: float) -> list[tuple[str, float, str]]:
         return [("scene.lift_speed", float(cfg["scene"]["lift_speed"]), "wall")]
+
+    @classmethod
+    def step_walls(cls, cfg: dict) -> list[tuple[float, dict]]:
+        g = geometry(cfg)
+        return [(g["base_padding"], base_material(cfg)), (g["cone_padding"], cone_material(cfg))]
 
     @classmethod
     def check(cls, cfg: dict) -> None:

@@ -12,6 +12,8 @@ import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 
 from warpdfc.errors import InputError
+from warpdfc.physics.stability import choose_dt
+from warpdfc.scenes.registry import step_traits
 from warpdfc.study import output
 from warpdfc.study.jobs import Job, failure_status, record_outcome, run_job
 
@@ -57,11 +59,14 @@ def default_workers(executor: str, device: str, n_cases: int) -> int:
 
 
 def batch_key(job: Job) -> tuple:
-    """Cases with equal keys can share one multi-world launch (see `warpdfc.run.simulation.Simulation`)."""
+    """Cases with equal keys can share one multi-world launch (see `warpdfc.run.simulation.Simulation`).
+    The step is in the key: worlds of one launch share the smallest step, so a case batched with
+    one of a smaller step would no longer equal its case alone (the bound follows each case's
+    material: its peak viscosity depends on tau0 and n)."""
     c = job.config
     sol = c["solver"]
     return (job.device, c["scene"]["kind"], sol["duration"], sol["integrator"], sol["history_slots"],
-            c["output"]["interval"], len(c["scene"].get("walls") or []))
+            c["output"]["interval"], len(c["scene"].get("walls") or []), choose_dt(c, **step_traits(c)))
 
 
 def batch(jobs, *, engine, workers, scheduler, progress):

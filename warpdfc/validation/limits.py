@@ -11,8 +11,6 @@ Each check guards against a failure seen on the extreme matrix (``tests/extreme/
 - `check_float32_floor`: a step so small that gravity's velocity increment ``|g| dt`` is within
   `FLOOR_SPACINGS` float32 spacings of the fastest imposed speed (velocities are float32: the
   increment would be rounded by more than 5 %, the same way every step);
-- `check_soft_contact_bound`: the engine's step bound takes ``E_Na`` as the stiffest modulus; a
-  mortar stiffer than its aggregates (``E_Nm > E_Na``) has a smaller elastic bound, checked here;
 - `check_start_overlaps`: aggregates interpenetrating by more than `MAX_START_INTERPENETRATION`
   of the smaller radius at the start (a particle file, or a ``bed`` lattice whose jitter can
   bring aggregates that close), or whose stored elastic energy would throw a particle faster
@@ -37,10 +35,9 @@ import numpy as np
 from warpdfc.errors import InputError
 from warpdfc.physics.law_np import pair_elastic_energy, viscosity
 from warpdfc.physics.material import MaterialParams
-from warpdfc.physics.sizes import radius_range
-from warpdfc.physics.stability import bounds_for, choose_dt, stable_dt_bounds
-from warpdfc.physics.tolerances import CHUNK, RUNAWAY_SPEED, SKIN_FRACTION, list_speed_limit
-from warpdfc.scenes.registry import scene_class, step_traits
+from warpdfc.physics.stability import bounds_for, choose_dt
+from warpdfc.physics.tolerances import CHUNK, MAX_INTERPENETRATION, RUNAWAY_SPEED, SKIN_FRACTION, list_speed_limit
+from warpdfc.scenes.registry import imposed_speeds, particle_radii, scene_class, step_traits
 
 #: Most time steps one case may take (duration / dt).
 MAX_STEPS = 1.0e8
@@ -50,21 +47,19 @@ FLOOR_SPEED = 0.1
 #: fastest imposed speed (rounding it by at most 1/(2 FLOOR_SPACINGS) = 5 %).
 FLOOR_SPACINGS = 10
 #: Deepest aggregate interpenetration a start may have, fraction of the smaller radius (the same
-#: bound the extreme matrix applies to the runs).
-MAX_START_INTERPENETRATION = 0.1
+#: bound the extreme matrix applies to the runs, and the step bound's hard contact).
+MAX_START_INTERPENETRATION = MAX_INTERPENETRATION
 #: A particle hit by a wall moving at V can leave at up to twice V (elastic rebound).
 REBOUND = 2.0
 
 
-def check_limits(cfg: dict, *, walls: bool = True, spin: bool = True, aggregate_radius: float | None = None) -> None:
-    """Raise `InputError` for a case outside what the engine supports. `walls`, `spin` and
-    `aggregate_radius` are the scene's (`warpdfc.scenes.step_traits`), so the step checked is
-    the one that will run."""
-    dt = choose_dt(cfg, walls=walls, spin=spin, aggregate_radius=aggregate_radius)
+def check_limits(cfg: dict, **traits) -> None:
+    """Raise `InputError` for a case outside what the engine supports. `traits` are the scene's
+    (`warpdfc.scenes.step_traits`), so the step checked is the one that will run."""
+    dt = choose_dt(cfg, **traits)
     data = _particle_file(cfg)
     check_step_count(cfg, dt)
     check_float32_floor(cfg, dt, data)
-    check_soft_contact_bound(cfg, dt)
     check_start_overlaps(cfg, data, dt)
     check_imposed_speeds(cfg, dt, data)
     check_impact(cfg, data)
@@ -74,18 +69,12 @@ def check_limits(cfg: dict, *, walls: bool = True, spin: bool = True, aggregate_
 # ----------------------------------------------------------------------------- helpers
 
 
-def _has_walls(cfg: dict) -> bool:
-    return step_traits(cfg)["walls"]
-
-
 def _particle_file(cfg: dict):
     return scene_class(cfg["scene"]["kind"]).particle_data(cfg)
 
 
 def _radii(cfg: dict, data) -> tuple[float, float]:
-    if data is not None:
-        return float(data["r"].min()), float(data["r"].max())
-    return radius_range(_material(cfg).aggregate_radius)
+    return particle_radii(cfg, data)
 
 
 def _material(cfg: dict) -> MaterialParams:
@@ -145,30 +134,6 @@ def check_float32_floor(cfg: dict, dt: float, data=None) -> None:
             f"at {dt:.3g} s gravity adds {g * dt:.3g} m/s a step, {g * dt / spacing:.3g} float32 spacings of "
             f"{v:.3g} m/s (rounded by up to {min(50 * spacing / (g * dt), 100):.0f} %, the same way every step); "
             + (_ruling_bound(cfg) if cfg["solver"]["dt"] == "auto" else "use a larger solver.dt or dt: auto"))
-
-
-def check_soft_contact_bound(cfg: dict, dt: float) -> None:
-    """The engine's elastic bound uses E_Na at the hard-contact threshold; where the mortar is
-    the stiffer (E_Nm > E_Na), the soft contact just above the threshold has the larger
-    stiffness: bound it with E_Nm there."""
-    mat = _material(cfg)
-    walls = cfg["scene"].get("walls") or []
-    stiffest_nm = max([mat.E_Nm] + [float(w["material"]["E_Nm"]) for w in walls
-                                    if (w.get("material") or {}).get("E_Nm") is not None])
-    if stiffest_nm <= mat.E_Na or not cfg["solver"].get("check_dt", True):
-        return
-    h = mat.mortar_thickness
-    b = stable_dt_bounds(mat.replace(E_Na=stiffest_nm, alpha_a=0.0), aggregate_radius=mat.aggregate_radius.smallest,
-                         coordination=int(cfg["solver"]["coordination"]), spin=True,
-                         wall_padding=h if _has_walls(cfg) else None,
-                         implicit_viscous=cfg["solver"]["viscous"] == "implicit")
-    if dt > b["elastic"]:
-        raise InputError(
-            "solver.dt", cfg["solver"]["dt"] if cfg["solver"]["dt"] != "auto" else f"auto = {dt:.3g} s",
-            f"must be <= {b['elastic']:.3g} s, the elastic bound of the soft contact: the mortar is stiffer than "
-            f"the aggregates (E_Nm = {stiffest_nm:.3g} Pa > E_Na = {mat.E_Na:.3g} Pa) and the step bound "
-            f"assumes E_Na is the stiffest modulus; set solver.dt <= {b['elastic']:.3g} s (or solver.safety <= "
-            f"{float(cfg['solver']['safety']) * b['elastic'] / dt:.3g}), or make E_Na >= E_Nm")
 
 
 def close_pairs(x: np.ndarray, cutoff: float) -> tuple[np.ndarray, np.ndarray]:
@@ -265,24 +230,6 @@ def check_impact(cfg: dict, data) -> None:
                 f"contact {v * math.sqrt(m / k) / r:.3g} r deep (V sqrt(m / k), k = E_Na A(2r) / 2r = "
                 f"{k:.3g} N/m), more than the {MAX_START_INTERPENETRATION:g} r an aggregate may interpenetrate; "
                 f"lower the speed or raise E_Na")
-
-
-def imposed_speeds(cfg: dict, data) -> list[tuple[str, float, float]]:
-    """(config key, speed m/s, contact zero-stress distance m) of every speed the config
-    imposes: wall velocities, nozzle, plates, cone lift, initial particle velocities."""
-    sc, mat = cfg["scene"], _material(cfg)
-    h = mat.mortar_thickness
-    r = _radii(cfg, data)[0]
-    out = []
-    for k, w in enumerate(sc.get("walls") or []):
-        v = float(np.linalg.norm(w.get("velocity") or [0.0, 0.0, 0.0]))
-        p = h if w.get("padding") is None else float(w["padding"])
-        if v > 0:
-            out.append((f"scene.walls[{k}].velocity", v, r + 0.5 * h + p))
-    # the scene's own: a wall of its making has the mortar's padding; particles meet particles
-    L0 = {"wall": r + 1.5 * h, "particles": 2 * r + h}
-    out += [(key, v, L0[driven]) for key, v, driven in scene_class(sc["kind"]).imposed_speeds(cfg, data, h)]
-    return out
 
 
 def check_imposed_speeds(cfg: dict, dt: float, data) -> None:

@@ -451,9 +451,12 @@ class BlockPrint(Layers):
 def substrate(g: Geometry, cfg: dict) -> WallSpec:
     """The rough substrate: a padded plane whose material surface is z = 0 (`SUBSTRATE_GRIP`)."""
     return WallSpec(kind=WallKind.PLANE, origin=np.array([0.0, 0.0, -g.p_s]), axis=np.array([0.0, 0.0, 1.0]),
-                    padding=g.p_s, name="substrate",
-                    material=({"tau0": SUBSTRATE_GRIP * MaterialParams.from_config(cfg["material"]).tau0}
-                              if SUBSTRATE_GRIP != 1 else {}))
+                    padding=g.p_s, name="substrate", material=substrate_material(cfg))
+
+
+def substrate_material(cfg: dict) -> dict:
+    """The substrate's material overrides: `SUBSTRATE_GRIP` times the mortar's yield stress."""
+    return {"tau0": SUBSTRATE_GRIP * MaterialParams.from_config(cfg["material"]).tau0} if SUBSTRATE_GRIP != 1 else {}
 
 
 def build(cfg: dict, rng: np.random.Generator) -> SceneSetup:
@@ -498,6 +501,14 @@ class PrintScene(Scene):
     @classmethod
     def traits(cls, cfg: dict) -> dict:
         return dict(super().traits(cfg), spin=spins(cfg))
+
+    @classmethod
+    def step_walls(cls, cfg: dict) -> list[tuple[float, dict]]:
+        g = geometry(cfg)
+        walls = [(g.p_s, substrate_material(cfg))]
+        if cfg["scene"].get("deposition", "nozzle") == "nozzle":
+            walls.append((g.p_n, {}))  # the bore and the piston
+        return walls
 
     @classmethod
     def imposed_speeds(cls, cfg: dict, data, mortar_thickness: float) -> list[tuple[str, float, str]]:
