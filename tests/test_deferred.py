@@ -83,6 +83,12 @@ def _run(configs, *, defer, dt=None, threaded=False):
 
 
 def assert_same_results(got, want):
+    from warpdfc.errors import CaseFailure
+
+    if isinstance(want, CaseFailure):  # a world that failed fails the same way, at the same step
+        assert isinstance(got, CaseFailure) and str(got) == str(want)
+        return
+    assert not isinstance(got, CaseFailure), got
     assert got.steps == want.steps
     assert got.fields.keys() == want.fields.keys()
     for k in got.fields:

@@ -84,11 +84,14 @@ def test_auto_step_follows_the_radii_of_the_particles_file(tmp_path):
     from warpdfc.validation.sweep import load_config
     from warpdfc.run.simulation import Simulation
     from warpdfc.physics.stability import choose_dt
+    from warpdfc.scenes.registry import step_traits
 
     small = _good()
     small["r"][2] = 0.0005  # one small particle in the file; the config says 1.5 mm
     np.savez(tmp_path / "small.npz", **small)
     cfg = load_config(str(_config(tmp_path, tmp_path / "small.npz")))
     sim = Simulation(cfg, device="cpu")
-    assert sim.dt == pytest.approx(choose_dt(cfg, aggregate_radius=0.0005))
+    traits = step_traits(cfg)
+    assert traits["aggregate_radius"] == 0.0005
+    assert sim.dt == pytest.approx(choose_dt(cfg, **traits))
     assert sim.dt < 0.8 * choose_dt(cfg)  # the config's radius would give a longer, unsafe step
