@@ -83,17 +83,19 @@ def apply_overrides(cfg: dict, overrides=(), *, scenes: Mapping[str, Mapping[str
     return cfg
 
 
-_PATH_KEYS = ("scene.file",)
+_PATH_KEYS = ("scene.file", "scene.gcode")
 
 
 def _rebase_paths(cfg: dict, base: str) -> None:
-    """Make relative paths (``scene.file``, also as sweep values) relative to `base`."""
+    """Make relative paths (``scene.file``, ``scene.gcode``, also as sweep values) relative to `base`."""
     def fix(p):
         return os.path.join(base, p) if isinstance(p, str) and not os.path.isabs(p) else p
 
     sc = cfg.get("scene")
-    if isinstance(sc, dict) and "file" in sc:
-        sc["file"] = fix(sc["file"])
+    if isinstance(sc, dict):
+        for name in (k.split(".", 1)[1] for k in _PATH_KEYS):
+            if name in sc:
+                sc[name] = fix(sc[name])
     sw = cfg.get("sweep")
     if not isinstance(sw, dict):
         return
@@ -116,7 +118,7 @@ def read_config(path: str, overrides=(), *, scenes: Mapping[str, Mapping[str, Sp
     the raw config, its values not yet validated (`warpdfc.validation.load_config` does both).
     `scenes`: scene.kind -> its keys, for the overrides' names.
 
-    Relative data-file paths (``scene.file``) are taken relative to the config file's
+    Relative data-file paths (``scene.file``, ``scene.gcode``) are taken relative to the config file's
     directory and resolved to absolute paths.
     """
     path = os.fspath(path)

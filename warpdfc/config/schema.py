@@ -52,6 +52,16 @@ REQUIRED = _Required()
 """Marks a key without a default: it must be given."""
 
 
+class _Optional:
+    def __repr__(self):
+        return "OPTIONAL"
+
+
+OPTIONAL = _Optional()
+"""Marks a key without a default that may be left out: absent, it stays out of the resolved config
+(so adding such a key changes neither the resolved configs nor the case ids of configs without it)."""
+
+
 @dataclass(frozen=True)
 class Spec:
     """One config key.
@@ -244,6 +254,8 @@ def _section(v, key, specs: dict[str, Spec], where: str | None = None) -> dict:
             out[k] = spec.check(v[k], f"{key}.{k}")
         elif spec.default is REQUIRED:
             raise _missing(f"{key}.{k}", spec.allowed)
+        elif spec.default is OPTIONAL:
+            continue
         else:
             out[k] = spec.check(copy.deepcopy(spec.default), f"{key}.{k}")
     return out

@@ -147,6 +147,14 @@ class Scene:
         sections (`warpdfc.validation.case`); raises `InputError`."""
 
     @classmethod
+    def resolve_keys(cls, given: dict, resolved: dict) -> dict:
+        """The resolved scene section, after the schema: refuse keys `given` together (the raw
+        section, before its defaults were filled) that exclude each other, and leave out the
+        keys that the given ones make derived (so that resolving stays idempotent); raises
+        `InputError`. Default: `resolved` as it is."""
+        return resolved
+
+    @classmethod
     def check(cls, cfg: dict) -> None:
         """Checks of the inputs that need more than the schema (geometry, files), run before the
         step and limit checks; raises `InputError`."""

@@ -5,12 +5,16 @@ from __future__ import annotations
 
 from warpdfc.config import keys, loading
 from warpdfc.config.schema import Spec
-from warpdfc.scenes.registry import schemas
+from warpdfc.scenes.registry import scene_class, schemas
 
 
 def resolve(cfg) -> dict:
-    """`warpdfc.config.keys.resolve` with the registered scenes."""
-    return keys.resolve(cfg, schemas())
+    """`warpdfc.config.keys.resolve` with the registered scenes, then the scene's own say on the
+    keys given together (`Scene.resolve_keys`: refusals, and keys the given ones make derived)."""
+    out = keys.resolve(cfg, schemas())
+    given = cfg.get("scene") if isinstance(cfg.get("scene"), dict) else {}
+    out["scene"] = scene_class(out["scene"]["kind"]).resolve_keys(given, out["scene"])
+    return out
 
 
 def key_spec(cfg: dict | None, dotted: str, errkey: str | None = None) -> Spec:
