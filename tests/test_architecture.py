@@ -20,10 +20,10 @@ ALLOWED = {
     "errors": set(),
     "result": set(),
     "physics": {"errors"},
-    "toolpath": {"errors"},  # pure NumPy geometry; the print scene will use it
+    "toolpath": {"errors"},  # pure NumPy geometry; the print scene follows it
     "walls": {"errors", "physics", "config"},  # a wall type's config keys are its own (config.schema)
     "engine": {"errors", "physics", "walls"},
-    "scenes": {"errors", "result", "physics", "walls", "config"},  # a scene's config keys are its own
+    "scenes": {"errors", "result", "physics", "walls", "config", "toolpath"},  # a scene's config keys are its own
     "config": {"errors", "physics"},
     "validation": {"errors", "config", "scenes", "walls", "physics"},
     "run": {"errors", "result", "physics", "walls", "engine", "scenes"},
