@@ -9,7 +9,7 @@ import numpy as np
 from warpdfc.physics.material import MaterialParams
 from warpdfc.result import Quantity
 from warpdfc.scenes.printing.plan import Geometry
-from warpdfc.scenes.printing.sections import sections
+from warpdfc.scenes.printing.sections import STATION_REACH, path_sections, sections, station_frames
 from warpdfc.scenes.printing.buildability import (COLLAPSE_HEIGHT, COLLAPSE_WIDTH, FAIL_BOTTOM, FAIL_TOP, TORN_AREA,
                                                   creep_rate, failed, linear_build_up, roussel_layers)
 
@@ -75,17 +75,29 @@ class Layers:
         self.tops_done[k] = np.array([sec[(k, s)].top for s in range(len(self.g.stations))])
         self.laid_at[k] = t
         x = sim.positions()
-        g = self.g
-        middle = np.abs(x[:, 0] - 0.5 * g.Lp) < 0.5 * g.Lp - g.D + self.Re  # over the stations' slabs
-        idx = np.flatnonzero(sim.active_mask() & (self.layer == k) & middle)
+        idx = np.flatnonzero(sim.active_mask() & (self.layer == k) & self.over_stations(x))
         self.followed[k] = idx
         self.z_laid[k] = float(np.mean(x[idx, 2])) if len(idx) else float("nan")
+
+    def over_stations(self, x: np.ndarray) -> np.ndarray:
+        """Mask of the centres `x` over the stations' slabs (give or take r + h/2): along a
+        toolpath, within a slab and `STATION_REACH` stadium widths of a station; else within the
+        steady middle ``[D, L_p - D]`` of the pass."""
+        g = self.g
+        if g.route is None:
+            return np.abs(x[:, 0] - 0.5 * g.Lp) < 0.5 * g.Lp - g.D + self.Re
+        over = np.zeros(len(x), bool)
+        for station in g.route.stations:
+            local = station_frames(x, station)
+            over |= (np.abs(local[:, 0]) < 0.5 * g.slab + self.Re) & (np.abs(local[:, 1]) < STATION_REACH * g.W_st)
+        return over
 
     def sections(self, sim, layers=None) -> dict:
         idx, x = self.active(sim)
         dep = self.layer[idx] >= 0
         idx = idx[dep]
-        return sections(x[dep], self.Re[idx], self.vol[idx], self.layer[idx], self.g, layers)
+        cut = sections if self.g.route is None else path_sections
+        return cut(x[dep], self.Re[idx], self.vol[idx], self.layer[idx], self.g, layers)
 
     def summary(self, sim, pairs) -> dict:
         g = self.g

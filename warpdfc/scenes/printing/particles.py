@@ -106,6 +106,7 @@ class Batches:
     cycle_start: np.ndarray  # start time of cycle c, s
     s_z: float
     rho_s: float
+    strokes: np.ndarray | None = None  # along a toolpath: piston travel per volume out of cycle c, m/m^3
 
 
 def make_batches(g: Geometry, cfg: dict, rng: np.random.Generator) -> Batches:
@@ -123,7 +124,8 @@ def make_batches(g: Geometry, cfg: dict, rng: np.random.Generator) -> Batches:
     n_pre = max(2, int(math.ceil(COLUMN_DIAMETERS * g.D / s_z)))
     mean_n = float(np.mean([len(p) for p in patterns]))
     V_mean = math.pi * g.D * g.D / 4.0 * s_z / mean_n  # volume of concrete per particle
-    n_ext = int(math.ceil(g.Q * g.T_ext / (V_mean * mean_n) * 1.3)) + 4
+    extruded = g.Q * g.T_ext if g.flow is None else g.flow.total
+    n_ext = int(math.ceil(extruded / (V_mean * mean_n) * 1.3)) + 4
     pool_n = int((n_pre + n_ext) * max(len(p) for p in patterns))
     r_pool = mat.aggregate_radius.sample(pool_n, rng)
     R3 = (r_pool + g.h) ** 3
@@ -134,6 +136,7 @@ def make_batches(g: Geometry, cfg: dict, rng: np.random.Generator) -> Batches:
     k = 0
     t = 0.0
     times, speeds, starts = [], [], [0.0]
+    strokes, carried = [], 0.0  # along a toolpath: piston travel per volume out (m/m3), volume out so far
     while True:
         pat = patterns[k % 2]
         n = len(pat)
@@ -151,17 +154,24 @@ def make_batches(g: Geometry, cfg: dict, rng: np.random.Generator) -> Batches:
         if k >= n_pre:  # an extrusion batch, inserted at t
             times.append(t)
             starts.append(t)
-        if k >= n_pre - 1:  # the cycle that follows the top batch of the column
+        if k >= n_pre - 1 and g.flow is None:  # the cycle that follows the top batch of the column
             speeds.append(s_z * g.Q / Vk)
             t += Vk / g.Q
             if t >= g.T_ext:
                 break
+        elif k >= n_pre - 1:  # along a toolpath the flow varies: batch k goes in when it has carried the ones before
+            speeds.append(s_z * g.Q / Vk)
+            strokes.append(s_z / Vk)
+            carried += Vk
+            if carried >= g.flow.total * (1 - 1e-12):
+                break
+            t = g.flow.time_of_volume(carried)
         k += 1
     return Batches(
         batch=np.concatenate(batch), offset=np.concatenate(offs), r=np.concatenate(radii),
         volume=np.concatenate(vols), n_prefill=n_pre, plane0=plane0, times=np.array(times),
         speeds=np.array(speeds),
-        cycle_start=np.array(starts), s_z=s_z, rho_s=rho_s,
+        cycle_start=np.array(starts), s_z=s_z, rho_s=rho_s, strokes=np.array(strokes) if g.flow is not None else None,
     )
 
 

@@ -1,5 +1,6 @@
 """The print's geometry and plan: the dimensions of a case (`Geometry`, from the config) and the
-nozzle's path (`Plan`: segments of constant velocity, the layers' passes and the rises between them). SI."""
+nozzle's path (`Plan`: segments of constant velocity, the layers' passes and the rises between them;
+along a toolpath, `route.PathPlan`). SI."""
 from __future__ import annotations
 
 import math
@@ -8,6 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from warpdfc.physics.material import MaterialParams
+from warpdfc.scenes.printing.route import Flow, PathPlan, followed_path, path_key
 
 
 @dataclass
@@ -73,6 +75,8 @@ class Geometry:
     deposition: str = "nozzle"
     T_cycle: float = 0.0
     T_print: float = 0.0
+    route: PathPlan | None = None  # along a toolpath (scene.path, scene.gcode): its plan; None: straight passes
+    flow: Flow | None = None  # along a toolpath: the volume out of the nozzle over time
 
     @property
     def Re_max(self) -> float:
@@ -86,6 +90,8 @@ class Geometry:
 
 def geometry(cfg: dict) -> Geometry:
     sc, mat = cfg["scene"], MaterialParams.from_config(cfg["material"])
+    if path_key(sc) is not None:
+        return path_geometry(sc, mat)
     D, V, U, t = (float(sc[k]) for k in ("nozzle_diameter", "nozzle_speed", "extrusion_speed", "layer_height"))
     layers, Lp = int(sc["layers"]), float(sc["path_length"])
     h = mat.mortar_thickness
@@ -137,3 +143,33 @@ def plan(g: Geometry) -> Plan:
     segs.append(Segment(t0 + g.T_lift, math.inf, p_end + np.array([0, 0, g.D]), np.zeros(3), g.layers - 1, False,
                         "rest"))
     return Plan(segs)
+
+
+def path_geometry(sc: dict, mat: MaterialParams) -> Geometry:
+    """The geometry of a print along a toolpath (docs/toolpaths.md, "The print scene"): the layers
+    and their thickness follow from Z, the strand's area from the flow over the extruded length,
+    the stations lie on the first layer's extruding segments."""
+    path = followed_path(sc)
+    D, U = float(sc["nozzle_diameter"]), float(sc["extrusion_speed"])
+    h = mat.mortar_thickness
+    p_s = h if sc.get("substrate_padding") is None else float(sc["substrate_padding"])
+    p_n = h if sc.get("nozzle_padding") is None else float(sc["nozzle_padding"])
+    r_min, r_max = mat.aggregate_radius.smallest, mat.aggregate_radius.largest
+    Q = U * math.pi * D * D / 4.0
+    flow = Flow(path, Q)
+    route = PathPlan(path, p_n, int(sc["stations"]), D)
+    extruding = [k for k, s in enumerate(path.segments) if s.extrudes]
+    T_extruding = float(sum(path.segments[k].duration for k in extruding))
+    V = path.extruded_length / T_extruding  # the mean speed of the extruding moves
+    A_th = flow.total / path.extruded_length
+    t = path.layers[0].thickness  # the bottom layer's: the buildability criteria measure it
+    layer0 = [k for k in path.layers[0].segments if path.segments[k].extrudes]
+    T_ext = route.extrusion_end
+    starts = route.layer_start
+    T_cycle = float(np.mean(np.diff(starts))) if len(starts) > 1 else T_ext
+    return Geometry(D=D, V=V, U=U, t=t, layers=len(path.layers), Lp=float(sum(path.segments[k].length for k in layer0)),
+                    p_s=p_s, p_n=p_n, r_min=r_min, r_max=r_max, h=h, a=2.0 * r_max + h, Q=Q, A_th=A_th,
+                    W_st=A_th / t + t * (1.0 - math.pi / 4.0), stations=np.array([st.s for st in route.stations]),
+                    slab=route.slab, T_pass=float(route.layer_end[0] - route.layer_start[0]), T_rise=0.0,
+                    T_ext=T_ext, T_lift=0.0, deposition="nozzle", T_cycle=T_cycle, T_print=T_ext, route=route,
+                    flow=flow)

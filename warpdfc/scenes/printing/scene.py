@@ -16,6 +16,8 @@ All SI; ``docs/scenes-print.md`` has the full description, the reasons and what 
 - Path: layer k runs along +x (k even, from x = 0) or -x (k odd, from x = path_length) at
   ``nozzle_speed``; between layers the nozzle rises by ``layer_height`` at ``nozzle_speed``,
   still extruding; after the last pass extrusion stops and the nozzle lifts off by one diameter.
+- Toolpath: with ``scene.path`` or ``scene.gcode`` the nozzle, the piston and the layers follow
+  the path instead (`route.PathPlan`, `route.Flow`; docs/toolpaths.md, "The print scene").
 
 Particles. Batches are concentric rings of particles at the zero-stress distance filling the
 bore cross-section (`batch_patterns`), alternate batches rotated so that they nest; aggregate
@@ -49,16 +51,22 @@ import math
 
 import numpy as np
 
-from warpdfc.config.schema import choice, integer, make_error, num
+from warpdfc.config.schema import OPTIONAL, choice, custom, integer, make_error, num
 from warpdfc.errors import InputError
 from warpdfc.physics.material import MaterialParams
 from warpdfc.result import Quantity
 from warpdfc.scenes.base import ClearanceQuery, Needs, Scene, SceneSetup
 from warpdfc.scenes.printing.plan import geometry, Geometry, plan
+from warpdfc.scenes.printing.route import path_key, read_path
 from warpdfc.scenes.printing.particles import block_planes, make_batches, make_blocks, MIN_BATCH, ring_pattern
 from warpdfc.scenes.printing.sections import sphere_below
 from warpdfc.scenes.printing.layers import Layers
 from warpdfc.walls.base import WallKind, WallSpec
+
+
+def _gives_e(sc: dict) -> bool:
+    """Whether the G-code file of `sc` gives E values (some move lays a volume)."""
+    return any(s.volume is not None for s in read_path(sc).segments)
 
 
 def spins(cfg: dict) -> bool:
@@ -76,6 +84,9 @@ SUBSTRATE, NOZZLE, PISTON = 0, 1, 2
 
 def check(cfg: dict) -> None:
     g = geometry(cfg)
+    if g.route is not None:
+        check_path(cfg, g)
+        return
     Re = g.Re_max
     if g.t < 2.0 * Re:
         raise InputError("scene.layer_height", g.t,
@@ -111,6 +122,73 @@ def check(cfg: dict) -> None:
         raise InputError("solver.duration", dur, f"must be >= the print time {g.T_print:.6g} s ({what}) for this print")
 
 
+def check_path(cfg: dict, g: Geometry) -> None:
+    """The checks of a print along a toolpath (docs/toolpaths.md, "The print scene"): the nozzle
+    holds a batch, each layer's thickness is at least a particle and at most what its moves feed,
+    the tip stays above the bed, the first layer holds the stations, the run covers the extrusion."""
+    sc = cfg["scene"]
+    key = path_key(sc)
+    path = g.route.path
+    Re = g.Re_max
+    if g.rho_max <= 0 or len(np.concatenate(ring_pattern(g.rho_max, g.a))) < MIN_BATCH:
+        raise InputError("scene.nozzle_diameter", g.D,
+                         f"must hold at least {MIN_BATCH} particles across (largest effective diameter "
+                         f"{2 * Re:.4g} m): use a wider nozzle or smaller particles")
+    rates = g.flow.rates
+    bore = math.pi * g.D * g.D / 4.0
+    for layer in path.layers:
+        where = next(path.segments[k].source for k in layer.segments if path.segments[k].extrudes)
+        if layer.thickness < 2.0 * Re:
+            raise InputError(where, f"layer {layer.index} at z = {layer.z:.6g} m",
+                             f"a layer {layer.thickness:.4g} m above the one below (the bed for the first); it must "
+                             f"be >= the effective diameter of the largest particle 2 (r + h/2) = {2 * Re:.4g} m (a "
+                             f"layer is at least one particle thick, and layers rise)")
+        for k in layer.segments:
+            seg = path.segments[k]
+            if not seg.extrudes or rates[k] <= 0:
+                continue
+            area = rates[k] / seg.speed  # the strand's section this move lays
+            feed = math.sqrt(4.0 * area / math.pi)
+            if layer.thickness > feed * (1 + 1e-9):
+                what = ("its flow (pump at scene.extrusion_speed)" if seg.volume is None else "its volume")
+                raise InputError(seg.source, f"layer {layer.index} of thickness {layer.thickness:.4g} m",
+                                 f"a layer no thicker than the diameter of a round strand of the area this move "
+                                 f"extrudes, sqrt(4 A / pi) = {feed:.4g} m (A = {area:.4g} m2 from {what} over its "
+                                 f"speed {seg.speed:.4g} m/s; the bore's area is {bore:.4g} m2)")
+    low = min(min(s.start[2], s.end[2]) for s in path.segments)
+    if low < 2.0 * Re:
+        seg = next(s for s in path.segments if min(s.start[2], s.end[2]) == low)
+        raise InputError(seg.source, f"z = {low:.6g} m", f"a nozzle tip at least 2 (r + h/2) = {2 * Re:.4g} m above "
+                         "the bed (z = 0) from the first extrusion on (the column in the bore would hit the bed)")
+    if not g.route.stations:
+        raise InputError(key, sc["path"] if key == "scene.path" else sc["gcode"],
+                         f"a first layer with an extruding move longer than 2 nozzle diameters = {2 * g.D:.4g} m along "
+                         "the bed (the stations leave out one diameter at each end of a move)")
+    dur = float(cfg["solver"]["duration"])
+    if dur < g.T_ext * (1 - 1e-9):
+        raise InputError("solver.duration", dur,
+                         f"must be >= {g.T_ext:.6g} s, the time from the path's first extrusion to its last")
+
+
+#: Keys of the straight print that a toolpath replaces (its Z sets the layers, its moves the
+#: length; a block deposition has no nozzle to follow it): refused with scene.path or scene.gcode.
+STRAIGHT_ONLY = ("layers", "layer_height", "path_length", "deposition", "cycle_time")
+
+
+def _check_path_file(v, key):
+    allowed = "must be the path of a G-code file (a relative path is relative to the config file's directory)"
+    if not isinstance(v, str) or not v:
+        raise make_error(key, v, allowed)
+    return v
+
+
+def _check_path_entries(v, key):
+    if not isinstance(v, list) or not v:
+        raise make_error(key, v, "must be a non-empty list of {line: ...}, {arc: ...} or {dwell: ...} entries "
+                                 "(docs/toolpaths.md)")
+    return v
+
+
 #: Neighbour-list capacity the strand needs (`SceneSetup.max_neighbours`): the engine would size
 #: the list from the neighbourhoods at t = 0, but only the column in the nozzle is active then.
 NEIGHBOUR_CAPACITY = 48
@@ -121,7 +199,8 @@ class NozzlePrint(Layers):
 
     def __init__(self, cfg: dict, rng: np.random.Generator):
         g = geometry(cfg)
-        self.plan = plan(g)
+        self.plan = plan(g) if g.route is None else g.route  # straight passes, or along a toolpath
+        self.flow = g.flow  # along a toolpath: the volume out over time (None: the flux Q while extruding)
         b = self.b = make_batches(g, cfg, rng)
         self._init_layers(cfg, g, b.r, b.volume)
         self.next_batch = b.n_prefill  # index of the next batch to insert
@@ -135,9 +214,13 @@ class NozzlePrint(Layers):
         self.V_dep_end = None  # deposited volume at the end of extrusion
         self.V_dep0 = None  # volume out of the nozzle at t = 0 (the start plug)
         self.first_of = np.searchsorted(b.batch, np.arange(b.batch.max() + 2))
+        if self.flow is not None:  # when the nozzle has passed each station in each layer (NaN: never)
+            self._station_times = np.nan_to_num(self.plan.station_times(g.V), nan=np.inf)
 
     def layers_on(self, t: float) -> int:
-        """Passes begun by time t (the layer being printed counts)."""
+        """Passes (along a toolpath: layers' extrusions) begun by time t (the layer being printed counts)."""
+        if self.flow is not None:
+            return int(np.sum(self.plan.layer_start <= t))
         return min(self.g.layers, sum(1 for s in self.plan.segments if s.kind == "pass" and s.t0 <= t))
 
     # -- kinematics ---------------------------------------------------------------------
@@ -146,7 +229,16 @@ class NozzlePrint(Layers):
         if self.piston_frozen is not None:
             return self.piston_frozen
         c = self.cycle
+        if self.flow is not None:  # the piston pushes out the volume the path's flow carries
+            carried = self.flow.volume(t) - self.flow.volume(self.b.cycle_start[c])
+            return self.cycle_top[c] - self.b.strokes[c] * carried
         return self.cycle_top[c] - self.b.speeds[c] * (t - self.b.cycle_start[c])
+
+    def column_velocity(self, c: int, t: float) -> np.ndarray:
+        """Velocity of the column (and the piston) relative to the nozzle in cycle c at time t, m/s."""
+        if self.flow is not None:
+            return np.array([0.0, 0.0, -self.b.strokes[c] * self.flow.rate(t)])
+        return np.array([0.0, 0.0, -self.b.speeds[c]])
 
     def batch_positions(self, k: int, tip: np.ndarray, piston: float) -> tuple[np.ndarray, slice]:
         lo, hi = self.first_of[k], self.first_of[k + 1]
@@ -166,7 +258,7 @@ class NozzlePrint(Layers):
                         length=self.bore_length - g.p_n, inside=True, padding=g.p_n, name="nozzle")
         piston = WallSpec(kind=WallKind.PLANE, origin=tip + np.array([0.0, 0.0, self.piston_top]),
                           axis=np.array([0.0, 0.0, -1.0]),
-                          velocity=vel + np.array([0.0, 0.0, -self.b.speeds[0]]), padding=g.p_n, name="piston")
+                          velocity=vel + self.column_velocity(0, 0.0), padding=g.p_n, name="piston")
         return [sub, bore, piston]
 
     # -- bookkeeping ----------------------------------------------------------------------
@@ -188,6 +280,8 @@ class NozzlePrint(Layers):
         return out - self.V_dep0
 
     def extruded_volume(self, t: float) -> float:
+        if self.flow is not None:
+            return self.flow.volume(min(t, self.g.T_ext))
         return self.g.Q * min(t, self.g.T_ext)
 
     def tag(self, sim) -> None:
@@ -220,23 +314,36 @@ class NozzlePrint(Layers):
             self.cycle = self.next_batch - b.n_prefill + 1
             self.cycle_top[self.cycle] = self._insertion_height(sim, tip)
             x, sl = self.batch_positions(self.next_batch, tip, self.cycle_top[self.cycle])
-            v = np.tile(vel + np.array([0.0, 0.0, -b.speeds[self.cycle]]), (sl.stop - sl.start, 1))
+            v = np.tile(vel + self.column_velocity(self.cycle, now + 0.5 * sim.dt), (sl.stop - sl.start, 1))
             sim.activate(np.arange(sl.start, sl.stop), x, v)
             self.dropped()
             self.next_batch += 1
-        if not seg.extruding and self.piston_frozen is None:
+        if self.flow is not None:  # along a toolpath the flow stops and starts with the path (no freeze)
+            if self.V_dep_end is None and now >= self.g.T_ext - 0.5 * sim.dt:
+                self.V_dep_end = self.deposited_volume(sim)
+        elif not seg.extruding and self.piston_frozen is None:
             self.piston_frozen = self.piston_height(self.g.T_ext)
             self.V_dep_end = self.deposited_volume(sim)
         piston = self.piston_height(now)
         sim.set_wall_motion(NOZZLE, tip + np.array([0.0, 0.0, self.g.p_n]), vel)
-        pv = vel if self.piston_frozen is not None else vel + np.array([0.0, 0.0, -b.speeds[self.cycle]])
+        pv = vel if self.piston_frozen is not None else vel + self.column_velocity(self.cycle, now + 0.5 * sim.dt)
         sim.set_wall_motion(PISTON, tip + np.array([0.0, 0.0, piston]), pv)
-        # a pass just ended: remember its tops (for the height loss of lower layers)
-        idx = self.plan.index(now + 0.5 * sim.dt)
+        # a pass (a layer's extrusion) just ended: remember its tops (for the height loss of lower layers)
+        for k in self._layers_just_laid(now, sim.dt):
+            sim.later(lambda world, k=k: self.record_tops(world, k, now))
+
+    def _layers_just_laid(self, now: float, dt: float) -> list[int]:
+        """Layers whose pass (along a toolpath: whose last extruding segment) ended at this stop."""
+        if self.flow is not None:
+            ends = self.plan.layer_end
+            return [k for k in range(len(ends)) if k not in self.tops_done and
+                    ends[k] <= now + 0.5 * dt and now - ends[k] < 2 * dt + 1e-12]
+        idx = self.plan.index(now + 0.5 * dt)
         if idx > 0:
             prev = self.plan.segments[idx - 1]
-            if prev.kind == "pass" and prev.layer not in self.tops_done and now - prev.t1 < 2 * sim.dt + 1e-12:
-                sim.later(lambda world, k=prev.layer: self.record_tops(world, k, now))
+            if prev.kind == "pass" and prev.layer not in self.tops_done and now - prev.t1 < 2 * dt + 1e-12:
+                return [prev.layer]
+        return []
 
     def _batch_due(self, sim):
         """(tip, its velocity, the plan's segment, whether the next batch goes in) at this stop."""
@@ -271,9 +378,15 @@ class NozzlePrint(Layers):
         return height
 
     def ready(self, t: float) -> list[tuple[int, int]]:
-        """(layer, station) pairs the nozzle has passed by at least one diameter."""
+        """(layer, station) pairs the nozzle has passed by at least one diameter (along a
+        toolpath: by half a slab and one diameter, or whose layer has ended)."""
         out = []
         g = self.g
+        if self.flow is not None:
+            passed = self._station_times
+            ended = self.plan.layer_end <= t
+            return [(k, s) for k in range(g.layers) for s in range(len(g.stations))
+                    if ended[k] or passed[k, s] <= t]
         for seg in self.plan.segments:
             if seg.kind != "pass" or seg.t0 > t:
                 continue
@@ -302,7 +415,7 @@ class NozzlePrint(Layers):
         metrics = self.layer_metrics(sim)
         V_dep = self.V_dep_end if self.V_dep_end is not None else self.deposited_volume(sim)
         T = min(sim.time, g.T_ext)
-        V_ext = g.Q * T
+        V_ext = g.Q * T if self.flow is None else self.flow.volume(T)
         metrics["deposited_volume"] = Quantity(V_dep, "m3",
                                                "volume of concrete out of the nozzle at the end of extrusion")
         metrics["extruded_volume"] = Quantity(V_ext, "m3", "extrusion flux times extrusion time")
@@ -335,12 +448,19 @@ class NozzlePrint(Layers):
             piston = self.piston_top - (b.n_prefill - 1 - k) * b.s_z
             xk, sl = self.batch_positions(k, tip, piston)
             x[sl] = xk
-            v[sl] = vel + np.array([0.0, 0.0, -b.speeds[0]])
+            v[sl] = vel + self.column_velocity(0, 0.0)
             active[sl] = True
         walls = self.walls()
-        z_top = g.layers * g.t + g.D + self.bore_length + g.D
         margin = g.D + g.W_st
-        bounds = (np.array([-margin, -margin, -(g.p_s + R_out)]), np.array([g.Lp + margin, margin, z_top]))
+        if self.flow is None:
+            z_top = g.layers * g.t + g.D + self.bore_length + g.D
+            bounds = (np.array([-margin, -margin, -(g.p_s + R_out)]), np.array([g.Lp + margin, margin, z_top]))
+        else:  # around the whole path (arcs sampled at their stops), as high as it goes plus the bore
+            reach = self.plan.path.position(np.linspace(0.0, self.plan.path.duration, 4 * len(self.plan.stops) + 1))
+            reach = np.concatenate([reach, self.plan.path.position(self.plan.stops)])
+            lo, hi = reach.min(0), reach.max(0)
+            bounds = (np.array([lo[0] - margin, lo[1] - margin, -(g.p_s + R_out)]),
+                      np.array([hi[0] + margin, hi[1] + margin, hi[2] + self.bore_length + g.D]))
         events = sorted({0.0, *b.times.tolist(), *self.plan.boundaries})
         setup = SceneSetup(
             x=x, aggregate_radius=b.r.copy(), mortar_thickness=np.full(n, g.h), density=b.rho_s, v=v, active=active,
@@ -481,13 +601,48 @@ class PrintScene(Scene):
                           null="(path_length + layer_height) / nozzle_speed",
                           doc="time between the starts of successive layers; only with deposition: "
                               "block"),
+        # a toolpath instead of the straight passes (docs/toolpaths.md); absent unless given
+        "path": custom(OPTIONAL, _check_path_entries, "must be a list of path entries", "", "toolpath",
+                       "lines, arcs and dwells in m and m/s; entries without a speed at nozzle_speed"),
+        "gcode": custom(OPTIONAL, _check_path_file, "must be the path of a G-code file", "", "G-code file",
+                        "G-code as slicers write it; a relative path is relative to the config file's directory"),
+        "e_volume": num(OPTIONAL, "m3", "volume per unit of E", gt=0,
+                        doc="m3 of concrete per unit of E as the G-code file writes it; needed when it gives E values"),
     }
     convergence_metric = "strand_width"
     summary_metrics = ("strand_width", "strand_height", "area_ratio")
 
     @classmethod
+    def resolve_keys(cls, given: dict, resolved: dict) -> dict:
+        """A toolpath replaces the straight print's layers, layer height and length: those keys
+        (`STRAIGHT_ONLY`) given with it, and a toolpath's two sources together, are refused;
+        `e_volume` goes with a G-code file only. With a toolpath they are left out of the
+        resolved config (the path derives them)."""
+        if "path" in given and "gcode" in given:
+            raise make_error("scene.gcode", given["gcode"], "not with scene.path: one toolpath, scene.path or "
+                                                            "scene.gcode")
+        source = "path" if "path" in given else "gcode" if "gcode" in given else None
+        for name in STRAIGHT_ONLY:
+            if source and name in given:
+                raise make_error(f"scene.{name}", given[name],
+                                 f"left out with scene.{source}: the toolpath sets it (layers and their thickness "
+                                 "follow from its Z, the length from its moves; a block deposition has no nozzle)")
+        if "e_volume" in given and source != "gcode":
+            raise make_error("scene.e_volume", given["e_volume"],
+                             "only with scene.gcode (a scene.path entry gives its volume in m3 as volume:)")
+        if source is None:
+            return resolved
+        return {k: v for k, v in resolved.items() if k not in STRAIGHT_ONLY}
+
+    @classmethod
     def check_keys(cls, cfg: dict) -> None:
         sc = cfg["scene"]
+        if path_key(sc) is not None:
+            if sc.get("e_volume") is not None and not _gives_e(sc):
+                raise make_error("scene.e_volume", sc["e_volume"],
+                                 f"left out: {sc['gcode']} gives no E values (every G1/G2/G3 extrudes at the pump's "
+                                 "rate, scene.extrusion_speed)")
+            return
         tmax = sc["nozzle_diameter"] * math.sqrt(sc["extrusion_speed"] / sc["nozzle_speed"])
         if sc["layer_height"] > tmax:
             raise make_error(
@@ -502,6 +657,12 @@ class PrintScene(Scene):
     @classmethod
     def imposed_speeds(cls, cfg: dict, data, mortar_thickness: float) -> list[tuple[str, float, str]]:
         sc = cfg["scene"]
+        if path_key(sc) is not None:  # the fastest move of the path, and the fastest column in the bore
+            g = geometry(cfg)
+            bore = math.pi * g.D * g.D / 4.0
+            return [(path_key(sc), max(s.speed for s in g.route.path.segments if s.length > 0), "wall"),
+                    ("scene.extrusion_speed" if g.flow.rates.max() <= g.Q * (1 + 1e-12) else "scene.e_volume",
+                     float(g.flow.rates.max() / bore), "wall")]
         if sc.get("deposition", "nozzle") != "nozzle":  # a block print imposes none
             return []
         return [("scene.nozzle_speed", float(sc["nozzle_speed"]), "wall"),

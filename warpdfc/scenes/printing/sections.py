@@ -2,7 +2,7 @@
 strands, and the metrics of a section (width, height, area; `sections`). SI."""
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -162,4 +162,33 @@ def sections(x: np.ndarray, Re: np.ndarray, vol: np.ndarray, layer: np.ndarray, 
             w, tp = float(np.mean(width[s][hit])), float(np.mean(top[s][hit]))
             out[(k, s)] = Section(area[s], w, tp, tp - base, int(count[s]))
             base = tp
+    return out
+
+
+#: Along a toolpath a station's section takes the particles within this many stadium widths of
+#: the path's line there (a collapsed strand, flagged at twice the stadium width, still fits;
+#: the other walls of a square or a cylinder stay out).
+STATION_REACH = 2.0
+
+
+def station_frames(x: np.ndarray, station) -> np.ndarray:
+    """Centres `x` in the frame of a toolpath `station` (`route.Station`): along the path's
+    tangent from its point, across it (to the left, seen from +z), and z."""
+    d = x[:, :2] - station.point
+    across = np.array([-station.tangent[1], station.tangent[0]])
+    return np.column_stack([d @ station.tangent, d @ across, x[:, 2]])
+
+
+def path_sections(x: np.ndarray, Re: np.ndarray, vol: np.ndarray, layer: np.ndarray, g: Geometry,
+                  layers=None) -> dict:
+    """`sections` at the stations of a toolpath (`g.route`): each station cut in its own frame
+    (`station_frames`), by planes across the path, from the particles within `STATION_REACH`
+    stadium widths of the path's line there. Returns {(k, s): Section}."""
+    out = {}
+    one = replace(g, stations=np.zeros(1))
+    for s, station in enumerate(g.route.stations):
+        local = station_frames(x, station)
+        near = np.abs(local[:, 1]) < STATION_REACH * g.W_st
+        for (k, _), section in sections(local[near], Re[near], vol[near], layer[near], one, layers).items():
+            out[(k, s)] = section
     return out
