@@ -20,6 +20,7 @@ from warpdfc.errors import InputError
 from warpdfc.scenes.printing import scene as print_scene
 from warpdfc.scenes.printing.plan import geometry
 from warpdfc.scenes.printing.route import ARC_SAGITTA
+from warpdfc.scenes.printing.sections import path_sections
 from warpdfc.toolpath.path import Arc
 from warpdfc.validation.sweep import load_config, validate_config
 
@@ -131,6 +132,34 @@ def test_a_toolpath_config_resolves_without_the_straight_keys_and_idempotently(t
     assert swept["sweep"]["grid"]["scene.gcode"] == [two_layers, str(other)]
     with pytest.raises(InputError, match=r"scene\.layers: got 2; left out with scene\.gcode"):
         validate_config({**cfg, "sweep": {"cases": [{"scene.layers": 2}]}})
+
+
+def test_a_sharp_corner_has_root_two_the_straight_section():
+    """The corner section (#21 item 2) of a strand laid as two sharp-cornered rectangles of the
+    stadium width: cut along the corner's bisector it is 1 / cos(45 deg) = sqrt(2) times the
+    straight section, in area and width, within the lattice's resolution (spacing over width);
+    a path without a corner has none (NaN)."""
+    t = 0.008
+    cfg = config({"path": [{"line": [0, 0, t], "extrude": False}, {"line": [0.04, 0, t]}, {"line": [0.04, 0.04, t]}]})
+    g = geometry(cfg)
+    (corner,) = g.route.corners
+    assert corner.point == pytest.approx([0.04, 0.0]) and corner.s == pytest.approx(math.pi / 2)
+    W, d = g.W_st, 0.0005
+    grid = np.arange(-0.01, 0.06, d) + d / 2
+    X, Y, Z = np.meshgrid(grid, grid, np.arange(0, t, d) + d / 2, indexing="ij")
+    x = np.column_stack([X.ravel(), Y.ravel(), Z.ravel()])
+    first = (x[:, 0] >= 0) & (x[:, 0] <= 0.04) & (np.abs(x[:, 1]) <= W / 2)
+    second = (np.abs(x[:, 0] - 0.04) <= W / 2) & (x[:, 1] >= -W / 2) & (x[:, 1] <= 0.04)
+    x = x[first | second]
+    args = (x, np.full(len(x), d / 2), np.full(len(x), d ** 3), np.zeros(len(x), int), g)
+    straight = list(path_sections(*args).values())
+    (at_corner,) = path_sections(*args, stations=g.route.corners).values()
+    resolution = d / W
+    for name in ("area", "width"):
+        ratio = getattr(at_corner, name) / np.mean([getattr(r, name) for r in straight])
+        assert ratio == pytest.approx(math.sqrt(2), rel=resolution), name
+    line = config({"path": [{"line": [0, 0, t], "extrude": False}, {"line": [0.04, 0, t]}]})
+    assert geometry(line).route.corners == []
 
 
 def bad_inputs(two_layers, tmp_path):
@@ -313,3 +342,19 @@ def test_the_toolpath_configs_validate(name, layers):
 
     cfg = load_config(str(Path(__file__).resolve().parents[1] / "configs" / name))
     assert geometry(cfg).layers == layers
+
+
+@pytest.mark.slow
+def test_the_corner_section_is_reported_against_the_straight_part(two_layers):
+    """The two-layer print's right-angle corner is measured in the first layer only (the second
+    does not pass over it) against its straight part. This print's stations are slabs of 1 mm
+    holding one to four particles, so its ratio scatters with round-off (area ratio 1.33 and 1.24,
+    width ratio 1.21 and 1.23, in two runs that differ only in their snapshot stops, against
+    sqrt(2) for a sharp corner): it is checked to be measured, not for its value; the value's check
+    is the lattice strand's above."""
+    res, scene = run(config({"gcode": two_layers}))
+    assert res.metrics["corner_sharp_ratio"].value == pytest.approx(math.sqrt(2))
+    on_corner = scene.g.route.passes([c.point for c in scene.g.route.corners], 0.5 * scene.g.W_st)
+    assert on_corner[:, 0].tolist() == [True, False]
+    for name in ("corner_area_ratio", "corner_width_ratio"):
+        assert math.isfinite(res.metrics[name].value) and res.metrics[name].value > 0, name

@@ -99,6 +99,45 @@ class Layers:
         cut = sections if self.g.route is None else path_sections
         return cut(x[dep], self.Re[idx], self.vol[idx], self.layer[idx], self.g, layers)
 
+    def corner_metrics(self, sim) -> dict:
+        """Along a toolpath: the strand's section at the first layer's corners (cut along the
+        corner's bisector) over the stations' (the straight part) in the same layer, mean over
+        the layers whose extrusion passes over both, and the ratio a sharp-cornered strand of the
+        straight section would have, ``1 / cos(turn / 2)`` (NaN without corners)."""
+        g = self.g
+        corners = g.route.corners
+        nan = float("nan")
+        area = width = nan
+        if corners:
+            idx, x = self.active(sim)
+            dep = self.layer[idx] >= 0
+            idx = idx[dep]
+            args = (x[dep], self.Re[idx], self.vol[idx], self.layer[idx], g)
+            straight, at_corners = path_sections(*args), path_sections(*args, stations=corners)
+            # the layers whose strand covers the point: the nozzle within half a stadium width of it
+            on_stations = g.route.passes([st.point for st in g.route.stations], 0.5 * g.W_st)
+            on_corners = g.route.passes([c.point for c in corners], 0.5 * g.W_st)
+            ratios = []
+            for k in range(g.layers):
+                rows = [straight[(k, j)] for j in range(len(g.route.stations)) if on_stations[k, j]]
+                here = [at_corners[(k, j)] for j in range(len(corners)) if on_corners[k, j]]
+                if rows and here:
+                    ratios.append([np.mean([getattr(r, name) for r in here]) / np.mean([getattr(r, name) for r in rows])
+                                   for name in ("area", "width")])
+            if ratios:
+                area, width = (float(v) for v in np.mean(ratios, axis=0))
+        sharp = float(np.mean([1.0 / math.cos(0.5 * c.s) for c in corners])) if corners else nan
+        return {
+            "corner_area_ratio": Quantity(area, "1", "strand section at the first layer's corners (cut along the "
+                                                     "bisector) over the section at the stations in the same layer, "
+                                                     "mean over corners and layers"),
+            "corner_width_ratio": Quantity(width, "1", "strand width at the first layer's corners (across the "
+                                                       "bisector) over the width at the stations in the same layer, "
+                                                       "mean over corners and layers"),
+            "corner_sharp_ratio": Quantity(sharp, "1", "the section ratio of a sharp corner of the straight strand, "
+                                                       "1 / cos(turn / 2), mean over the corners"),
+        }
+
     def summary(self, sim, pairs) -> dict:
         g = self.g
         sec = self.sections(sim) if pairs else {}
@@ -182,6 +221,7 @@ class Layers:
         mat = MaterialParams.from_config(self.cfg["material"])
         tau0, A = linear_build_up(mat)
         n_max = roussel_layers(tau0, A, mat.density, grav, g.t, g.T_cycle)
+        corner = self.corner_metrics(sim) if g.route is not None else {}
         return {
             "strand_width": Quantity(s["width"], "m", "strand width (extent of the effective spheres r + h/2 in y), "
                                                      "mean over stations and layers"),
@@ -219,4 +259,5 @@ class Layers:
             "roussel_layers": Quantity(n_max, "1", "Roussel's layers at failure n_max = sqrt(3) tau0 / (rho g t - "
                                                    "sqrt(3) A t_c) of the contact tau0 and A = A_thix (+ tau0 / T with "
                                                    "thixotropy of m = 0; NaN for m > 0) (inf: never fails)"),
+            **corner,
         }

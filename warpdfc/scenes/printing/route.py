@@ -125,6 +125,9 @@ class PathPlan:
         self.layer_end = np.array([path.times[np.flatnonzero(extruding & (layer == k))[-1] + 1]
                                    for k in range(n_layers)])
         self.stations, self.slab, self.middle = _stations(path, stations, margin)
+        #: the first layer's corners: where two of its extruding moves meet at an angle; tangent the
+        #: bisector of the two directions, `s` the angle turned (rad)
+        self.corners = _corners(path)
 
     # -- the questions `plan.Plan` answers ---------------------------------------------------
     def at(self, t: float, reach: float = 0.0):
@@ -155,21 +158,34 @@ class PathPlan:
     def station_times(self, speed_floor: float) -> np.ndarray:
         """(layers, stations): the time the nozzle passes nearest each station in each layer
         (NaN where the layer does not come within a nozzle's reach of it) plus the time to move
-        half a slab and one margin on (the straight print's "passed by one diameter")."""
+        half a slab and one margin on (the straight print's "passed by one diameter"); moves
+        slower than `speed_floor` (m/s) count at it."""
+        times, _ = self._nearest([st.point for st in self.stations])
+        speed = np.maximum(np.linalg.norm(self.path.velocity(np.nan_to_num(times)), axis=-1), speed_floor)
+        return times + (0.5 * self.slab + self.middle) / speed
+
+    def passes(self, points, reach: float) -> np.ndarray:
+        """(layers, points) bool: whether each layer's extrusion comes within `reach` (m) of each
+        point (x, y; m)."""
+        return self._nearest(points)[1] <= reach
+
+    def _nearest(self, points) -> tuple[np.ndarray, np.ndarray]:
+        """(layers, points): the time of each layer's extrusion nearest each point, NaN farther than
+        a slab and one margin, and that distance (m); the path sampled every tenth of a slab."""
         path = self.path
-        out = np.full((len(path.layers), len(self.stations)), np.nan)
+        times = np.full((len(path.layers), len(points)), np.nan)
+        distance = np.full_like(times, np.inf)
         for k in range(len(path.layers)):
-            t0, t1 = self.layer_start[k], self.layer_end[k]
             n = max(2, int(math.ceil(path.length / (0.1 * self.slab))) + 1)
-            ts = np.linspace(t0, t1, n)
+            ts = np.linspace(self.layer_start[k], self.layer_end[k], n)
             xy = path.position(ts)[:, :2]
-            for j, st in enumerate(self.stations):
-                d = np.hypot(*(xy - st.point).T)
+            for j, point in enumerate(points):
+                d = np.hypot(*(xy - point).T)
                 i = int(np.argmin(d))
+                distance[k, j] = d[i]
                 if d[i] <= self.slab + self.middle:
-                    speed = max(float(np.linalg.norm(path.velocity(ts[i]))), speed_floor)
-                    out[k, j] = ts[i] + (0.5 * self.slab + self.middle) / speed
-        return out
+                    times[k, j] = ts[i]
+        return times, distance
 
 
 def _stations(path: Toolpath, count: int, margin: float):
@@ -198,3 +214,29 @@ def _stations(path: Toolpath, count: int, margin: float):
                 break
             offset += hi - lo
     return stations, min(slab, margin), margin
+
+
+#: Two extruding moves whose directions differ by more than this (rad) at their junction make a corner.
+CORNER_ANGLE = math.radians(10.0)
+
+
+def _corners(path: Toolpath) -> list[Station]:
+    """The corners of the first layer's extrusion: junctions of two extruding segments whose
+    directions along the bed turn by more than `CORNER_ANGLE`, as `Station` frames at the corner
+    point, tangent along the bisector of the two directions, ``s`` the angle turned (rad)."""
+    layer0 = [k for k in path.layers[0].segments if path.segments[k].extrudes]
+    out = []
+    for k in layer0:
+        if k + 1 not in layer0:
+            continue
+        t = path.times[k + 1]
+        before = path.velocity(np.nextafter(t, -np.inf))[:2]  # at the end of segment k
+        after = path.velocity(t)[:2]
+        if np.linalg.norm(before) == 0 or np.linalg.norm(after) == 0:
+            continue
+        u_in, u_out = before / np.linalg.norm(before), after / np.linalg.norm(after)
+        turn = math.acos(float(np.clip(u_in @ u_out, -1.0, 1.0)))
+        if CORNER_ANGLE < turn < math.pi - CORNER_ANGLE:  # a reversal has no bisector across the strand
+            bisector = (u_in + u_out) / np.linalg.norm(u_in + u_out)
+            out.append(Station(path.position(t)[:2], bisector, turn))
+    return out

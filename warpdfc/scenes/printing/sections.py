@@ -180,13 +180,14 @@ def station_frames(x: np.ndarray, station) -> np.ndarray:
 
 
 def path_sections(x: np.ndarray, Re: np.ndarray, vol: np.ndarray, layer: np.ndarray, g: Geometry,
-                  layers=None) -> dict:
-    """`sections` at the stations of a toolpath (`g.route`): each station cut in its own frame
-    (`station_frames`), by planes across the path, from the particles within `STATION_REACH`
-    stadium widths of the path's line there. Returns {(k, s): Section}."""
+                  layers=None, stations=None) -> dict:
+    """`sections` at the stations of a toolpath (`g.route`, or `stations`: `route.Station` frames):
+    each station cut in its own frame (`station_frames`), by planes across the path, from the
+    particles within `STATION_REACH` stadium widths of the path's line there. Returns
+    {(k, s): Section}."""
     out = {}
     one = replace(g, stations=np.zeros(1))
-    for s, station in enumerate(g.route.stations):
+    for s, station in enumerate(g.route.stations if stations is None else stations):
         local = station_frames(x, station)
         near = np.abs(local[:, 1]) < STATION_REACH * g.W_st
         for (k, _), section in sections(local[near], Re[near], vol[near], layer[near], one, layers).items():
