@@ -334,10 +334,11 @@ def test_a_straight_path_prints_as_the_default_pass():
             assert res.metrics[name].value == pytest.approx(value.value, rel=1e-9, nan_ok=True), name
 
 
-@pytest.mark.parametrize("name,layers", [("print-corner.yaml", 1), ("print-square-wall.yaml", 3)])
+@pytest.mark.parametrize("name,layers", [("print-corner.yaml", 1), ("print-square-wall.yaml", 3),
+                                         ("print-hollow-cylinder.yaml", 3)])
 def test_the_toolpath_configs_validate(name, layers):
-    """The shipped configs: the L round a corner (scene.path) and the square wall (its G-code
-    file, relative to the config's folder); layers from Z."""
+    """The shipped configs: the L round a corner (scene.path), the square wall and the hollow
+    cylinder (their G-code files, relative to the config's folder); layers from Z."""
     from pathlib import Path
 
     cfg = load_config(str(Path(__file__).resolve().parents[1] / "configs" / name))
