@@ -316,7 +316,7 @@ def test_a_straight_path_prints_as_the_default_pass():
     float32: no particle rounded differently once; the schedule's float64 arithmetic differs in the
     last bits, measured 1.4e-17 m, so they are not bit-identical), and the same metrics to 1e-9.
     The cycle time differs by definition: the straight pass counts the rise to a next layer."""
-    straight = print_config(path_length=0.04)
+    straight = print_config(path_length=0.04, nozzle_speed=0.15)
     sc = straight["scene"]
     t, D, L = sc["layer_height"], sc["nozzle_diameter"], sc["path_length"]
     path = [{"line": [0.0, 0.0, t], "extrude": False}, {"line": [L, 0.0, t]},
