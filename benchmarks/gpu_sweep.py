@@ -32,7 +32,6 @@ def _run(args):
         return {"index": index, "params": params, "status": f"failed: {failure}", "elapsed": time.perf_counter() - t0}
     return {"index": index, "params": params, "status": "ok", "n_particles": res.n_particles, "steps": res.steps,
             "dt": res.dt, "wall_time": res.wall_time, "elapsed": time.perf_counter() - t0,
-            "error": float(res.error) if res.error is not None else None,
             "metrics": {k: [float(q.value), q.units] for k, q in res.metrics.items()
                         if isinstance(q.value, (int, float)) or getattr(q.value, "ndim", 1) == 0}}
 
@@ -63,8 +62,7 @@ def main(argv=None) -> int:
     for row in rows:
         metrics = " ".join(f"{k}={v[0]:.5g}" for k, v in row.get("metrics", {}).items())
         print(f"case {row['index']} {row['params']} {row['status']} n={row.get('n_particles')} "
-              f"steps={row.get('steps')} wall={row.get('wall_time', float('nan')):.1f}s "
-              f"error={row.get('error')} {metrics}", flush=True)
+              f"steps={row.get('steps')} wall={row.get('wall_time', float('nan')):.1f}s {metrics}", flush=True)
     print(f"all cases: {total:.1f} s with {args.processes} process(es)")
     if args.json:
         args.json.write_text(json.dumps({"config": args.config, "device": args.device, "total_s": total,

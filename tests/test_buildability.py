@@ -252,7 +252,7 @@ def test_map_script_draws_a_sweep(tmp_path):
     root = Path(__file__).resolve().parents[1]
     cfg = {"name": "map-test", "seed": 1, "material": MATERIAL,
            "scene": {**COLUMN, "layers": 1}, "solver": {"viscous": "implicit", "duration": 0.2},
-           "output": {"interval": 0.05, "fields": []},
+           "output": {"interval": 0.05, "fields": []}, "error": {"estimates": []},
            "sweep": {"grid": {"material.tau0": [0.3 * roussel_tau0(0.008), 2.5 * roussel_tau0(0.008)]}}}
     path = tmp_path / "map.yaml"
     path.write_text(yaml.safe_dump(cfg))

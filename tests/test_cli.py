@@ -105,7 +105,7 @@ def test_set_and_device_reach_the_cases(tmp_path, monkeypatch):
     config = write_config(tmp_path)
     assert main("run", config, "--out", tmp_path / "o", "--set", "material.eta_inf=40", "--device", "cuda:1",
                 "--quiet") == 0
-    assert seen == [(40.0, "cuda:1", "cuda:1")]
+    assert seen == [(40.0, "cuda:1", "cuda:1")] * 2  # the case and its time-step companion, alike
     manifest = yaml.safe_load((tmp_path / "o" / "manifest.yaml").read_text())
     assert manifest["device"] == "cuda:1" and manifest["config"]["material"]["eta_inf"] == 40.0
 
@@ -293,6 +293,14 @@ def test_end_to_end_on_the_real_engine(tmp_path):
         assert {ds[c].attrs.get("config_key") for c in ds.coords} >= {"material.tau0", "material.n"}
         assert (ds["steps"].values > 0).all() and (ds["dt"].values > 0).all()
         assert (ds["n_particles"].values == 18).all() and np.isfinite(ds["error"].values).all()
+        # the default error bars: one beside every metric, in its units, from a companion each
+        metrics = [m for m in ds.data_vars if f"{m}_error" in ds]
+        assert set(metrics) >= {"centroid_height", "final_kinetic_energy", "energy_residual"}
+        for m in metrics:
+            assert ds[f"{m}_error"].attrs["units"] == ds[m].attrs["units"] and ds[f"{m}_error"].attrs["long_name"]
+            assert np.isfinite(ds[f"{m}_error"].values).all()
+        assert list(ds["error_status"].values) == ["ok", "ok"] and (ds["error_wall_time"].values > 0).all()
+        first = ds.load()
         ids = list(ds["case"].values)
     for cid in ids:
         with xr.open_dataset(out / "cases" / f"{cid}.nc") as c:
@@ -304,12 +312,16 @@ def test_end_to_end_on_the_real_engine(tmp_path):
             assert c.attrs["device"] == "cpu" and c.attrs["status"] == "ok"
     p = subprocess.run(cmd + ["--resume", "--quiet"], capture_output=True, text=True)
     assert p.returncode == 0, p.stderr
+    with xr.open_dataset(out / "sweep.nc") as ds:  # the kept cases keep their error bars
+        xr.testing.assert_identical(ds[[v for v in first.data_vars if "error" in v]],
+                                    first[[v for v in first.data_vars if "error" in v]])
 
     pool = tmp_path / "pool"
     p = subprocess.run(base + ["--out", str(pool), "--workers", "2", "--quiet"], capture_output=True, text=True)
     assert p.returncode == 0, p.stderr
     with xr.open_dataset(out / "sweep.nc") as a, xr.open_dataset(pool / "sweep.nc") as b:
-        xr.testing.assert_identical(a.drop_vars("wall_time"), b.drop_vars("wall_time"))
+        xr.testing.assert_identical(a.drop_vars(["wall_time", "error_wall_time"]),
+                                    b.drop_vars(["wall_time", "error_wall_time"]))
 
     # both cases as one two-world launch: the same files and the same numbers
     batched = tmp_path / "batched"
@@ -317,7 +329,9 @@ def test_end_to_end_on_the_real_engine(tmp_path):
     assert p.returncode == 0, p.stderr
     with xr.open_dataset(out / "sweep.nc") as a, xr.open_dataset(batched / "sweep.nc") as b:
         assert list(a["case"].values) == list(b["case"].values)
-        xr.testing.assert_allclose(a.drop_vars(["wall_time", "status"]), b.drop_vars(["wall_time", "status"]))
+        skip = ["wall_time", "status", "error_wall_time", "error_status"]
+        xr.testing.assert_allclose(a.drop_vars(skip), b.drop_vars(skip))  # the error bars too
+        assert list(b["error_status"].values) == ["ok", "ok"]
         assert list(b["status"].values) == ["ok", "ok"]
     for cid in ids:
         with xr.open_dataset(out / "cases" / f"{cid}.nc") as a, xr.open_dataset(batched / "cases" / f"{cid}.nc") as b:

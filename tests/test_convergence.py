@@ -131,6 +131,7 @@ def _small_settle_sweep(tmp_path, duration, interval, dts):
     cfg["scene"]["file"] = str(ROOT / "configs" / "convergence-settle.npz")
     cfg["solver"]["duration"] = duration
     cfg["output"]["interval"] = interval
+    cfg["error"] = {"estimates": []}  # a time-step study of its own: no companions needed
     cfg["sweep"] = {"grid": {"solver.dt": dts},
                     "cases": [{"solver.integrator": "symplectic_euler"}, {"solver.integrator": "velocity_verlet"}]}
     path = tmp_path / "conv.yaml"

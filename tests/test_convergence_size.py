@@ -156,6 +156,7 @@ def test_size_sweep_of_a_tiny_strand_through_the_cli(tmp_path):
     cfg["scene"].update(path_length=0.04, stations=2)
     cfg["solver"]["duration"] = 0.4
     cfg["output"]["interval"] = 0.05
+    cfg["error"] = {"estimates": []}  # a size study of its own: no companions needed
     radii = [0.002, 0.0019, 0.0018]
     cfg["sweep"] = {"zip": {"material.aggregate_radius": radii,
                             "material.mortar_thickness": [round(r * 2 / 3, 7) for r in radii]}}
@@ -180,7 +181,9 @@ def test_size_sweep_of_a_tiny_strand_through_the_cli(tmp_path):
             assert (s0 ** q - s1 ** q) / (s1 ** q - s2 ** q) == pytest.approx(d0 / d1, rel=1e-6)
         else:
             assert math.isnan(q)
-        assert np.isfinite(ds["error"].values).all() and "mass-conservation" in ds["error"].attrs["long_name"]
+        assert np.isfinite(ds["mass_residual"].values).all()
+        assert "mass-conservation" in ds["mass_residual"].attrs["long_name"]
+        assert np.isnan(ds["error"].values).all() and list(ds["error_status"].values) == ["off"] * 3
         assert ds["error_vs_finest"].attrs["units"] == "1"
         widths, mass = w, ds["error"].values
     assert "error_vs_finest" in (out / "summary.txt").read_text()

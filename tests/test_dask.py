@@ -128,7 +128,7 @@ def assert_same_results(a_dir: Path, b_dir: Path, cases, skip_files=()):
         with xr.open_dataset(a_dir / "cases" / f"{c.id}.nc") as a, xr.open_dataset(b_dir / "cases" / f"{c.id}.nc") as b:
             xr.testing.assert_identical(a.drop_attrs(), b.drop_attrs())
             for key in set(a.attrs) | set(b.attrs):
-                if key not in ("wall_time", "traceback", "git_commit"):
+                if key not in ("wall_time", "error_wall_time", "traceback", "git_commit"):
                     np.testing.assert_equal(a.attrs.get(key), b.attrs.get(key), err_msg=key)
 
 
@@ -379,6 +379,9 @@ def test_real_engine_on_two_workers_equals_local(tmp_path, cluster):
     assert runner.run_sweep(cfg, cases, tmp_path / "local", device="cpu", quiet=True) == 0
     assert runner.run_sweep(cfg, cases, tmp_path / "dask", device="cpu", executor="dask",
                             scheduler=cluster.scheduler_address, quiet=True) == 0
-    assert_same_results(tmp_path / "local", tmp_path / "dask", cases)
+    assert_same_results(tmp_path / "local", tmp_path / "dask", cases)  # the error bars bit for bit
     with xr.open_dataset(tmp_path / "dask" / "cases" / f"{cases[0].id}.nc") as ds:
         assert ds.sizes["particle"] == 18 and np.isfinite(ds["x"].values).all() and ds.attrs["device"] == "cpu"
+    with xr.open_dataset(tmp_path / "dask" / "sweep.nc") as ds:  # the companions ran on the workers
+        assert list(ds["error_status"].values) == ["ok", "ok"] and (ds["error_wall_time"].values > 0).all()
+        assert np.isfinite(ds["centroid_height_error"].values).all() and (ds["centroid_height_error"].values > 0).all()

@@ -93,7 +93,6 @@ def assert_same_results(got, want):
     assert got.metrics.keys() == want.metrics.keys()
     for k in got.metrics:
         np.testing.assert_array_equal(got.metrics[k].value, want.metrics[k].value, err_msg=k)
-    np.testing.assert_array_equal(got.error, want.error)
     for k in got.walls:
         np.testing.assert_array_equal(got.walls[k], want.walls[k], err_msg=k)
 

@@ -11,8 +11,8 @@ import pytest
 import xarray as xr
 import yaml
 
-from test_runner import GRID, fake_run_case, run, sweep_of
-from warpdfc.study import output, runner
+from test_runner import FAKE_DT, FAKE_HEIGHT, FAKE_SLOPE, GRID, fake_run_case, run, sweep_of
+from warpdfc.study import errorbars, output, runner
 
 
 @pytest.fixture(autouse=True)
@@ -24,7 +24,8 @@ def case_file(tmp_path, sweep=None):
     cfg, cases = sweep_of(tmp_path, sweep or {})
     case = cases[0]
     result = fake_run_case(case.config, device="cpu")
-    ds = output.case_dataset(result, case.id, case.config, {"warpdfc_version": "0", "git_commit": None})
+    bars = errorbars.run_companions(case.config, result, fake_run_case, "cpu")
+    ds = output.case_dataset(result, case.id, case.config, {"warpdfc_version": "0", "git_commit": None}, bars)
     path = tmp_path / f"{case.id}.nc"
     output.write_netcdf(ds, path)
     return path, case, result
@@ -48,13 +49,18 @@ def test_case_file_layout(tmp_path):
         assert ds["x"].attrs == {"units": "m", "long_name": "particle centre position"}
         assert ds["aggregate_radius"].dims == ("particle",) and ds["kinetic_energy"].dims == ("time",)
         assert ds["spread_diameter"].dims == () and ds["spread_diameter"].attrs["units"] == "m"
-        assert float(ds["error"]) == pytest.approx(0.01)
-        assert ds["error"].attrs == {"units": "1", "long_name": "relative energy residual"}
+        # beside each metric its error bar, in its units; `error` the largest relative one
+        assert ds["centroid_height_error"].dims == () and ds["centroid_height_error"].attrs["units"] == "m"
+        assert float(ds["centroid_height_error"]) == pytest.approx(FAKE_SLOPE * FAKE_DT, rel=1e-9)
+        assert ds["spread_diameter_error"].attrs["units"] == "m" and float(ds["spread_diameter_error"]) == 0.0
+        assert float(ds["error"]) == pytest.approx(FAKE_SLOPE * FAKE_DT / (FAKE_HEIGHT + FAKE_SLOPE * FAKE_DT))
+        assert ds["error"].attrs["units"] == "1" and "largest relative error bar" in ds["error"].attrs["long_name"]
+        assert ds.attrs["error_status"] == "ok" and ds.attrs["error_wall_time"] == 0.01
         assert str(ds["case"].values) == case.id
         assert every_variable_has_units(ds) == []
         a = ds.attrs
         assert a["case_id"] == case.id and a["status"] == "ok" and a["device"] == "cpu"
-        assert a["seed"] == 1 and a["steps"] == 20 and a["dt"] == 1e-4 and a["n_particles"] == 4
+        assert a["seed"] == 1 and a["steps"] == 20 and a["dt"] == FAKE_DT and a["n_particles"] == 4
         assert "git_commit" not in a and a["warpdfc_version"] == "0" and a["title"]
         assert yaml.safe_load(a["config"]) == case.config
         for name in ("x", "v", "aggregate_radius", "kinetic_energy"):
@@ -123,7 +129,7 @@ def test_sweep_file_opens_plainly_with_units_everywhere(tmp_path):
             assert ds[name].dims == ("case",)
         assert ds["wall_time"].attrs["units"] == "s" and ds["dt"].attrs["units"] == "s"
         assert ds["status"].values[1].startswith("failed: CaseFailure")
-        assert np.isnan(ds["dt"].values[1]) and ds["dt"].values[0] == 1e-4
+        assert np.isnan(ds["dt"].values[1]) and ds["dt"].values[0] == FAKE_DT
         assert ds["tau0"].attrs == {"config_key": "material.tau0", "units": "Pa",
                                     "long_name": ds["tau0"].attrs["long_name"]} and ds["tau0"].attrs["long_name"]
         for name, v in ds.variables.items():

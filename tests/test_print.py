@@ -239,13 +239,13 @@ def run(**scene):
 @pytest.mark.slow
 def test_deposited_volume_follows_the_flux():
     """Volume of concrete out of the nozzle vs the flux times time: within 3 % at the end of
-    extrusion (the case's error), and the deposition rate over the second half of the pass
+    extrusion (the case's mass_residual), and the deposition rate over the second half of the pass
     within 5 % of the flux. The 5 % is the round-off scatter of that rate in this 266-particle
     strand: 13 runs differing only in float32 round-off (neighbour skin and chunk length) gave
     0.958 to 1.008 times the flux (docs/performance.md, CPU section)."""
     cfg, res = run()
     g = geometry(cfg)
-    assert res.error < 0.03
+    assert res.metrics["mass_residual"].value < 0.03
     t = res.times
     dep, ext = res.series["deposited_volume_t"].value, res.series["extruded_volume_t"].value
     half = np.argmin(np.abs(t - 0.5 * g.T_ext))

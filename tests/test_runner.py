@@ -29,6 +29,7 @@ from warpdfc.validation.sweep import expand_sweep
 N_FAKE = 4
 FAIL_TAU0 = 666.0  # the fake engine raises CaseFailure for this yield stress
 BUG_TAU0 = 777.0  # ... and a plain ValueError (an engine bug) for this one
+FAKE_DT, FAKE_HEIGHT, FAKE_SLOPE = 2.5e-7, 0.05, 2.0e4  # its step for dt: auto (below the bound); centroid_height(dt)
 
 
 def fake_run_case(config, *, device, progress=None):
@@ -47,6 +48,8 @@ def fake_run_case(config, *, device, progress=None):
             progress(float(t), 10 * k)
         if delay:
             time.sleep(delay / len(times))
+    # a step the config fixes (an error-bar companion's) or, for dt: auto, a stand-in
+    dt = config["solver"]["dt"] if config["solver"]["dt"] != "auto" else FAKE_DT
     rng = np.random.default_rng(config["seed"])
     x = rng.random((len(times), N_FAKE, 3)) * tau0
     x[0, -1] = np.nan  # the last particle is inserted after t = 0
@@ -57,9 +60,10 @@ def fake_run_case(config, *, device, progress=None):
         field_units={"x": ("m", "particle centre position"), "v": ("m s-1", "particle velocity")},
         particle_data={"aggregate_radius": Quantity(np.full(N_FAKE, 0.0015), "m", "aggregate radius")},
         series={"kinetic_energy": Quantity(np.linspace(0, 1, len(times)) * n_exp, "J", "kinetic energy")},
-        metrics={"spread_diameter": Quantity(0.1 + tau0 * 1e-4 + n_exp, "m", "spread diameter")},
-        error=0.01 * n_exp, error_units="1", error_description="relative energy residual",
-        steps=10 * (len(times) - 1), dt=1e-4, n_particles=N_FAKE, wall_time=0.01, device=device)
+        metrics={"spread_diameter": Quantity(0.1 + tau0 * 1e-4 + n_exp, "m", "spread diameter"),
+                 # first order in the step, as symplectic Euler: its error is exactly FAKE_SLOPE dt
+                 "centroid_height": Quantity(FAKE_HEIGHT + FAKE_SLOPE * dt, "m", "centre of mass height")},
+        steps=10 * (len(times) - 1), dt=dt, n_particles=N_FAKE, wall_time=0.01, device=device)
 
 
 def base_config(npz: str, **sweep) -> dict:
@@ -110,7 +114,8 @@ def counting(monkeypatch):
     calls = []
 
     def engine(config, *, device, progress=None):
-        calls.append(config["material"]["tau0"])
+        if config["error"]["estimates"]:  # the cases; their error-bar companions run right after each
+            calls.append(config["material"]["tau0"])
         return fake_run_case(config, device=device, progress=progress)
 
     monkeypatch.setattr(runner, "run_case", engine)
@@ -135,7 +140,15 @@ def test_all_ok_writes_three_kinds_of_file(tmp_path):
         assert ds["tau0"].attrs["config_key"] == "material.tau0" and ds["tau0"].attrs["units"] == "Pa"
         assert list(ds["n"].values) == [0.8, 1.2]
         np.testing.assert_allclose(ds["spread_diameter"].values, [0.1 + 0.005 + 0.8, 0.1 + 0.05 + 1.2])
-        np.testing.assert_allclose(ds["error"].values, [0.008, 0.012])
+        # the error bars of the default dt estimate: exact for a metric linear in the step
+        np.testing.assert_allclose(ds["centroid_height_error"].values, [FAKE_SLOPE * FAKE_DT] * 2, rtol=1e-9)
+        np.testing.assert_allclose(ds["spread_diameter_error"].values, [0.0, 0.0], atol=1e-15)
+        assert ds["centroid_height_error"].attrs["units"] == "m"
+        assert ds["spread_diameter_error"].attrs["units"] == "m"
+        want = FAKE_SLOPE * FAKE_DT / (FAKE_HEIGHT + FAKE_SLOPE * FAKE_DT)
+        np.testing.assert_allclose(ds["error"].values, [want, want], rtol=1e-9)  # the largest relative bar
+        assert list(ds["error_status"].values) == ["ok", "ok"]
+        assert (ds["error_wall_time"].values == 0.01).all()  # one companion each, of the fake's wall time
         assert ds["spread_diameter"].attrs["units"] == "m"
         assert list(ds["steps"].values) == [20, 20] and list(ds["n_particles"].values) == [N_FAKE] * 2
     manifest = yaml.safe_load((out / "manifest.yaml").read_text())
@@ -189,9 +202,10 @@ def test_sweep_and_manifest_are_current_after_every_case(tmp_path, monkeypatch):
     seen = []
 
     def engine(config, *, device, progress=None):
-        with xr.open_dataset(out / "sweep.nc") as ds:
-            seen.append(list(ds["status"].values))
-        seen.append([r["status"] for r in yaml.safe_load((out / "manifest.yaml").read_text())["cases"]])
+        if config["error"]["estimates"]:  # a case, not one of its error-bar companions (which follow it)
+            with xr.open_dataset(out / "sweep.nc") as ds:
+                seen.append(list(ds["status"].values))
+            seen.append([r["status"] for r in yaml.safe_load((out / "manifest.yaml").read_text())["cases"]])
         return fake_run_case(config, device=device, progress=progress)
 
     monkeypatch.setattr(runner, "run_case", engine)
@@ -312,7 +326,7 @@ def test_unavailable_executors_are_refused(tmp_path):
 
 
 def strip_wall_time(ds):
-    return ds.drop_vars(["wall_time"], errors="ignore")
+    return ds.drop_vars(["wall_time", "error_wall_time"], errors="ignore")
 
 
 def test_worker_processes_give_the_same_results(tmp_path):

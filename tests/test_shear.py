@@ -165,7 +165,7 @@ def _run(args):
     res = run_case(cfg, device="cpu")
     ds = case_dataset(res, "test", cfg, {})  # what the runner writes: names must not clash
     netcdf = {name: (v.dims, v.attrs.get("units"), v.attrs.get("long_name")) for name, v in ds.variables.items()}
-    return {k: float(q.value) for k, q in res.metrics.items()} | {"error": res.error, "netcdf": netcdf}
+    return {k: float(q.value) for k, q in res.metrics.items()} | {"netcdf": netcdf}
 
 
 @pytest.fixture(scope="module")
@@ -186,7 +186,8 @@ def curves():
 def _report(curves) -> str:
     return "; ".join(f"{name}: rates {list(c['rates'])} 1/s, stress {np.round(c['stress'], 1).tolist()} Pa, "
                      f"bulk rate {[round(r['bulk_shear_rate'], 2) for r in c['rows']]} 1/s, plate mismatch "
-                     f"{[round(r['error'], 3) for r in c['rows']]}, Bingham tau0 {c['bingham']['tau0']:.1f} Pa, "
+                     f"{[round(r['traction_imbalance'], 3) for r in c['rows']]}, "
+                     f"Bingham tau0 {c['bingham']['tau0']:.1f} Pa, "
                      f"eta {c['bingham']['eta']:.2f} Pa s" for name, c in curves.items())
 
 
@@ -220,7 +221,8 @@ def test_plates_shear_the_gap_and_balance(curves):
 @pytest.mark.slow
 def test_case_file_has_the_contract_metrics(curves):
     nc = curves["base"]["rows"][0]["netcdf"]
-    for name, units in (("shear_stress", "Pa"), ("apparent_viscosity", "Pa s"), ("error", "1")):
+    for name, units in (("shear_stress", "Pa"), ("apparent_viscosity", "Pa s"), ("traction_imbalance", "1"),
+                        ("error", "1")):
         assert nc[name][0] == () and nc[name][1] == units and nc[name][2]
     for name in ("plate_stress", "top_traction", "bottom_traction", "shear_strain"):
         assert nc[name][0] == ("time",)

@@ -112,7 +112,6 @@ def _lift(tau0):
     cfg = _cfg(tau0)
     res = run_case(cfg, device="cpu")
     out = {k: float(q.value) for k, q in res.metrics.items()}
-    out["error"] = res.error
     out["series"] = {k: np.asarray(q.value) for k, q in res.series.items()}
     ds = case_dataset(res, "test", cfg, {})  # what the runner writes: names must not clash
     out["netcdf"] = {name: (v.dims, v.attrs.get("units"), v.attrs.get("long_name")) for name, v in ds.variables.items()}
@@ -162,17 +161,18 @@ def test_lift_metrics_are_consistent(lifted):
         tau = slump.roussel_coussot_tau0(2300.0, 9.81, m["cone_volume"], m["spread_diameter"] / 2)
         assert m["yield_stress_inferred"] == pytest.approx(tau)
         if m["spread_regime"]:
-            assert m["error"] == pytest.approx((m["yield_stress_inferred"] - tau0) / tau0)
+            assert m["yield_stress_residual"] == pytest.approx((m["yield_stress_inferred"] - tau0) / tau0)
         else:
-            assert math.isnan(m["error"])
+            assert math.isnan(m["yield_stress_residual"])
         # the energy balance of the explicit scheme holds
-        assert abs(s["energy_residual"][-1]) < 0.02
+        assert abs(s["energy_residual_t"][-1]) < 0.02
 
 
 @pytest.mark.slow
 def test_case_file_has_the_contract_metrics(lifted):
     nc = lifted[100.0]["netcdf"]
-    for name, units in (("slump", "m"), ("spread_diameter", "m"), ("yield_stress_inferred", "Pa"), ("error", "1")):
+    for name, units in (("slump", "m"), ("spread_diameter", "m"), ("yield_stress_inferred", "Pa"),
+                        ("yield_stress_residual", "1"), ("error", "1")):
         assert nc[name][0] == () and nc[name][1] == units and nc[name][2]
     for name in ("pile_height", "footprint_diameter", "cone_rim_height"):
         assert nc[name][0] == ("time",) and nc[name][1] == "m"

@@ -26,6 +26,7 @@ def _slump_case(tau0=100.0, fields=("x", "v", "w")):
         "material": {"aggregate_radius": 0.002, "mortar_thickness": 0.001, "eta_inf": 5.0, "sigma_t": 200.0,
                      "tau0": tau0},
         "solver": {"duration": 0.21, "safety": 1.0}, "output": {"interval": 0.015, "fields": list(fields)},
+        "error": {"estimates": []},  # streaming only: the error bars are test_cli's and test_errorbars'
     })
 
 

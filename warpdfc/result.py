@@ -38,9 +38,9 @@ class CaseResult:
             (particles inside the cylinder/cone/box), ``open_top`` (W,) bool (box without lid),
             ``padding`` (W,) m (contact padding around the core surface).
         metrics: final scalar metrics, each a Quantity holding a float (these become sweep.nc
-            variables, e.g. ``strand_width``).
-        error: the case's error estimate (dimensionless unless `error_units` says otherwise).
-        error_description: what `error` measures, for the netCDF attribute.
+            variables, e.g. ``strand_width``; a scene's bookkeeping residual is one of them:
+            ``energy_residual``, ``mass_residual``, ...). Their error bars and the case's
+            ``error`` come from companion runs the runner schedules (`warpdfc.study.errorbars`).
         steps: time steps taken. dt: time step, seconds. n_particles: particles (inserted or not).
         wall_time: seconds of wall clock spent simulating (kernel compilation not included).
         device: the Warp device that ran it.
@@ -53,9 +53,6 @@ class CaseResult:
     series: dict = field(default_factory=dict)
     walls: dict = field(default_factory=dict)
     metrics: dict = field(default_factory=dict)
-    error: float = float("nan")
-    error_units: str = "1"
-    error_description: str = ""
     steps: int = 0
     dt: float = float("nan")
     n_particles: int = 0

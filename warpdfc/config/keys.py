@@ -172,8 +172,41 @@ TOP: dict[str, Spec] = {
     "seed": integer(1, "1", "random seed", ge=0),
 }
 
-SECTIONS: dict[str, dict[str, Spec]] = {"material": MATERIAL, "solver": SOLVER, "output": OUTPUT}
-TOP_KEYS = ("name", "device", "seed", "material", "scene", "solver", "output", "sweep")
+#: The discretisation-error estimates the runner can add to a case (docs/error-bars.md).
+ERROR_ESTIMATES = ("dt", "size")
+_ESTIMATES_ALLOWED = "must be a list of distinct names from " + ", ".join(ERROR_ESTIMATES) + " ([]: no error bars)"
+
+
+def _check_estimates(v, key):
+    if not isinstance(v, (list, tuple)):
+        raise make_error(key, v, _ESTIMATES_ALLOWED)
+    for i, name in enumerate(v):
+        if not isinstance(name, str) or name not in ERROR_ESTIMATES:
+            raise make_error(f"{key}[{i}]", name, "must be one of " + ", ".join(ERROR_ESTIMATES))
+        if name in v[:i]:
+            raise make_error(f"{key}[{i}]", name, _ESTIMATES_ALLOWED,
+                             f"{key}[{i}]: got {name!r}; duplicate estimate; {_ESTIMATES_ALLOWED}")
+    return list(v)
+
+
+ERROR: dict[str, Spec] = {
+    "estimates": custom(["dt"], _check_estimates, _ESTIMATES_ALLOWED, "", "discretisation-error estimates",
+                        "dt: a companion run at a coarser time step; size: a companion at a coarser "
+                        "aggregate radius (mortar thickness scaled with it); []: none"),
+    "dt_ratio": num("auto", "1", "companion time step over the case's", gt=1, le=4, literals=("auto",),
+                    doc="auto: 2, or less where 2 dt would exceed stable_fraction of the stable bound "
+                        "(never below 5/3, the 60 % cost bound; below that the companion runs finer)"),
+    "dt_order": num("nominal", "1", "order of the time-step error", gt=0, literals=("nominal",),
+                    doc="nominal: 1 for symplectic_euler, 2 for velocity_verlet"),
+    "stable_fraction": num(0.9, "1", "largest fraction of the stable bound a dt companion may step at",
+                           gt=0, le=1),
+    "size_ratio": num(1.25, "1", "companion aggregate radius over the case's", gt=1, le=4),
+    "size_order": num(1.0, "1", "assumed order of the particle-size error", gt=0,
+                      doc="no nominal order exists; sweep material.aggregate_radius to observe it"),
+}
+
+SECTIONS: dict[str, dict[str, Spec]] = {"material": MATERIAL, "solver": SOLVER, "output": OUTPUT, "error": ERROR}
+TOP_KEYS = ("name", "device", "seed", "material", "scene", "solver", "output", "error", "sweep")
 
 
 

@@ -250,8 +250,9 @@ class World:
             "kinetic_energy": (e["kinetic"], "J", "kinetic energy (translation and spin)"),
             "dissipated_energy": (e.get("dissipated", np.nan), "J",
                                   "energy dissipated by viscous stresses since t = 0"),
-            "energy_residual": (residual / scale if scale > 0 else 0.0, "1",
-                                "energy-balance residual over the largest energy moved (time-discretisation error)"),
+            "energy_residual_t": (residual / scale if scale > 0 else 0.0, "1",
+                                  "energy-balance residual over the largest energy moved (time-discretisation "
+                                  "error)"),
             "active_particles": (float(act.sum()), "1", "number of inserted particles"),
         }
         if self.setup.measure is not None:
@@ -278,13 +279,7 @@ class World:
         }
 
     def result(self, wall_time: float) -> CaseResult:
-        metrics, err = {}, None
-        if self.setup.finish is not None:
-            metrics, err = self.setup.finish(self)
-        if err is None:
-            residual, scale = self.energy_residual()
-            err = (abs(residual) / scale if scale > 0 else 0.0, "1",
-                   "relative energy-balance residual at the end (time-discretisation error of the explicit scheme)")
+        metrics = dict(self.setup.finish(self)) if self.setup.finish is not None else {}
         n_snap = len(next(iter(self.series.values()))[0])
         return CaseResult(
             times=np.arange(n_snap) * self.sim.interval,
@@ -299,9 +294,6 @@ class World:
             series={k: Quantity(np.asarray(vals), u, ln) for k, (vals, u, ln) in self.series.items()},
             walls=self.walls_record(),
             metrics=metrics,
-            error=float(err[0]),
-            error_units=err[1],
-            error_description=err[2],
             steps=self.sim.total_steps,
             dt=self.dt,
             n_particles=self.n_particles,

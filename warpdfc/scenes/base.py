@@ -18,6 +18,7 @@ import numpy as np
 
 from warpdfc.config.schema import Spec
 from warpdfc.physics.material import MaterialParams
+from warpdfc.result import Quantity
 from warpdfc.walls.base import WallSpec
 
 
@@ -78,8 +79,9 @@ class SceneSetup:
             it must read the state only through the World's host views (``positions``,
             ``velocities``, ``energy_ledger``...), never ``sim.state`` or ``sim.solver``, and
             change nothing but the scene's own records.
-        finish: final metrics and error: ``finish(sim) -> (metrics dict of Quantity,
-            (error, units, description) or None)``.
+        finish: final metrics: ``finish(sim) -> dict of Quantity`` (a scene's bookkeeping
+            residual is one of them, named for what it is: ``mass_residual``, ...); their error
+            bars come from the runner's companion runs (`warpdfc.study.errorbars`).
         max_neighbours: room in each particle's neighbour list; None lets the engine size it
             from the initial packing (a scene that inserts particles into an empty domain
             should say how dense it will get).
@@ -188,3 +190,22 @@ class Scene:
     def build(cls, cfg: dict, rng: np.random.Generator) -> SceneSetup:
         """The `SceneSetup` of a validated case; the random draws of `rng` in a fixed order."""
         raise NotImplementedError
+
+
+def final_state_metrics(world) -> dict:
+    """The end-state metrics of the scenes without a measurement of their own (``bed``,
+    ``particles``): the centre of mass's height, the kinetic energy and the energy-balance
+    residual of a `World` (duck-typed) at the end."""
+    act = world.active_mask()
+    m, z = world.masses()[act].astype(np.float64), world.positions()[act, 2].astype(np.float64)
+    residual, scale = world.energy_residual()
+    return {
+        "centroid_height": Quantity(float(np.sum(m * z) / np.sum(m)) if len(m) else float("nan"), "m",
+                                    "height (z) of the particles' centre of mass at the end"),
+        "final_kinetic_energy": Quantity(float(world.energies()["kinetic"]), "J",
+                                         "kinetic energy (translation and spin) at the end"),
+        "energy_residual": Quantity(abs(residual) / scale if scale > 0 else 0.0, "1",
+                                    "energy-balance residual at the end, |E_kin + E_grav + stored + dissipated - "
+                                    "supplied - E_0| over the largest energy moved (bookkeeping of the snapshots, "
+                                    "left-endpoint rule; not an error bar)"),
+    }

@@ -4,7 +4,9 @@ The particles start on a jittered simple-cubic lattice at the zero-stress distan
 ``L0 = 2 r + h`` (or ``scene.lattice_spacing``), in a block whose height is ``box_aspect``
 times its width; the box is a padded axis-aligned box (inside, open top). This is the scene of
 ``warpdfc bench``. Uses: pair kernel, wall kernel (box), spin, hard-contact history.
-Error estimate: relative energy-balance residual.
+Metrics (`warpdfc.scenes.base.final_state_metrics`): ``centroid_height`` (the bed's centre of
+mass at the end), ``final_kinetic_energy`` and ``energy_residual`` (the energy balance's
+bookkeeping residual). ``error``: the relative error bar of ``centroid_height`` (docs/error-bars.md).
 """
 from __future__ import annotations
 
@@ -15,7 +17,7 @@ import numpy as np
 from warpdfc.config.schema import integer, num
 from warpdfc.errors import InputError
 from warpdfc.physics.material import MaterialParams
-from warpdfc.scenes.base import Needs, Scene, SceneSetup
+from warpdfc.scenes.base import Needs, Scene, SceneSetup, final_state_metrics
 from warpdfc.walls.base import WallKind, WallSpec
 
 
@@ -30,6 +32,7 @@ def lattice(n: int, spacing: float, aspect: float) -> np.ndarray:
 
 class BedScene(Scene):
     kind = "bed"
+    summary_metrics = ("centroid_height",)
     schema = {
         "particles": integer(1000, "1", "number of particles", ge=1),
         "lattice_spacing": num(None, "m", "lattice spacing", gt=0, null="automatic"),
@@ -83,4 +86,5 @@ class BedScene(Scene):
             needs=Needs(spin=True, orientation="q" in cfg["output"]["fields"], hard_contacts=True),
             bounds=(np.array([-margin, -margin, -margin]),
                     np.array([hi[0] + margin, hi[1] + margin, top + 10 * margin])),
+            finish=final_state_metrics,
         )

@@ -2,7 +2,9 @@
 radii m, optional ``v`` [N,3] m/s and ``w`` [N,3] 1/s) and the walls listed in ``scene.walls``.
 
 Uses: pair kernel, wall kernel (when walls are given), spin, hard-contact history.
-Error estimate: relative energy-balance residual (see `warpdfc.run.simulation`).
+Metrics (`warpdfc.scenes.base.final_state_metrics`): ``centroid_height``,
+``final_kinetic_energy`` and ``energy_residual`` (the energy balance's bookkeeping residual) at
+the end. ``error``: the larger relative error bar of the first two (docs/error-bars.md).
 """
 from __future__ import annotations
 
@@ -14,7 +16,7 @@ import numpy as np
 from warpdfc.config.schema import REQUIRED, custom, make_error
 from warpdfc.errors import InputError
 from warpdfc.physics.material import MaterialParams
-from warpdfc.scenes.base import Needs, Scene, SceneSetup
+from warpdfc.scenes.base import Needs, Scene, SceneSetup, final_state_metrics
 from warpdfc.walls.base import WallSpec
 from warpdfc.walls.registry import check_walls
 
@@ -72,6 +74,7 @@ def _walls(cfg: dict) -> list[WallSpec]:
 
 class ParticlesScene(Scene):
     kind = "particles"
+    summary_metrics = ("centroid_height", "final_kinetic_energy")
     schema = {
         "file": custom(REQUIRED, _check_file, "must be the path of an existing .npz file", "",
                        "particle file", ".npz with x [N,3], r [N], optional v, w; a relative "
@@ -134,4 +137,5 @@ class ParticlesScene(Scene):
             walls=walls,
             needs=Needs(spin=True, orientation="q" in cfg["output"]["fields"], hard_contacts=True),
             bounds=(x.min(0) - margin, x.max(0) + margin),
+            finish=final_state_metrics,
         )

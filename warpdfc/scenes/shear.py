@@ -60,9 +60,11 @@ contacts supply to particle i, which the engine accumulates as it computes the f
   ``bulk_shear_rate``: the slope of the velocity profile across the gap in the window (least
   squares over the snapshots of the steady part), 1/s: ``shear_rate`` when the plates' layers
   do not slip;
-- error: the relative difference of the two plates' mean tractions, ``|top - bottom| / mean``:
-  they must be equal in steady state (momentum balance of the sheared layer), so it measures how
-  steady and how well sampled the stress is.
+- traction_imbalance: the relative difference of the two plates' mean tractions,
+  ``|top - bottom| / mean``: they must be equal in steady state (momentum balance of the sheared
+  layer), so it measures how steady and how well sampled the stress is. (It was the case's
+  ``error`` before the error bars; ``error`` is now the larger relative error bar of
+  ``shear_stress`` and ``apparent_viscosity``, docs/error-bars.md.)
 
 Uses: pair kernel, wall kernel (two plates, their ribs, four smooth walls), spin, hard-contact
 history, and the engine's energy bookkeeping (the plates' power).
@@ -367,9 +369,11 @@ class ShearCase:
                                                      "window (least squares over all snapshots of the steady part)"),
             "steady_samples": Quantity(float(len(samples)), "1", "snapshot intervals averaged in shear_stress"),
         }
-        err = abs(tt - tb) / abs(tau) if tau else float("nan")
-        return metrics, (err, "1", "relative difference of the two plates' steady tractions |top - bottom| / mean "
-                                   "(equal in steady state: momentum balance and sampling)")
+        metrics["traction_imbalance"] = Quantity(
+            abs(tt - tb) / abs(tau) if tau else float("nan"), "1",
+            "relative difference of the two plates' steady tractions |top - bottom| / mean (equal in steady "
+            "state: momentum balance and sampling)")
+        return metrics
 
     def setup(self) -> SceneSetup:
         g, s = self.g, self.g["spacing"]

@@ -37,9 +37,11 @@ the lattice fill has height H and base diameter D of the cone up to the lattice'
   that is the fill's artefact, not the material's slump;
 - yield_stress_inferred: Roussel & Coussot (2005), ``tau0 = 225 rho g Omega^2 / (128 pi^2 R^5)``
   with R half the spread diameter, Pa (the thin-layer "spread" asymptote);
-- error: ``(yield_stress_inferred - tau0) / tau0`` when the spread regime applies (``tau0 > 0``
-  and final height / spread radius <= `SPREAD_ASPECT`), else NaN; ``spread_regime`` (1/0) and
-  ``aspect_ratio`` say which.
+- yield_stress_residual: ``(yield_stress_inferred - tau0) / tau0`` when the spread regime applies
+  (``tau0 > 0`` and final height / spread radius <= `SPREAD_ASPECT`), else NaN; ``spread_regime``
+  (1/0) and ``aspect_ratio`` say which. (It was the case's ``error`` before the error bars;
+  ``error`` is now the larger relative error bar of ``slump`` and ``spread_diameter``,
+  docs/error-bars.md.)
 
 Uses: pair kernel, wall kernel (one plane, one cone), spin, hard-contact history.
 """
@@ -331,9 +333,11 @@ class SlumpCase:
             "detached": Quantity(float(detached), "1", "particles not connected to the main body at the end"),
             "cone_volume": Quantity(g["volume"], "m3", "cone volume Omega (the specimen volume)"),
         }
-        err = (tau_inf - tau0) / tau0 if regime else float("nan")
-        return metrics, (err, "1", "relative difference of the Roussel-Coussot inferred yield stress from "
-                                   "material.tau0 where the spread regime applies (spread_regime = 1), else NaN")
+        metrics["yield_stress_residual"] = Quantity(
+            (tau_inf - tau0) / tau0 if regime else float("nan"), "1",
+            "signed relative difference of the Roussel-Coussot inferred yield stress from material.tau0 where "
+            "the spread regime applies (spread_regime = 1), else NaN")
+        return metrics
 
     def setup(self) -> SceneSetup:
         g = self.g

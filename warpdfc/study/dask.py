@@ -5,12 +5,13 @@ one thread each) and closes it at the end; with ``--scheduler ADDRESS`` (or the 
 scheduler file) it submits to a cluster that is already running (``dask scheduler`` /
 ``dask worker``, dask-jobqueue on SLURM: see docs/dask.md).
 
-Each case is one task, `run_case_on_worker`: it runs the case on the worker and hands back the
-`CaseResult` (or, for a case that failed, the dataset of its failed case file) and writes
-nothing. The client (this process) writes ``cases/<id>.nc``, ``sweep.nc`` and the manifest,
-atomically, as the tasks finish, through the same `warpdfc.study.jobs.record_outcome` as the local
-executor: same files, same case ids, same rows. A worker that dies mid-case loses nothing on
-disk; the scheduler runs the task again on another worker (up to
+Each case is one task, `run_case_on_worker`: it runs the case and its error-bar companions
+(`warpdfc.study.errorbars`) on the worker and hands back the `CaseResult` with its error bars (or,
+for a case that failed, the dataset of its failed case file) and writes nothing. The client
+(this process) writes ``cases/<id>.nc``, ``sweep.nc`` and the manifest, atomically, as the tasks
+finish, through the same `warpdfc.study.jobs.record_outcome` as the local executor: same files,
+same case ids, same rows. A worker that dies mid-case loses nothing on disk; the scheduler runs
+the task again on another worker (up to
 ``distributed.scheduler.allowed-failures`` deaths, 3 by default, after which the case is recorded
 as failed with ``KilledWorker``), and a task that raises outside the engine is retried
 (`RETRIES`).
@@ -44,7 +45,7 @@ from dataclasses import dataclass
 
 from warpdfc.errors import InputError
 from warpdfc.study import output
-from warpdfc.study.jobs import failed_dataset, failure_status, record_outcome
+from warpdfc.study.jobs import companion_bars, failed_dataset, failure_status, record_outcome
 
 #: Set on the workers of our LocalCluster: the GPU (its ``CUDA_VISIBLE_DEVICES`` entry) the
 #: worker is pinned to.
@@ -305,14 +306,17 @@ def cluster_client(plan: ClusterPlan):
 
 
 def run_case_on_worker(job, engine):
-    """The task of one case, run on a worker: the `CaseResult`, or the dataset of the failed
-    case's file (`warpdfc.study.jobs.failed_dataset`, with the traceback of an unexpected exception).
+    """The task of one case and its error-bar companions, run on a worker: (the `CaseResult`,
+    its `warpdfc.study.errorbars.ErrorBars`), or (the dataset of the failed case's file,
+    `warpdfc.study.jobs.failed_dataset`, with the traceback of an unexpected exception; None).
     Writes nothing: the client writes."""
     start = time.perf_counter()
+    device = worker_device(job.device)
     try:
-        return engine(job.config, device=worker_device(job.device), progress=None)
+        result = engine(job.config, device=device, progress=None)
     except Exception as exc:
-        return failed_dataset(job, exc, start)
+        return failed_dataset(job, exc, start), None
+    return result, companion_bars(dataclasses.replace(job, device=device), result, engine)
 
 
 def run_on_dask(jobs, *, engine, workers, scheduler, progress, plan: ClusterPlan | None = None):
@@ -358,11 +362,11 @@ def run_on_dask(jobs, *, engine, workers, scheduler, progress, plan: ClusterPlan
             for future in as_completed(list(pending), loop=client.loop):
                 job, start = pending.pop(future)
                 try:
-                    outcome = future.result()
+                    outcome, bars = future.result()
                 except Exception as exc:  # every try failed: workers died running it (KilledWorker), ...
                     summary = output.pending_summary(failure_status(exc))
                 else:
-                    summary = record_outcome(job, outcome, start)
+                    summary = record_outcome(job, outcome, start, bars=bars)
                 future.release()
                 yield job, summary
         finally:

@@ -12,7 +12,8 @@ import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 
 from warpdfc.errors import InputError
-from warpdfc.study import output
+from warpdfc.result import CaseResult
+from warpdfc.study import errorbars, output
 from warpdfc.study.jobs import Job, failure_status, record_outcome, run_job
 
 UNAVAILABLE_EXECUTORS = ()
@@ -83,8 +84,52 @@ def batch(jobs, *, engine, workers, scheduler, progress):
                                  writers=writers)
         except Exception as exc:  # the whole launch failed (e.g. out of memory): every case records it
             outcomes = [exc] * len(group)
-        for job, outcome, writer in zip(group, outcomes, writers):
-            yield job, record_outcome(job, outcome, start, writer)
+        bars = batch_companion_bars(group, outcomes)
+        for job, outcome, writer, bar in zip(group, outcomes, writers, bars):
+            yield job, record_outcome(job, outcome, start, writer, bar)
+
+
+def batch_companion_bars(group: list, outcomes: list) -> list:
+    """The error bars of a batch's cases: their companions (`warpdfc.study.errorbars.plan`) run
+    as multi-world simulations too, one per shared key and step (the worlds of one launch share
+    the step); None for a case that failed."""
+    from warpdfc.run.simulation import run_batch
+
+    planned = [errorbars.plan(job.config, float(out.dt)) if isinstance(out, CaseResult) else []
+               for job, out in zip(group, outcomes)]
+    launches: dict = {}  # (batch key, step) -> [(case index, companion index)]
+    for i, (job, companions) in enumerate(zip(group, planned)):
+        for k, c in enumerate(companions):
+            if c.config is not None:
+                key = (batch_key(Job(job.case_id, c.config, job.path, job.device, job.meta)), c.config["solver"]["dt"])
+                launches.setdefault(key, []).append((i, k))
+    results: dict = {}
+    for members in launches.values():
+        configs = [planned[i][k].config for i, k in members]
+        start = time.perf_counter()
+        try:
+            got = run_batch(configs, device=group[0].device)
+        except Exception as exc:  # the launch failed: each of its companions records it
+            got = [exc] * len(configs)
+        elapsed = (time.perf_counter() - start) / len(configs)
+        for (i, k), res in zip(members, got):
+            results[(i, k)] = (res, elapsed if isinstance(res, BaseException) else float(res.wall_time))
+    bars = []
+    for i, (job, out, companions) in enumerate(zip(group, outcomes, planned)):
+        if not isinstance(out, CaseResult):
+            bars.append(None)
+            continue
+        outcomes_i, wall = [], 0.0
+        for k, c in enumerate(companions):
+            if c.config is None:
+                outcomes_i.append(c.reason)
+                continue
+            res, seconds = results[(i, k)]
+            wall += seconds
+            outcomes_i.append(errorbars.outcome_of(c, res))
+        bars.append(errorbars.error_bars(job.config["scene"]["kind"], errorbars.metric_table(out), companions,
+                                         outcomes_i, wall))
+    return bars
 
 
 def dask(jobs, *, engine, workers, scheduler, progress):

@@ -10,7 +10,8 @@ from dataclasses import dataclass
 import xarray as xr
 
 from warpdfc.errors import CaseFailure, InputError
-from warpdfc.study import output
+from warpdfc.result import CaseResult
+from warpdfc.study import errorbars, output
 
 
 def run_case(config: dict, *, device: str, progress=None, writer=None):
@@ -79,21 +80,34 @@ def run_job(job: Job, engine=None, progress=None) -> dict:
             outcome = engine(job.config, device=job.device, progress=progress, writer=writer)
     except Exception as exc:
         outcome = exc
-    return record_outcome(job, outcome, start, writer)
+    bars = companion_bars(job, outcome, engine)
+    return record_outcome(job, outcome, start, writer, bars)
 
 
-def record_outcome(job: Job, outcome, start: float, writer=None) -> dict:
+def companion_bars(job: Job, outcome, engine) -> errorbars.ErrorBars | None:
+    """Run the companions of a finished case (`warpdfc.study.errorbars`) and return its error
+    bars; None for a case that failed. Never raises: a fault of the estimate is its status."""
+    if not isinstance(outcome, CaseResult):
+        return None
+    try:
+        return errorbars.run_companions(job.config, outcome, engine, job.device)
+    except Exception as exc:
+        return errorbars.failed_bars(job.config, outcome, f"error bars failed: {failure_status(exc)}")
+
+
+def record_outcome(job: Job, outcome, start: float, writer=None, bars=None) -> dict:
     """Write the case file of `job` for `outcome` (a CaseResult, the exception that stopped the
     case, or a case dataset made elsewhere: `failed_dataset` on a Dask worker) and return its
     sweep row; never raises. `writer`: the `output.CaseFileWriter` the case streamed its
-    snapshots into (the file is then completed from the result), or None."""
+    snapshots into (the file is then completed from the result), or None. `bars`: the case's
+    `errorbars.ErrorBars` (None: a case without companions run, its error bars NaN)."""
     try:
         if isinstance(outcome, BaseException):
             raise outcome
         if isinstance(outcome, xr.Dataset):
             ds = outcome
         else:
-            ds = output.case_dataset(outcome, job.case_id, job.config, job.meta)
+            ds = output.case_dataset(outcome, job.case_id, job.config, job.meta, bars)
         if writer is not None and not isinstance(outcome, xr.Dataset):
             writer.finish(ds)
         else:

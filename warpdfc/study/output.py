@@ -82,6 +82,8 @@ COMPRESSION = {"zlib": True, "complevel": 4}
 INT_FILL = -1
 TITLE_CASE = "warpdfc case: DEM simulation of fresh concrete (Discrete Fresh Concrete law)"
 TITLE_SWEEP = "warpdfc sweep: one row per case"
+#: The long_name of ``error`` where no companion ran.
+NO_ESTIMATE = "no error estimate: no companion runs (error.estimates: [])"
 _TMP = re.compile(r"^\.(?P<name>.+)\.tmp-(?P<pid>\d+)$")
 
 
@@ -237,7 +239,7 @@ WALL_DESCRIPTION = (
 )
 
 
-def case_dataset(result: CaseResult, case_id: str, config: dict, meta: dict) -> xr.Dataset:
+def case_dataset(result: CaseResult, case_id: str, config: dict, meta: dict, bars=None) -> xr.Dataset:
     """The ``cases/<id>.nc`` dataset of a finished case.
 
     Args:
@@ -245,6 +247,8 @@ def case_dataset(result: CaseResult, case_id: str, config: dict, meta: dict) -> 
         case_id: the case id.
         config: the resolved case config (stored as YAML text in the ``config`` attribute).
         meta: run metadata for the global attributes (versions, ``git_commit``, ...).
+        bars: its `warpdfc.study.errorbars.ErrorBars` (``M_error`` per metric, ``error``, their
+            status and the companions' wall time); None: no companions ran (``error`` NaN).
     """
     times = np.asarray(result.times, dtype=np.float64)
     n = int(result.n_particles)
@@ -277,10 +281,15 @@ def case_dataset(result: CaseResult, case_id: str, config: dict, meta: dict) -> 
             if value.dtype == bool:
                 value = value.astype(np.int8)  # 0/1: plain netCDF, no bool encoding
             add(f"wall_{name}", dims, value, units, long_name)
-    add("error", (), float(result.error), result.error_units or "1",
-        result.error_description or "error estimate of the case")
+    scalars = dict(bars.scalars) if bars is not None else {}
+    error = scalars.pop("error", (math.nan, "1", NO_ESTIMATE))
+    for name, (value, units, long_name) in scalars.items():  # M_error beside each metric M
+        add(name, (), float(value), units, long_name)
+    add("error", (), float(error[0]), error[1], error[2])
     attrs = _case_attrs(case_id, config, meta, status="ok", steps=result.steps, dt=result.dt,
                         wall_time=result.wall_time, n_particles=n, device=result.device)
+    attrs.update(error_status=bars.status if bars is not None else "off",
+                 error_wall_time=float(bars.wall_time) if bars is not None else 0.0)
     coords = {
         "time": ("time", times, {"units": "s", "long_name": "simulated time"}),
         **({"wall": ("wall", np.arange(len(walls["kind"]), dtype=np.int64),
@@ -364,6 +373,7 @@ def failed_case_dataset(case_id: str, config: dict, meta: dict, *, status: str, 
     """The ``cases/<id>.nc`` dataset of a case that failed: attributes and a NaN ``error``."""
     attrs = _case_attrs(case_id, config, meta, status=status, steps=steps, dt=math.nan,
                         wall_time=wall_time, n_particles=INT_FILL, device=meta.get("device"))
+    attrs.update(error_status="case failed", error_wall_time=0.0)
     if traceback:
         attrs["traceback"] = traceback
     error = xr.Variable((), math.nan, {"units": "1", "long_name": "error estimate of the case"})
@@ -393,13 +403,14 @@ def case_summary(ds: xr.Dataset) -> dict:
                for name, v in ds.data_vars.items() if v.ndim == 0}
     return {"status": str(a["status"]), "wall_time": float(a["wall_time"]), "steps": int(a["steps"]),
             "dt": float(a["dt"]), "n_particles": int(a["n_particles"]), "scalars": scalars,
-            "traceback": a.get("traceback")}
+            "error_status": str(a.get("error_status", "unknown")),
+            "error_wall_time": float(a.get("error_wall_time", math.nan)), "traceback": a.get("traceback")}
 
 
 def pending_summary(status: str = "pending") -> dict:
     """The sweep row of a case that has not run (yet)."""
     return {"status": status, "wall_time": math.nan, "steps": INT_FILL, "dt": math.nan,
-            "n_particles": INT_FILL, "scalars": {}}
+            "n_particles": INT_FILL, "scalars": {}, "error_status": status, "error_wall_time": math.nan}
 
 
 def read_case(path, case_id: str, config: dict | None = None):
@@ -470,6 +481,13 @@ def sweep_dataset(case_ids, params, summaries, param_meta, attrs) -> xr.Dataset:
         "dt": xr.Variable("case", np.array([r["dt"] for r in s], dtype=np.float64),
                           {"units": "s", "long_name": "time step"}),
         "n_particles": ints("n_particles"),
+        "error_wall_time": xr.Variable("case", np.array([r.get("error_wall_time", math.nan) for r in s],
+                                                        dtype=np.float64),
+                                       {"units": "s", "long_name": "wall-clock time of the case's error-bar "
+                                                                   "companion runs (not in wall_time)"}),
+        "error_status": xr.Variable("case", np.array([r.get("error_status", "unknown") for r in s], dtype=object),
+                                    {"units": "1", "long_name": "error bars: ok, off (error.estimates: []) or why "
+                                                                "they are NaN"}),
     }
     data["steps"].attrs.update(units="1", long_name="time steps taken")
     data["n_particles"].attrs.update(units="1", long_name="number of particles")
@@ -502,10 +520,15 @@ def sweep_dataset(case_ids, params, summaries, param_meta, attrs) -> xr.Dataset:
 #: `warpdfc.scenes.base.Scene.summary_metrics`, scenes in registry order), then the others.
 SUMMARY_FIRST = tuple(m for kind in kinds() for m in scene_class(kind).summary_metrics)
 #: Row variables that the table leaves out (bookkeeping, not results).
-SUMMARY_SKIP = ("status", "steps", "n_particles", "dt", "wall_time", "traceback")
+SUMMARY_SKIP = ("status", "steps", "n_particles", "dt", "wall_time", "traceback", "error_wall_time")
 #: Shown last, when the sweep has them: a convergence study's bookkeeping (`warpdfc.study.convergence`),
 #: the case's own error, its cost.
 SUMMARY_LAST = ("error_vs_finest", "observed_order", "error", "wall_time")
+
+
+def _is_error_bar(name: str) -> bool:
+    """``M_error`` (or its parts ``M_error_dt``, ``M_error_size``): left out of the table."""
+    return name.endswith("_error") or name.endswith("_error_dt") or name.endswith("_error_size")
 
 
 def _cell(value) -> str:
@@ -522,7 +545,7 @@ def summary_table(ds) -> str:
     ``status`` (units in the header). For a print sweep this is the printability table."""
     keys = [c for c in ds.coords if ds[c].attrs.get("config_key")]
     numeric = [v for v in ds.data_vars if ds[v].dims == ("case",) and ds[v].dtype.kind in "fiu"
-               and v not in SUMMARY_SKIP and v not in SUMMARY_LAST]
+               and v not in SUMMARY_SKIP and v not in SUMMARY_LAST and not _is_error_bar(v)]
     metrics = [m for m in SUMMARY_FIRST if m in numeric] + [m for m in numeric if m not in SUMMARY_FIRST]
     metrics = metrics[:8] + [m for m in SUMMARY_LAST if m in ds]
     head = ["case"] + [ds[k].attrs["config_key"] for k in keys] + \

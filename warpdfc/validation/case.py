@@ -26,6 +26,7 @@ def check_case(cfg: dict) -> None:
 
 def _cross_checks(cfg: dict) -> None:
     scenes.scene_class(cfg["scene"]["kind"]).check_keys(cfg)
+    _check_error_estimates(cfg)
     if cfg["output"]["interval"] > cfg["solver"]["duration"]:
         raise make_error("output.interval", cfg["output"]["interval"],
                          f"must be > 0 and <= solver.duration = {cfg['solver']['duration']:g} "
@@ -38,3 +39,15 @@ def check_scene(cfg: dict) -> None:
     traits = scenes.step_traits(cfg)
     check_dt(cfg, **traits)
     limits.check_limits(cfg, **traits)
+
+
+def _check_error_estimates(cfg: dict) -> None:
+    """The ``size`` error estimate needs a scene whose resolution the aggregate radius sets
+    (one with a convergence metric: print, slump, shear); a particle file or a bed of N
+    particles keeps its own sizes or count."""
+    kind = cfg["scene"]["kind"]
+    estimates = (cfg.get("error") or {}).get("estimates") or []
+    for i, name in enumerate(estimates):
+        if name == "size" and scenes.scene_class(kind).convergence_metric is None:
+            raise make_error(f"error.estimates[{i}]", name,
+                             f"the {kind} scene's resolution is not set by material.aggregate_radius; allowed: dt")

@@ -27,9 +27,11 @@ __all__ = ["Case", "expand_sweep", "normalize_sweep", "case_id", "case_table", "
 
 BLOCKS = ("grid", "zip", "cases")
 ID_LENGTH = 10
-ID_EXCLUDED = ("name", "device", "sweep")
-"""Top-level keys that do not change the physics, so are left out of the case id."""
+ID_EXCLUDED = ("name", "device", "sweep", "error")
+"""Top-level keys that do not change the physics (``error`` chooses companion runs beside the
+case, not the case), so are left out of the case id."""
 _UNSWEEPABLE = ("name", "device")
+_UNSWEEPABLE_SECTIONS = ("error",)
 
 
 @dataclass
@@ -60,7 +62,7 @@ def _check_key(base: dict, key, errkey: str):
     if not isinstance(key, str):
         raise make_error(errkey, key, "must be a dotted config key such as material.tau0")
     spec = key_spec(base, key, errkey=errkey)
-    if key in _UNSWEEPABLE:
+    if key in _UNSWEEPABLE or key.split(".")[0] in _UNSWEEPABLE_SECTIONS:
         raise make_error(errkey, key, "cannot be swept",
                          f"{errkey}: cannot be swept ({key} does not change the physics; "
                          f"sweepable keys are those of material, scene, solver, output and seed)")

@@ -40,8 +40,10 @@ roll on a bed). With ``material.rolling`` the particles spin and the resistance 
 
 Uses: pair kernel, wall kernel (plane, tube, plane), hard-contact history, insertion; spin only
 with rolling resistance.
-Metrics: see `NozzlePrint.finish`. Error estimate: the mass-conservation residual
-``|V_deposited - Q T| / (Q T)`` at the end of extrusion T (deposited: out of the nozzle).
+Metrics: see `NozzlePrint.finish`; among them ``mass_residual``, the mass-conservation residual
+``|V_deposited - Q T| / (Q T)`` at the end of extrusion T (deposited: out of the nozzle), which
+was the case's ``error`` before the error bars; ``error`` is now the largest relative error bar of
+``strand_width``, ``strand_height`` and ``area_ratio`` (docs/error-bars.md).
 """
 from __future__ import annotations
 
@@ -306,9 +308,11 @@ class NozzlePrint(Layers):
         metrics["deposited_volume"] = Quantity(V_dep, "m3",
                                                "volume of concrete out of the nozzle at the end of extrusion")
         metrics["extruded_volume"] = Quantity(V_ext, "m3", "extrusion flux times extrusion time")
-        err = abs(V_dep - V_ext) / V_ext if V_ext > 0 else float("nan")
-        return metrics, (err, "1", "mass-conservation residual |V_deposited - Q T| / (Q T) at the end of extrusion T "
-                                   "(startup, batch granularity and material held back in the nozzle)")
+        metrics["mass_residual"] = Quantity(
+            abs(V_dep - V_ext) / V_ext if V_ext > 0 else float("nan"), "1",
+            "mass-conservation residual |V_deposited - Q T| / (Q T) at the end of extrusion T (startup, batch "
+            "granularity and material held back in the nozzle)")
+        return metrics
 
     def _outside_count(self, sim) -> int:
         _, x = self.active(sim)
@@ -420,8 +424,7 @@ class BlockPrint(Layers):
         return self.layer_series(sim)
 
     def finish(self, sim):
-        return self.layer_metrics(sim), (float("nan"), "1", "none: a block deposition places the strand's volume "
-                                                            "exactly (no extrusion to conserve)")
+        return self.layer_metrics(sim)  # a block deposition places the volume exactly: no mass residual
 
     def setup(self) -> SceneSetup:
         """The case's `SceneSetup`, its hooks this object's methods."""
