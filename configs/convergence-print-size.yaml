@@ -5,8 +5,8 @@
 #   warpdfc run configs/convergence-print-size.yaml
 #   python experiments/work_precision.py results/convergence-print-size
 #
-# Per case, sweep.nc holds `error`, the mass-conservation residual (analytic: deposited volume =
-# flux x time), and, being a particle-size study of the print scene, `error_vs_finest` (the
+# Per case, sweep.nc holds `mass_residual`, the mass-conservation residual (analytic: deposited
+# volume = flux x time), and, being a particle-size study of the print scene, `error_vs_finest` (the
 # strand width against the finest case's, relative) and `observed_order` (warpdfc.convergence),
 # next to `wall_time`; work_precision.py draws both errors against wall time, one marker a size.
 #
