@@ -241,7 +241,8 @@ def test_the_default_is_the_time_step_estimate(tmp_path):
     ({"estimates": ["grid"]}, "error.estimates[0]", "must be one of dt, size"),
     ({"dt_ratio": 1.0}, "error.dt_ratio", "'auto' or a number > 1 and <= 4"),
     ({"dt_ratio": "two"}, "error.dt_ratio", "'auto' or a number > 1 and <= 4"),
-    ({"dt_order": 0}, "error.dt_order", "'nominal' or a number > 0"),
+    ({"dt_order": 0}, "error.dt_order", "'nominal' or 'observed' or a number > 0"),
+    ({"size_order": "nominal"}, "error.size_order", "'observed' or a number > 0"),
     ({"stable_fraction": 1.5}, "error.stable_fraction", "a number > 0 and <= 1"),
     ({"size_ratio": 0.8}, "error.size_ratio", "a number > 1 and <= 4"),
     ({"estimates": ["dt", "size"]}, "error.estimates[1]", "bed scene's resolution is not set by material.aggregate"),
@@ -298,3 +299,48 @@ def test_size_estimate_on_a_print_case_scales_radius_and_mortar():
     assert bars.scalars["strand_width_error_size"][0] == pytest.approx(e_size)
     assert bars.scalars["strand_width_error"][0] == pytest.approx(e_dt + e_size)
     assert bars.scalars["error"][0] == pytest.approx((e_dt + e_size) / 0.03)
+
+
+# --- the observed order: three levels -----------------------------------------------------------
+
+def test_observed_order_recovers_a_pure_power_through_the_runner_path(tmp_path):
+    """A fake metric M* + C dt^1.5: with dt_order: observed the two companions (q dt, q^2 dt)
+    give the order 1.5 and the error C dt^1.5, exactly (both are exact for a pure power)."""
+    cfg = _fake_cfg(tmp_path, dt_order="observed")
+
+    def engine(config, *, device, progress=None):
+        res = fake_run_case(config, device=device, progress=progress)
+        res.metrics["centroid_height"].value = 0.05 + 3.0e3 * res.dt ** 1.5
+        return res
+
+    result = engine(cfg, device="cpu")
+    bars = errorbars.run_companions(cfg, result, engine, "cpu")
+    assert bars.status == "ok"
+    assert bars.scalars["centroid_height_order_dt"][0] == pytest.approx(1.5, rel=1e-6)
+    assert bars.scalars["centroid_height_error"][0] == pytest.approx(3.0e3 * FAKE_DT ** 1.5, rel=1e-6)
+    assert math.isnan(bars.scalars["spread_diameter_order_dt"][0])  # no dt dependence: no order to observe
+    [first, second] = errorbars.plan(cfg, FAKE_DT)
+    assert (first.level, second.level) == (1, 2) and second.ratio > first.ratio > errorbars.MIN_OBSERVED_DT_RATIO
+    assert second.config["solver"]["dt"] <= 0.9 * bounds_for(cfg, **step_traits(cfg))["bound"]
+
+
+def test_observed_order_of_a_free_fall_is_one(tmp_path):
+    """Symplectic Euler's free fall (error -g T dt / 2, exactly linear): the observed order is 1
+    and the error bar the exact error, within the round-off bound of the first test."""
+    T, z0 = FALL_DT * FALL_STEPS, 1.0
+    cfg = _particles_config(tmp_path, [0.0, 0.0, z0], 0.002, SOFT, duration=T, dt=FALL_DT)
+    # q = 1.5: the coarsest level (2.25 dt) keeps the fall below the neighbour list's speed limit
+    cfg["error"].update(dt_order="observed", dt_ratio=1.5)
+    ds = _run(tmp_path, cfg)
+    assert ds["error_status"].values[0] == "ok"
+    true = abs(ds["centroid_height"].values[0] - (z0 - 0.5 * G * T**2))
+    assert true == pytest.approx(0.5 * G * T * FALL_DT, rel=1e-3)
+    assert ds["centroid_height_order_dt"].values[0] == pytest.approx(1.0, abs=1e-3)
+    assert ds["centroid_height_error"].values[0] == pytest.approx(true, rel=1e-3)
+
+
+def test_observed_order_refused_without_room_below_the_bound(tmp_path):
+    cfg = _fake_cfg(tmp_path, dt_order="observed")
+    bound = bounds_for(cfg, **step_traits(cfg))["bound"]
+    [refused] = errorbars.plan(cfg, 0.8 * bound)
+    assert refused.config is None and refused.reason.startswith("dt companion refused: error.dt_order: got")

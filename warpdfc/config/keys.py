@@ -196,13 +196,14 @@ ERROR: dict[str, Spec] = {
     "dt_ratio": num("auto", "1", "companion time step over the case's", gt=1, le=4, literals=("auto",),
                     doc="auto: 2, or less where 2 dt would exceed stable_fraction of the stable bound "
                         "(never below 5/3, the 60 % cost bound; below that the companion runs finer)"),
-    "dt_order": num("nominal", "1", "order of the time-step error", gt=0, literals=("nominal",),
-                    doc="nominal: 1 for symplectic_euler, 2 for velocity_verlet"),
+    "dt_order": num("nominal", "1", "order of the time-step error", gt=0, literals=("nominal", "observed"),
+                    doc="nominal: 1 for symplectic_euler, 2 for velocity_verlet; observed: from a second "
+                        "companion at q^2 dt (three levels; q <= sqrt of the room below the bound)"),
     "stable_fraction": num(0.9, "1", "largest fraction of the stable bound a dt companion may step at",
                            gt=0, le=1),
     "size_ratio": num(1.25, "1", "companion aggregate radius over the case's", gt=1, le=4),
-    "size_order": num(1.0, "1", "assumed order of the particle-size error", gt=0,
-                      doc="no nominal order exists; sweep material.aggregate_radius to observe it"),
+    "size_order": num(1.0, "1", "assumed order of the particle-size error", gt=0, literals=("observed",),
+                      doc="no nominal order exists; observed: from a second companion at size_ratio^2 r"),
 }
 
 SECTIONS: dict[str, dict[str, Spec]] = {"material": MATERIAL, "solver": SOLVER, "output": OUTPUT, "error": ERROR}

@@ -17,8 +17,10 @@ For every scalar metric M of the case, the companion's M_c gives the Richardson 
 case's error at order p (nominal: 1 for symplectic_euler, 2 for velocity_verlet in dt;
 ``error.size_order`` in size):  ``M - M* = (M_c - M) / (q^p - 1)``; ``M_error`` is its magnitude
 (M's units), the estimates' magnitudes summed where there are several (each then also as
-``M_error_dt``, ``M_error_size``). A companion that fails or is refused gives NaN error bars, and
-``error_status`` says why; the case itself stays ``ok``.
+``M_error_dt``, ``M_error_size``). With ``dt_order: observed`` (or ``size_order: observed``) a
+second companion at ``q^2`` gives three levels, the order is observed through them per metric
+(``M_order_dt``, ``M_order_size``) and used in place of the nominal one. A companion that fails
+or is refused gives NaN error bars, and ``error_status`` says why; the case itself stays ``ok``.
 """
 from __future__ import annotations
 
@@ -31,6 +33,7 @@ from warpdfc.errors import InputError
 from warpdfc.physics.stability import bounds_for
 from warpdfc.scenes import registry as scenes
 from warpdfc.study import output
+from warpdfc.study.convergence import observed_order
 from warpdfc.validation.case import validate_case
 
 #: The nominal order of each integrator's global error in the time step.
@@ -39,6 +42,9 @@ NOMINAL_DT_ORDER = {"symplectic_euler": 1.0, "velocity_verlet": 2.0}
 MIN_AUTO_DT_RATIO = 5.0 / 3.0
 #: The automatic step ratio where the stable bound allows it.
 AUTO_DT_RATIO = 2.0
+#: The smallest ratio between the levels of an observed order (closer levels leave the order to
+#: round-off).
+MIN_OBSERVED_DT_RATIO = 1.2
 SUFFIX = "_error"
 
 
@@ -49,9 +55,11 @@ class Companion:
     Attributes:
         estimate: ``dt`` or ``size``.
         ratio: the companion's refinement parameter (step, or aggregate radius) over the case's.
-        order: the order p assumed for the error in that parameter.
+        order: the order p assumed for the error in that parameter (NaN: observed from the two
+            levels of this estimate).
         config: the companion's resolved config; None when it cannot run (`reason` says why).
         reason: why it cannot run ("" when it can).
+        level: 1, or 2 for the second, coarser companion of an observed order (ratio q^2).
     """
 
     estimate: str
@@ -59,6 +67,7 @@ class Companion:
     order: float
     config: dict | None
     reason: str = ""
+    level: int = 1
 
 
 @dataclass
@@ -105,10 +114,16 @@ def _companion_config(config: dict) -> dict:
     return out
 
 
+def _dt_order(config: dict) -> float:
+    order = config["error"]["dt_order"]
+    if order == "nominal":
+        return NOMINAL_DT_ORDER[config["solver"]["integrator"]]
+    return math.nan if order == "observed" else float(order)
+
+
 def dt_companion(config: dict, dt: float) -> Companion:
     """The time-step companion of a case that stepped at `dt` (s); see the module docstring."""
     err, sol = config["error"], config["solver"]
-    order = NOMINAL_DT_ORDER[sol["integrator"]] if err["dt_order"] == "nominal" else float(err["dt_order"])
     limit = float(err["stable_fraction"]) * bounds_for(config, **scenes.step_traits(config))["bound"]
     steps = max(1, int(round(float(sol["duration"]) / dt)))
     if err["dt_ratio"] == "auto":
@@ -121,10 +136,34 @@ def dt_companion(config: dict, dt: float) -> Companion:
     companion_steps = math.ceil(steps / want - 1e-9) if coarser else int(round(steps * want))
     if companion_steps >= steps:  # too few steps to coarsen: refine
         companion_steps = max(int(round(steps * want)), steps + 1)
-    dt_c = dt * steps / companion_steps
+    return _dt_level(config, dt, steps, companion_steps, _dt_order(config), 1)
+
+
+def _dt_level(config: dict, dt: float, steps: int, companion_steps: int, order: float, level: int) -> Companion:
+    dt_c = dt * steps / companion_steps  # a whole number of steps to the case's end
     cfg = _companion_config(config)
     cfg["solver"]["dt"] = dt_c
-    return Companion("dt", dt_c / dt, order, validate_case(cfg))
+    return Companion("dt", dt_c / dt, order, validate_case(cfg), level=level)
+
+
+def observed_dt_companions(config: dict, dt: float) -> list[Companion]:
+    """The two coarser companions of ``dt_order: observed``: steps q dt and q^2 dt, q = 2 or,
+    where q^2 dt would exceed the stable fraction of the bound, the largest q that fits (at least
+    `MIN_OBSERVED_DT_RATIO`: the three levels must differ)."""
+    err, sol = config["error"], config["solver"]
+    limit = float(err["stable_fraction"]) * bounds_for(config, **scenes.step_traits(config))["bound"]
+    q = min(AUTO_DT_RATIO, math.sqrt(limit / dt)) if err["dt_ratio"] == "auto" else float(err["dt_ratio"])
+    if q < MIN_OBSERVED_DT_RATIO or q * q * dt > limit * (1 + 1e-12):
+        raise InputError("error.dt_order", "observed",
+                         f"two coarser stable steps (q dt and q^2 dt within {err['stable_fraction']:g} of the "
+                         f"stable bound, q >= {MIN_OBSERVED_DT_RATIO:g}); the case steps at {dt / limit:.3g} of that "
+                         "limit: lower solver.safety or use dt_order: nominal")
+    steps = max(1, int(round(float(sol["duration"]) / dt)))
+    first = math.ceil(steps / q - 1e-9)
+    second = math.ceil(steps / (q * q) - 1e-9)
+    if not steps > first > second >= 1:
+        raise InputError("error.dt_order", "observed", f"three distinct step counts; the case has only {steps} steps")
+    return [_dt_level(config, dt, steps, first, math.nan, 1), _dt_level(config, dt, steps, second, math.nan, 2)]
 
 
 def _scaled_radius(value, q: float):
@@ -133,27 +172,37 @@ def _scaled_radius(value, q: float):
     return float(value) * q
 
 
-def size_companion(config: dict, dt: float) -> Companion:
+def size_companion(config: dict, dt: float, level: int = 1) -> Companion:
     """The particle-size companion of a case that stepped at `dt` (s): radius and mortar
-    thickness times ``error.size_ratio``, at the case's step."""
+    thickness times ``error.size_ratio`` (its square at `level` 2), at the case's step."""
     err = config["error"]
-    q = float(err["size_ratio"])
+    q = float(err["size_ratio"]) ** level
     cfg = _companion_config(config)
     mat = cfg["material"]
     mat["aggregate_radius"] = _scaled_radius(mat["aggregate_radius"], q)
     mat["mortar_thickness"] = float(mat["mortar_thickness"]) * q
     cfg["solver"]["dt"] = float(dt)
-    return Companion("size", q, float(err["size_order"]), validate_case(cfg))
+    order = math.nan if err["size_order"] == "observed" else float(err["size_order"])
+    return Companion("size", q, order, validate_case(cfg), level=level)
+
+
+def _companions_of(config: dict, dt: float, name: str) -> list[Companion]:
+    if name == "dt":
+        return observed_dt_companions(config, dt) if config["error"]["dt_order"] == "observed" \
+            else [dt_companion(config, dt)]
+    if config["error"]["size_order"] == "observed":
+        return [size_companion(config, dt, 1), size_companion(config, dt, 2)]
+    return [size_companion(config, dt)]
 
 
 def plan(config: dict, dt: float) -> list[Companion]:
     """The companions of a case (resolved `config`) that stepped at `dt` (s), in the order of
-    ``error.estimates``; one that its checks refuse has no config and says why."""
+    ``error.estimates`` (two per estimate whose order is observed, levels 1 and 2); one that its
+    checks refuse has no config and says why."""
     out = []
     for name in estimates_of(config):
-        make = dt_companion if name == "dt" else size_companion
         try:
-            out.append(make(config, dt))
+            out += _companions_of(config, dt, name)
         except InputError as exc:
             out.append(Companion(name, math.nan, math.nan, None, f"{name} companion refused: {exc}"))
     return out
@@ -173,7 +222,20 @@ def richardson(value: float, companion_value: float, ratio: float, order: float)
 
 def _describe(c: Companion) -> str:
     what = "time step" if c.estimate == "dt" else "aggregate radius"
-    return f"{what} x {c.ratio:.4g}, order {c.order:g}"
+    return f"{what} x {c.ratio:.4g}, order " + ("observed" if math.isnan(c.order) else f"{c.order:g}")
+
+
+def _estimate(value: float, levels: list) -> tuple[float, float]:
+    """(signed error, order) of one estimate from its levels [(Companion, its value or NaN)]:
+    the Richardson error at the companion's order, or with two levels at the order observed
+    through the three values (`warpdfc.study.convergence.observed_order`; NaN where the two
+    differences change sign: not in the asymptotic range)."""
+    (first, m1), *rest = levels
+    if not rest:
+        return richardson(value, m1, first.ratio, first.order), first.order
+    second, m2 = rest[0]
+    p = observed_order((second.ratio, first.ratio, 1.0), (m2 - m1, m1 - value))
+    return richardson(value, m1, first.ratio, p), p
 
 
 def error_bars(kind: str, metrics: dict, companions: list, outcomes: list, wall_time: float) -> ErrorBars:
@@ -189,13 +251,18 @@ def error_bars(kind: str, metrics: dict, companions: list, outcomes: list, wall_
     if not companions:
         return ErrorBars({"error": (math.nan, "1", output.NO_ESTIMATE)}, "off", 0.0)
     reasons = [o for o in outcomes if isinstance(o, str)]
+    estimates = list(dict.fromkeys(c.estimate for c in companions))
     parts: dict = {}  # metric -> [magnitude per estimate]
-    for c, outcome in zip(companions, outcomes):
+    orders: dict = {}  # (metric, estimate) -> observed order
+    for est in estimates:
+        mine = [(c, o) for c, o in zip(companions, outcomes) if c.estimate == est]
         for name, (value, _, _) in metrics.items():
-            got = math.nan if isinstance(outcome, str) else richardson(value, float(outcome.get(name, math.nan)),
-                                                                       c.ratio, c.order)
+            levels = [(c, math.nan if isinstance(o, str) else float(o.get(name, math.nan))) for c, o in mine]
+            got, order = _estimate(value, levels)
             parts.setdefault(name, []).append(abs(got))
-    several = len(companions) > 1
+            if len(levels) > 1:
+                orders[(name, est)] = order
+    several = len(estimates) > 1
     how = "; ".join(_describe(c) for c in companions if c.config is not None)
     scalars = {}
     for name, (value, units, long_name) in metrics.items():
@@ -203,8 +270,13 @@ def error_bars(kind: str, metrics: dict, companions: list, outcomes: list, wall_
         scalars[f"{name}{SUFFIX}"] = (total, units, f"estimated discretisation error of {long_name} (absolute; "
                                                     f"Richardson from companions: {how or 'none ran'})")
         if several:
-            for c, part in zip(companions, parts[name]):
-                scalars[f"{name}{SUFFIX}_{c.estimate}"] = (part, units, f"{c.estimate} part of {name}{SUFFIX}")
+            for est, part in zip(estimates, parts[name]):
+                scalars[f"{name}{SUFFIX}_{est}"] = (part, units, f"{est} part of {name}{SUFFIX}")
+        for est in estimates:
+            if (name, est) in orders:
+                scalars[f"{name}_order_{est}"] = (orders[(name, est)], "1", f"order of {name} in {est} observed "
+                                                  "through the case and its two companions (NaN: the differences "
+                                                  "change sign, not in the asymptotic range)")
     relative = []
     headline = [m for m in headline_metrics(kind) if m in metrics]
     for name in headline:

@@ -527,8 +527,9 @@ SUMMARY_LAST = ("error_vs_finest", "observed_order", "error", "wall_time")
 
 
 def _is_error_bar(name: str) -> bool:
-    """``M_error`` (or its parts ``M_error_dt``, ``M_error_size``): left out of the table."""
-    return name.endswith("_error") or name.endswith("_error_dt") or name.endswith("_error_size")
+    """``M_error`` (its parts ``M_error_dt``, ``M_error_size``, observed orders ``M_order_dt``,
+    ``M_order_size``): left out of the table."""
+    return name.endswith(("_error", "_error_dt", "_error_size", "_order_dt", "_order_size"))
 
 
 def _cell(value) -> str:
