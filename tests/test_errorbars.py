@@ -344,3 +344,16 @@ def test_observed_order_refused_without_room_below_the_bound(tmp_path):
     bound = bounds_for(cfg, **step_traits(cfg))["bound"]
     [refused] = errorbars.plan(cfg, 0.8 * bound)
     assert refused.config is None and refused.reason.startswith("dt companion refused: error.dt_order: got")
+
+
+@pytest.mark.parametrize("m1, m2, order_finite", [(1.01, 1.005, False), (1.01, 1.011, True)])
+def test_observed_levels_outside_the_asymptotic_range_give_no_bar(m1, m2, order_finite):
+    """Differences that change sign (no order) or that grow as the step shrinks (order < 0):
+    the bar is NaN, not a number made up from them."""
+    levels = [errorbars.Companion("dt", 1.5, math.nan, {}, level=1), errorbars.Companion("dt", 2.25, math.nan, {},
+                                                                                       level=2)]
+    bars = errorbars.error_bars("particles", {"centroid_height": (1.0, "m", "h")}, levels,
+                                [{"centroid_height": m1}, {"centroid_height": m2}], 0.0)
+    assert math.isnan(bars.scalars["centroid_height_error"][0]) and math.isnan(bars.scalars["error"][0])
+    order = bars.scalars["centroid_height_order_dt"][0]
+    assert (math.isfinite(order) and order < 0) if order_finite else math.isnan(order)

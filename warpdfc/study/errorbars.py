@@ -228,14 +228,15 @@ def _describe(c: Companion) -> str:
 def _estimate(value: float, levels: list) -> tuple[float, float]:
     """(signed error, order) of one estimate from its levels [(Companion, its value or NaN)]:
     the Richardson error at the companion's order, or with two levels at the order observed
-    through the three values (`warpdfc.study.convergence.observed_order`; NaN where the two
-    differences change sign: not in the asymptotic range)."""
+    through the three values (`warpdfc.study.convergence.observed_order`). The error is NaN
+    where the two differences change sign or the order is not positive (the differences do not
+    shrink with the step): the levels are not in the asymptotic range."""
     (first, m1), *rest = levels
     if not rest:
         return richardson(value, m1, first.ratio, first.order), first.order
     second, m2 = rest[0]
     p = observed_order((second.ratio, first.ratio, 1.0), (m2 - m1, m1 - value))
-    return richardson(value, m1, first.ratio, p), p
+    return (richardson(value, m1, first.ratio, p) if p > 0 else math.nan), p
 
 
 def error_bars(kind: str, metrics: dict, companions: list, outcomes: list, wall_time: float) -> ErrorBars:
