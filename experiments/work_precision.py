@@ -21,8 +21,8 @@ also writes the same finest-case error and local order of the scene's metric int
 - otherwise against the **finest case** of its group: the largest distance between the two
   cases' particle centres over all snapshots (same particles, same snapshot times), or, with
   ``--metric NAME``, the relative difference ``|q - q_finest| / |q_finest|`` of that scalar
-  metric of sweep.nc (``--metric error`` takes each case's own ``error`` as it is, for scenes
-  whose error already is against an analytic answer, e.g. the mass balance of a printed strand).
+  metric of sweep.nc (``--metric error`` takes each case's own ``error`` as it is: its largest
+  relative error bar, docs/error-bars.md; NaN where the sweep ran with ``error.estimates: []``).
   A particle-size study has no common particles to compare: it takes the scene's convergence
   metric (`warpdfc.study.convergence.CONVERGENCE_METRIC`, e.g. the print strand's width) unless
   ``--metric`` names another, and draws the scene's own ``error`` beside it.
@@ -159,7 +159,7 @@ class Case:
     dt: float
     steps: int
     wall_time: float
-    scene_error: float  # the case's own `error` in sweep.nc (energy residual, mass balance, ...)
+    scene_error: float  # the case's own `error` in sweep.nc (its largest relative error bar)
     n_particles: int = 0
     metric: float = math.nan
     times: np.ndarray | None = None
