@@ -357,3 +357,24 @@ def test_observed_levels_outside_the_asymptotic_range_give_no_bar(m1, m2, order_
     assert math.isnan(bars.scalars["centroid_height_error"][0]) and math.isnan(bars.scalars["error"][0])
     order = bars.scalars["centroid_height_order_dt"][0]
     assert (math.isfinite(order) and order < 0) if order_finite else math.isnan(order)
+
+
+def test_size_and_dt_estimates_of_a_slump_through_the_runner(tmp_path):
+    """A short mini-cone slump with both estimates on the real engine: a coarser fill (r x 1.25,
+    fewer particles) at the case's step and a coarser step, summed into each bar."""
+    cfg = validate_config({
+        "name": "eb-slump", "device": "cpu",
+        "scene": {"kind": "slump", "cone": "mini", "lift_speed": 0.5, "settle_time": 0.02, "spread_time": 0.05},
+        "material": {"aggregate_radius": 0.002, "mortar_thickness": 0.001, "eta_inf": 5.0, "sigma_t": 200.0},
+        # 0.22 s: the coarser fill's lift ends later (lift height: cone + two particle diameters)
+        "solver": {"duration": 0.22}, "output": {"interval": 0.02, "fields": []},
+        "error": {"estimates": ["dt", "size"]}})
+    ds = _run(tmp_path, cfg)
+    assert ds["error_status"].values[0] == "ok"
+    for m in ("slump", "spread_diameter"):
+        dt_part, size_part = ds[f"{m}_error_dt"].values[0], ds[f"{m}_error_size"].values[0]
+        assert np.isfinite([dt_part, size_part]).all() and size_part > 0
+        assert ds[f"{m}_error"].values[0] == pytest.approx(dt_part + size_part, rel=1e-12)
+        assert ds[f"{m}_error"].attrs["units"] == ds[f"{m}_error_size"].attrs["units"] == "m"
+    rel = [ds[f"{m}_error"].values[0] / abs(ds[m].values[0]) for m in ("slump", "spread_diameter")]
+    assert ds["error"].values[0] == pytest.approx(max(rel), rel=1e-12)

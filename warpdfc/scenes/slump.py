@@ -290,10 +290,12 @@ class SlumpCase:
         return height, footprint_diameter(xb[:, :2], float(np.mean(cb))), int(self.n - body.sum())
 
     def on_event(self, sim, t):
-        if abs(t - self.g["lift_start"]) <= 0.5 * sim.dt:
+        # an event runs at the first step at or after its time (`run.schedules.SpecifiedTimes`), up
+        # to a step late where the step does not divide it: half a step missed the lift there
+        if _due(t, self.g["lift_start"], sim.dt):
             self.h0, self.d0, _ = self.shape(sim)
             sim.set_wall_velocity(CONE, self.lift_v)
-        if abs(t - self.g["lift_end"]) <= 0.5 * sim.dt:
+        if _due(t, self.g["lift_end"], sim.dt):
             sim.set_wall_velocity(CONE, np.zeros(3))
 
     def measure(self, sim):
@@ -351,6 +353,11 @@ class SlumpCase:
         )
         setup.scene = self  # for tests and scripts
         return setup
+
+
+def _due(t: float, event: float, dt: float) -> bool:
+    """Whether the step at time `t` (s) is the one that runs the event at `event` (s)."""
+    return -1e-9 * dt <= t - event < dt * (1.0 - 1e-9)
 
 
 def build(cfg: dict, rng: np.random.Generator) -> SceneSetup:
