@@ -37,9 +37,11 @@ the lattice fill has height H and base diameter D of the cone up to the lattice'
   that is the fill's artefact, not the material's slump;
 - yield_stress_inferred: Roussel & Coussot (2005), ``tau0 = 225 rho g Omega^2 / (128 pi^2 R^5)``
   with R half the spread diameter, Pa (the thin-layer "spread" asymptote);
-- error: ``(yield_stress_inferred - tau0) / tau0`` when the spread regime applies (``tau0 > 0``
-  and final height / spread radius <= `SPREAD_ASPECT`), else NaN; ``spread_regime`` (1/0) and
-  ``aspect_ratio`` say which.
+- yield_stress_residual: ``(yield_stress_inferred - tau0) / tau0`` when the spread regime applies
+  (``tau0 > 0`` and final height / spread radius <= `SPREAD_ASPECT`), else NaN; ``spread_regime``
+  (1/0) and ``aspect_ratio`` say which. (It was the case's ``error`` before the error bars;
+  ``error`` is now the larger relative error bar of ``slump`` and ``spread_diameter``,
+  docs/error-bars.md.)
 
 Uses: pair kernel, wall kernel (one plane, one cone), spin, hard-contact history.
 """
@@ -301,10 +303,12 @@ class SlumpCase:
         return height, footprint_diameter(xb[:, :2], float(np.mean(cb))), int(self.n - body.sum())
 
     def on_event(self, sim, t):
-        if abs(t - self.g["lift_start"]) <= 0.5 * sim.dt:
+        # an event runs at the first step at or after its time (`run.schedules.SpecifiedTimes`), up
+        # to a step late where the step does not divide it: half a step missed the lift there
+        if _due(t, self.g["lift_start"], sim.dt):
             self.h0, self.d0, _ = self.shape(sim)
             sim.set_wall_velocity(CONE, self.lift_v)
-        if abs(t - self.g["lift_end"]) <= 0.5 * sim.dt:
+        if _due(t, self.g["lift_end"], sim.dt):
             sim.set_wall_velocity(CONE, np.zeros(3))
 
     def measure(self, sim):
@@ -344,9 +348,11 @@ class SlumpCase:
             "detached": Quantity(float(detached), "1", "particles not connected to the main body at the end"),
             "cone_volume": Quantity(g["volume"], "m3", "cone volume Omega (the specimen volume)"),
         }
-        err = (tau_inf - tau0) / tau0 if regime else float("nan")
-        return metrics, (err, "1", "relative difference of the Roussel-Coussot inferred yield stress from "
-                                   "material.tau0 where the spread regime applies (spread_regime = 1), else NaN")
+        metrics["yield_stress_residual"] = Quantity(
+            (tau_inf - tau0) / tau0 if regime else float("nan"), "1",
+            "signed relative difference of the Roussel-Coussot inferred yield stress from material.tau0 where "
+            "the spread regime applies (spread_regime = 1), else NaN")
+        return metrics
 
     def setup(self) -> SceneSetup:
         g = self.g
@@ -360,6 +366,11 @@ class SlumpCase:
         )
         setup.scene = self  # for tests and scripts
         return setup
+
+
+def _due(t: float, event: float, dt: float) -> bool:
+    """Whether the step at time `t` (s) is the one that runs the event at `event` (s)."""
+    return -1e-9 * dt <= t - event < dt * (1.0 - 1e-9)
 
 
 def build(cfg: dict, rng: np.random.Generator) -> SceneSetup:
