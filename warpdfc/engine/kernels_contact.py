@@ -24,6 +24,7 @@ import warp as wp
 
 from warpdfc.engine.contact import ContactFlags, contact_funcs
 from warpdfc.engine.kernels_neighbours import MASK_BITS
+from warpdfc.engine.periodic import PeriodicBox, periodic_funcs
 from warpdfc.engine.state import PairHistory, WallHistory
 from warpdfc.physics.law import Material, half_log_ratio, log_ratio, viscous_tensors
 from warpdfc.walls.device import BOX, Wall, wall_contact
@@ -40,7 +41,7 @@ NOT_HARD = wp.constant(-1.0e30)
 
 @functools.cache
 def pair_kernel(flags: ContactFlags, *, half: bool, walls_in_pair: bool = False, max_registers: int | None = None,
-                prefetch: bool = False):
+                prefetch: bool = False, periodic: int = 0, lees_edwards: bool = False):
     """The particle-pair force kernel for `flags` (over the Verlet list).
 
     With `flags.thixotropy` a new contact takes the mean structural parameter of its two
@@ -68,13 +69,19 @@ def pair_kernel(flags: ContactFlags, *, half: bool, walls_in_pair: bool = False,
     `max_registers`: a cap on the registers a CUDA thread may use (``__maxnreg__``; None: the
     compiler's choice), which trades spills for more resident warps. `prefetch`: load the next
     neighbour's index, centre and radius before evaluating the current one (software pipelining
-    of the gather; the same forces)."""
+    of the gather; the same forces).
+
+    `periodic` (a bit mask of the periodic axes, `warpdfc.engine.periodic`; 0: none, and none
+    of this is compiled): each pair by the minimum image of its float64 separation; with
+    `lees_edwards` the image across a z face also slides along x and moves at -+rate Lz."""
     history, spin, insertion, implicit = flags.history, flags.spin, flags.insertion, flags.implicit
     fn = contact_funcs(flags)
     new_pair_memory, find_pair_slot, load_memory = fn.new_pair_memory, fn.find_pair_slot, fn.load_memory
     store_pair_contact, contact_law = fn.store_pair_contact, fn.contact_law
     if walls_in_pair:
         wall_contacts = wall_contacts_func(flags, out_of_line=True)
+    if periodic:
+        minimum_image = periodic_funcs(periodic, lees_edwards)[0]
 
     @wp.kernel(module="unique", module_options=FORCE_KERNEL_OPTIONS,
                **({"cuda_max_registers": int(max_registers)} if max_registers else {}))
@@ -90,6 +97,7 @@ def pair_kernel(flags: ContactFlags, *, half: bool, walls_in_pair: bool = False,
         dt: wp.float32,
         walls: wp.array(dtype=Wall),
         walls_per_world: wp.int32,
+        boxes: wp.array(dtype=PeriodicBox),
         # State in:
         x_in: wp.array(dtype=wp.vec3d),
         v_in: wp.array(dtype=wp.vec3f),
@@ -168,7 +176,12 @@ def pair_kernel(flags: ContactFlags, *, half: bool, walls_in_pair: bool = False,
                 j = neighbours_in[k, i]
                 Rj = outer_radius[j]
                 xj = x_in[j]
-            dx = wp.vec3f(xj - xi)  # float64 difference, then float32: the offset is small
+            dv_image = wp.float64(0.0)  # x velocity of j's Lees-Edwards image over j's own, m/s
+            if wp.static(periodic != 0):
+                separation, dv_image = minimum_image(xj - xi, boxes[world[i]], time_in[0])
+                dx = wp.vec3f(separation)
+            else:
+                dx = wp.vec3f(xj - xi)  # float64 difference, then float32: the offset is small
             L2 = wp.dot(dx, dx)
             R_sum = Ri + Rj
             if L2 >= R_sum * R_sum or L2 == 0.0:
@@ -193,6 +206,8 @@ def pair_kernel(flags: ContactFlags, *, half: bool, walls_in_pair: bool = False,
             # contact-point velocity of j relative to i: u_j - u_i with u_i = v_i + w_i x (a_i e_N)
             # and u_j = v_j - w_j x (a_j e_N), in one cross product
             du = v_in[j] - vi
+            if wp.static(lees_edwards):
+                du = du + wp.vec3f(wp.float32(dv_image), 0.0, 0.0)
             wj = wp.vec3f(0.0)
             if wp.static(spin):
                 wj = w_in[j]
@@ -328,7 +343,7 @@ def eval_pair_forces(kernel, model, state, *, block_dim: int) -> None:
     m, s = model, state
     wp.launch(kernel, dim=m.n_particles, block_dim=block_dim,
               inputs=[m.outer_radius, m.aggregate_radius, m.mortar_thickness, m.inertia, m.world, m.materials,
-                      m.materials_per_world, m.dt, m.walls, m.walls_per_world,
+                      m.materials_per_world, m.dt, m.walls, m.walls_per_world, m.boxes,
                       s.x, s.v, s.w, s.active, s.step, s.time, s.neighbours, s.neighbour_count, s.wall_near,
                       s.structure_mean],
               outputs=[s.pair_history, s.wall_history, s.energy, s.force, s.torque, s.overflow, s.damping,

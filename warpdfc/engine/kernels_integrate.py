@@ -16,9 +16,12 @@ import functools
 
 import warp as wp
 
+from warpdfc.engine.periodic import PeriodicBox, periodic_funcs
+
 
 @functools.cache
-def integrate_kernel(*, spin: bool, orientation: bool, insertion: bool, verlet: bool = False, implicit: bool = False):
+def integrate_kernel(*, spin: bool, orientation: bool, insertion: bool, verlet: bool = False, implicit: bool = False,
+                     periodic: int = 0, lees_edwards: bool = False):
     """The integration kernel for one combination of features.
 
     With `verlet` it is the first half of velocity Verlet instead: half kick with the old
@@ -31,7 +34,14 @@ def integrate_kernel(*, spin: bool, orientation: bool, insertion: bool, verlet: 
     particle's contacts (and likewise for spin). A steady state (F = 0) is unchanged, so creep
     rates are those of the explicit law, but the step no longer has a viscous stability limit:
     the factor 2 makes the relative velocity of a pair decay monotonically, ``m / (m + 2 dt k)``
-    per step, however stiff the damping."""
+    per step, however stiff the damping.
+
+    With a `periodic` axis mask (`warpdfc.engine.periodic`) a centre that left the box comes
+    back through the opposite face (with the Lees-Edwards jump of its x velocity), the motion
+    since the list build is taken by the minimum image, and the clock is left to
+    `advance_clock_kernel` (launched next): every thread reads the time for the offset."""
+    if periodic:
+        minimum_image, wrap_into_box, _ = periodic_funcs(periodic, lees_edwards)
 
     @wp.kernel(module="unique")
     def integrate(
@@ -43,6 +53,7 @@ def integrate_kernel(*, spin: bool, orientation: bool, insertion: bool, verlet: 
         world: wp.array(dtype=wp.int32),
         gravity: wp.array(dtype=wp.vec3f),
         dt: wp.float32,
+        boxes: wp.array(dtype=PeriodicBox),
         # In:
         trigger_sq: wp.float64,
         stale_sq: wp.float64,
@@ -67,9 +78,10 @@ def integrate_kernel(*, spin: bool, orientation: bool, insertion: bool, verlet: 
         w_half_out: wp.array(dtype=wp.vec3f),
     ):
         i = wp.tid()
-        if i == 0:
-            step_out[0] = step_out[0] + 1
-            time_out[0] = time_out[0] + wp.float64(dt)
+        if wp.static(periodic == 0):
+            if i == 0:
+                step_out[0] = step_out[0] + 1
+                time_out[0] = time_out[0] + wp.float64(dt)
         if wp.static(insertion):
             if active_in[i] == 0:
                 return
@@ -86,8 +98,21 @@ def integrate_kernel(*, spin: bool, orientation: bool, insertion: bool, verlet: 
         else:
             v_out[i] = v_new
         x_new = x_out[i] + wp.vec3d(v_new * dt)
+        if wp.static(periodic != 0):
+            box = boxes[world[i]]
+            t_next = time_out[0] + wp.float64(dt)  # the clock after this step (advanced next)
+            v_end = v_out[i]
+            x_new, v_wrapped = wrap_into_box(x_new, v_end, box, t_next)
+            if wp.static(lees_edwards):
+                jump = v_wrapped - v_end
+                v_out[i] = v_wrapped
+                v_new = v_new + jump
+                if wp.static(verlet):
+                    v_half_out[i] = v_half_out[i] + jump
         x_out[i] = x_new
         moved = x_new - x_ref_in[i]
+        if wp.static(periodic != 0):
+            moved, dv_unused = minimum_image(moved, boxes[world[i]], time_out[0] + wp.float64(dt))
         moved_sq = wp.dot(moved, moved)
         # the distance covered by the end of the next chunk, |moved| + |v| horizon, bounded by
         # sqrt(2 (moved^2 + (|v| horizon)^2)) (no square root)
@@ -157,7 +182,7 @@ def eval_integration(kernel, model, state, *, skin: float, look_ahead: float) ->
     skin within `look_ahead` (s), and marks the list stale past half the skin."""
     m, s = model, state
     wp.launch(kernel, dim=m.n_particles,
-              inputs=[m.inv_mass, m.inv_inertia, m.mass, m.inertia, m.world, m.gravity, m.dt,
+              inputs=[m.inv_mass, m.inv_inertia, m.mass, m.inertia, m.world, m.gravity, m.dt, m.boxes,
                       (0.25 * skin) ** 2, (0.5 * skin) ** 2, look_ahead ** 2,
                       s.force, s.torque, s.active, s.x_ref, s.damping, s.damping_rot],
               outputs=[s.x, s.v, s.w, s.q, s.step, s.time, s.rebuild, s.stale, s.v_half, s.w_half],

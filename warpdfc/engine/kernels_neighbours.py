@@ -15,6 +15,7 @@ import functools
 
 import warp as wp
 
+from warpdfc.engine.periodic import PeriodicBox, periodic_funcs
 from warpdfc.walls.device import BOX, Wall, wall_contact
 
 #: Wall contacts per particle that the near-wall mask can describe (one bit each); the next
@@ -23,7 +24,8 @@ MASK_BITS = wp.constant(30)
 
 
 @functools.cache
-def neighbour_kernel(*, grouped: bool, insertion: bool, half: bool, shifted: bool = False):
+def neighbour_kernel(*, grouped: bool, insertion: bool, half: bool, shifted: bool = False, periodic: int = 0,
+                     lees_edwards: bool = False):
     """Verlet-list build: for each particle, every other particle of its world whose outer
     sphere comes within `skin` of its own (with `half`, only those of higher index). Positions
     at the build go to `x_ref`; integration raises the rebuild flag once any particle has moved
@@ -33,7 +35,15 @@ def neighbour_kernel(*, grouped: bool, insertion: bool, half: bool, shifted: boo
     world's points of a cell, found by two binary searches a cell) or `shifted`: the grid holds
     ``x + world_shift[world]`` (`shift_positions_kernel`), each world moved by whole cells so
     that worlds, which usually occupy the same region, land in different cells, and a query
-    skips the few points of other worlds that share its cells (correct whatever the shifts)."""
+    skips the few points of other worlds that share its cells (correct whatever the shifts).
+
+    With a `periodic` axis mask (`warpdfc.engine.periodic`), a particle within reach of a
+    periodic face also queries the grid at the images across it (up to 8 queries at a corner,
+    Lees-Edwards' sliding z images included), and a neighbour is listed once, by the image
+    within reach; the grid itself need not wrap with the box."""
+    n_images = 27 if periodic else 1
+    if periodic:
+        image_query_point = periodic_funcs(periodic, lees_edwards)[2]
 
     @wp.kernel(module="unique")
     def build_neighbours(
@@ -41,6 +51,7 @@ def neighbour_kernel(*, grouped: bool, insertion: bool, half: bool, shifted: boo
         outer_radius: wp.array(dtype=wp.float32),
         world: wp.array(dtype=wp.int32),
         max_outer_radius: wp.float32,
+        boxes: wp.array(dtype=PeriodicBox),
         # In:
         grid: wp.uint64,
         skin: wp.float32,
@@ -48,6 +59,7 @@ def neighbour_kernel(*, grouped: bool, insertion: bool, half: bool, shifted: boo
         # State in:
         x_in: wp.array(dtype=wp.vec3d),
         active_in: wp.array(dtype=wp.int32),
+        time_in: wp.array(dtype=wp.float64),
         # State out:
         neighbours_out: wp.array2d(dtype=wp.int32),
         neighbour_count_out: wp.array(dtype=wp.int32),
@@ -66,32 +78,41 @@ def neighbour_kernel(*, grouped: bool, insertion: bool, half: bool, shifted: boo
         capacity = neighbours_out.shape[0]
         wi = world[i]
         reach_max = wp.float64(Ri + max_outer_radius + skin)
-        # one query, set up once (a query loads its first cell's range when made)
-        if wp.static(shifted):
-            query = wp.hash_grid_query(grid, xi + world_shift[wi], reach_max)
-        elif wp.static(grouped):
-            query = wp.hash_grid_query(grid, xi, reach_max, wi)
-        else:
-            query = wp.hash_grid_query(grid, xi, reach_max)
-        j = int(0)
-        while wp.hash_grid_query_next(query, j):
-            if j == i:
-                continue
+        for image in range(n_images):
+            # the point queried: the particle, or where the images of the others across a
+            # periodic face would come within reach of it
+            q = xi
+            if wp.static(periodic != 0):
+                used = bool(True)
+                q, used = image_query_point(xi, boxes[wi], time_in[0], wp.float64(reach_max), image)
+                if not used:
+                    continue
+            # one query, set up once (a query loads its first cell's range when made)
             if wp.static(shifted):
-                if world[j] != wi:
+                query = wp.hash_grid_query(grid, q + world_shift[wi], reach_max)
+            elif wp.static(grouped):
+                query = wp.hash_grid_query(grid, q, reach_max, wi)
+            else:
+                query = wp.hash_grid_query(grid, q, reach_max)
+            j = int(0)
+            while wp.hash_grid_query_next(query, j):
+                if j == i:
                     continue
-            if wp.static(half):
-                if j < i:
-                    continue
-            if wp.static(insertion):
-                if active_in[j] == 0:
-                    continue
-            dx = wp.vec3f(x_in[j] - xi)
-            reach = Ri + outer_radius[j] + skin
-            if wp.dot(dx, dx) < reach * reach:
-                if count < capacity:
-                    neighbours_out[count, i] = j
-                count += 1
+                if wp.static(shifted):
+                    if world[j] != wi:
+                        continue
+                if wp.static(half):
+                    if j < i:
+                        continue
+                if wp.static(insertion):
+                    if active_in[j] == 0:
+                        continue
+                dx = wp.vec3f(x_in[j] - q)
+                reach = Ri + outer_radius[j] + skin
+                if wp.dot(dx, dx) < reach * reach:
+                    if count < capacity:
+                        neighbours_out[count, i] = j
+                    count += 1
         if count > capacity:
             wp.atomic_max(neighbour_overflow_out, wi, count)
             count = capacity
@@ -137,7 +158,8 @@ def eval_neighbour_list(kernel, model, state, grid: wp.HashGrid, *, cell: float,
     else:
         grid.build(s.x, cell, groups=m.world if m.features.grouped else None)
     wp.launch(kernel, dim=m.n_particles,
-              inputs=[m.outer_radius, m.world, m.max_outer_radius, grid.id, skin, world_shift, s.x, s.active],
+              inputs=[m.outer_radius, m.world, m.max_outer_radius, m.boxes, grid.id, skin, world_shift, s.x, s.active,
+                      s.time],
               outputs=[s.neighbours, s.neighbour_count, s.x_ref, s.neighbour_overflow], device=m.device)
 
 

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 import warp as wp
 
+from warpdfc.engine.periodic import box_rows, periodic_mask
 from warpdfc.engine.state import State, pair_history, slot_table, wall_history
 from warpdfc.physics.law import Material, make_material
 from warpdfc.physics.material import MaterialParams, particle_mass, thixotropy_parameters
@@ -45,6 +46,9 @@ class Features:
             energy-balance error indicator.
         verlet: velocity Verlet (second order) instead of the paper's symplectic Euler.
         implicit_viscous: viscous stresses treated implicitly per particle (``solver.viscous``).
+        periodic: bit mask of the periodic axes (x 1, y 2, z 4; 0: none, and none of the
+            periodic code is compiled), `warpdfc.engine.periodic`.
+        lees_edwards: Lees-Edwards sliding z images (simple shear along x, gradient z).
     """
 
     spin: bool
@@ -62,6 +66,8 @@ class Features:
     rest_strain: bool = False
     rolling: bool = False
     thixotropy: bool = False
+    periodic: int = 0
+    lees_edwards: bool = False
 
     @staticmethod
     def decide(setups: list, materials: list[MaterialParams], *, energy: bool = True,
@@ -76,6 +82,13 @@ class Features:
         thixotropy = any(m.thixotropy is not None for m in every)
         all_contacts = build_up or friction or rolling or thixotropy
         walls = setups[0].walls
+        periodic = periodic_mask(setups[0].periodic)
+        lees_edwards = setups[0].shear_rate is not None
+        for s in setups:
+            if periodic_mask(s.periodic) != periodic or (s.shear_rate is not None) != lees_edwards:
+                raise ValueError("all worlds of one model need the same periodic axes and Lees-Edwards choice")
+        if lees_edwards and (periodic & 5) != 5:
+            raise ValueError("Lees-Edwards boundaries need periodic x (flow) and z (gradient) axes")
         return Features(
             spin=needs.spin,
             orientation=needs.spin and needs.orientation,
@@ -92,6 +105,8 @@ class Features:
             energy=energy,
             verlet=integrator == "velocity_verlet",
             implicit_viscous=viscous == "implicit",
+            periodic=periodic,
+            lees_edwards=lees_edwards,
         )
 
 
@@ -112,6 +127,7 @@ class Model:
             step by `upload_walls`; wall_specs: the host-side `WallSpec` lists.
         wall_slots: wall-history slots per particle (sum of the walls' contacts).
         gravity: m/s^2, (W,) vec3f.
+        boxes: each world's periodic box (`PeriodicBox`, (W,); read only with periodic axes).
         max_outer_radius: largest R, m (neighbour cut-off and grid cell size).
         dt: time step, s. features: the `Features` in use. device: Warp device.
         history_follows_list: the pair-history slots are sized with the neighbour list
@@ -136,6 +152,7 @@ class Model:
     wall_specs: list
     wall_slots: int
     gravity: wp.array
+    boxes: wp.array
     max_outer_radius: float
     dt: float
     features: Features
@@ -221,6 +238,8 @@ def build(
         wall_specs=[s.walls for s in setups],
         wall_slots=wall_slots,
         gravity=arr(np.asarray(gravities, np.float64).reshape(n_worlds, 3), wp.vec3f),
+        boxes=box_rows([(s.box_lower, s.box_length, s.shear_rate or 0.0) if features.periodic else None
+                        for s in setups], device),
         max_outer_radius=float(R.max()),
         dt=float(dt),
         features=features,

@@ -19,6 +19,7 @@ from warpdfc.engine.kernels_integrate import eval_integration, eval_verlet_kick,
 from warpdfc.engine.kernels_neighbours import (eval_neighbour_list, eval_wall_masks, neighbour_kernel,
                                                shift_positions_kernel, wall_cull_kernel)
 from warpdfc.engine.model import Model
+from warpdfc.engine.periodic import AXIS_BITS, advance_clock_kernel, eval_advance_clock
 from warpdfc.engine.policy import policy_for
 from warpdfc.engine.state import State, resize_history, slot_table
 from warpdfc.physics.tolerances import (CHUNK, CPU_CHUNK, CPU_SKIN_FRACTION, CPU_SMALL_SKIN_PARTICLES,
@@ -116,11 +117,15 @@ class Solver:
         self._grid_x = wp.empty(model.n_particles if self.shifted_worlds else 0, dtype=wp.vec3d, device=dev)
         self.half_list = policy.half_list
         self._neighbours = neighbour_kernel(grouped=grouped, insertion=f.insertion, half=self.half_list,
-                                            shifted=self.shifted_worlds)
+                                            shifted=self.shifted_worlds, periodic=f.periodic,
+                                            lees_edwards=f.lees_edwards)
+        #: Lees-Edwards: how fast (m/s) the sliding images move past the cell, at most
+        self._image_speed = self._check_periodic_boxes() if f.periodic else 0.0
         walls_in_pair = f.walls and policy.walls_in_pair
         contact = ContactFlags.of(f, series_log=policy.series_log)
         self._pair = pair_kernel(contact, half=self.half_list, walls_in_pair=walls_in_pair,
-                                 max_registers=policy.pair_max_registers, prefetch=policy.pair_prefetch)
+                                 max_registers=policy.pair_max_registers, prefetch=policy.pair_prefetch,
+                                 periodic=f.periodic, lees_edwards=f.lees_edwards)
         compact = f.walls and not walls_in_pair and policy.compact_walls
         self._wall = wall_kernel(contact, compact=compact) if f.walls and not walls_in_pair else None
         self._cull = (wall_cull_kernel(box_faces=f.box_faces, insertion=f.insertion, compact=compact) if f.walls
@@ -128,12 +133,14 @@ class Solver:
         self._near_list = wp.zeros(model.n_particles if compact else 1, dtype=wp.int32, device=dev)
         self._near_count = wp.zeros(1, dtype=wp.int32, device=dev)
         self._integrate = integrate_kernel(spin=f.spin, orientation=f.orientation, insertion=f.insertion,
-                                           verlet=f.verlet, implicit=f.implicit_viscous)
+                                           verlet=f.verlet, implicit=f.implicit_viscous, periodic=f.periodic,
+                                           lees_edwards=f.lees_edwards)
         self._kick = verlet_kick_kernel(spin=f.spin, insertion=f.insertion) if f.verlet else None
         # compile (or load from the cache) every kernel of the step now, in parallel, so that a
         # run's wall time does not include it
         kernels = [self._neighbours, self._pair, self._wall, self._cull, self._integrate, self._kick,
-                   shift_positions_kernel if self.shifted_worlds else None]
+                   shift_positions_kernel if self.shifted_worlds else None,
+                   advance_clock_kernel if f.periodic else None]
         if f.thixotropy:
             kernels.append(structure_mean_kernel)
         wp.force_load(device=self.device, modules=[k.module for k in kernels if k is not None])
@@ -152,6 +159,28 @@ class Solver:
         self._fit_neighbour_list()
         if self._kick is not None:
             self._forces()  # velocity Verlet starts from the forces of the initial state
+
+    def _check_periodic_boxes(self) -> float:
+        """Refuse a periodic box shorter than two grid cells along a periodic axis (then two images
+        of a particle could both be within reach, and the minimum image would miss one), and
+        return the fastest Lees-Edwards image speed, ``|shear_rate| length_z`` (m/s)."""
+        rows = self.model.boxes.numpy()
+        for axis, bit in enumerate(AXIS_BITS):
+            if self.model.features.periodic & bit:
+                shortest = float(np.min(rows["length"][:, axis]))
+                if shortest <= 2.0 * self.cell:
+                    raise ValueError(f"periodic box length {shortest:g} m along axis {'xyz'[axis]} must exceed two "
+                                     f"neighbour cells ({2.0 * self.cell:g} m: 4 outer radii plus twice the skin)")
+        if not self.model.features.lees_edwards:
+            return 0.0
+        return float(np.max(np.abs(rows["shear_rate"]) * rows["length"][:, 2]))
+
+    def _images_outran_list(self, steps_ahead: int) -> bool:
+        """Lees-Edwards: the sliding images will have moved a quarter of the skin past the cell
+        since the last build within the next `steps_ahead` steps (the particles' own motion is
+        watched by the integrator; this is the images' shift on top of it)."""
+        drift = self._image_speed * (self._steps_since_build + steps_ahead) * self.model.dt
+        return drift > 0.25 * self.skin
 
     # -- neighbour list -------------------------------------------------------------------
     def _build_neighbours(self) -> None:
@@ -233,8 +262,12 @@ class Solver:
         if self._kick is None:
             self._forces()
             eval_integration(self._integrate, m, s, skin=self.skin, look_ahead=self._look_ahead)
+            if m.features.periodic:
+                eval_advance_clock(m, s)
             return
         eval_integration(self._integrate, m, s, skin=self.skin, look_ahead=self._look_ahead)
+        if m.features.periodic:
+            eval_advance_clock(m, s)
         self._forces()
         eval_verlet_kick(self._kick, m, s)
 
@@ -260,12 +293,13 @@ class Solver:
         self.version += 1
         first = True
         while n_steps > 0:
-            if self._rebuild_now or self._walls_outran_masks() or self._flag_raised(every=first):
+            k = min(n_steps, self.chunk)
+            if (self._rebuild_now or self._walls_outran_masks() or self._flag_raised(every=first)
+                    or (self._image_speed > 0.0 and self._images_outran_list(k))):
                 self._build_neighbours()
                 self._rebuild_now = False
                 self._pending_flags.clear()  # raised before this build: answered by it
             first = False
-            k = min(n_steps, self.chunk)
             self._replay(k)
             self._steps_since_build += k
             n_steps -= k

@@ -90,6 +90,10 @@ class SceneSetup:
             `on_event(sim, t)` will make, in order (optional). The engine answers those of every
             world at a stop in one launch, before the events; an event that then asks something
             else, or after writing its world's state, gets a fresh answer. It must change nothing.
+        periodic: per axis, whether the world is periodic along it (docs/periodic.md); with
+            any, `box_lower` and `box_length` (m, (3,)) give the box, and the centres must lie in it.
+        shear_rate: Lees-Edwards simple shear, d v_x / d z, 1/s (None: no sliding images; needs
+            x and z periodic).
     """
 
     x: np.ndarray
@@ -109,6 +113,10 @@ class SceneSetup:
     max_neighbours: Optional[int] = None
     measure_reads: tuple = ()
     event_queries: Optional[Callable] = None
+    periodic: tuple = (False, False, False)
+    box_lower: Optional[np.ndarray] = None
+    box_length: Optional[np.ndarray] = None
+    shear_rate: Optional[float] = None
 
     @property
     def n_particles(self) -> int:

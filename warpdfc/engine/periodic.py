@@ -1,0 +1,245 @@
+"""Periodic boundaries and Lees-Edwards sliding boundaries, in the kernels (docs/periodic.md).
+
+A world may be periodic along any of its axes, in a box ``[lower, lower + length)``. Particles
+are not copied: the neighbour build queries the grid at the images of a particle that lies
+within reach of a periodic face (`image_query_point`), the pair kernel takes the minimum image
+of every pair's float64 separation (`minimum_image`), and the integrator wraps a centre that
+crossed a face back into the box with one float64 addition (`wrap_into_box`).
+
+Lees-Edwards (homogeneous simple shear): flow along x, gradient along z, at `shear_rate` (1/s).
+The image of the cell across the upper z face is shifted along x by the accumulated offset
+``shear_rate * length_z * t`` (mod ``length_x``) and moves ``shear_rate * length_z`` faster along
+x; a centre that crosses the upper z face comes back through the lower one with its x shifted
+back by the offset and its x velocity lowered by ``shear_rate * length_z`` (LAMMPS' ``remap v``),
+and the reverse through the lower face. It needs x and z periodic.
+
+Which axes are periodic, and whether Lees-Edwards is on, are compile-time choices (a bit mask
+and a flag, `wp.static`): a run with no periodic axis compiles none of this code.
+"""
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+import warp as wp
+
+#: Bit of each axis in a periodic mask (x: 1, y: 2, z: 4).
+AXIS_BITS = (1, 2, 4)
+
+
+@wp.struct
+class PeriodicBox:
+    """One world's periodic box (read only along its periodic axes).
+
+    Attributes:
+        lower: lower corner, m                                                      vec3d
+        length: edge lengths, m                                                     vec3d
+        shear_rate: Lees-Edwards shear rate d v_x / d z, 1/s (0 without)            float64
+    """
+
+    lower: wp.vec3d
+    length: wp.vec3d
+    shear_rate: wp.float64
+
+
+def periodic_mask(axes) -> int:
+    """The bit mask (`AXIS_BITS`) of three per-axis booleans."""
+    return sum(bit for bit, on in zip(AXIS_BITS, axes) if on)
+
+
+def box_rows(boxes: list, device) -> wp.array:
+    """A (W,) `PeriodicBox` array from (lower, length, shear_rate) per world (None: a box that is
+    never read, for a world of a model without periodic axes)."""
+    rows = []
+    for entry in boxes:
+        box = PeriodicBox()
+        lower, length, rate = entry if entry is not None else (np.zeros(3), np.ones(3), 0.0)
+        box.lower = wp.vec3d(*np.asarray(lower, np.float64))
+        box.length = wp.vec3d(*np.asarray(length, np.float64))
+        box.shear_rate = wp.float64(rate)
+        rows.append(box)
+    return wp.array(rows, dtype=PeriodicBox, device=device)
+
+
+@wp.func
+def shear_offset(box: PeriodicBox, t: wp.float64) -> wp.float64:
+    """The x shift of the image across the upper z face at time `t`, m, in [0, length_x)."""
+    s = box.shear_rate * box.length[2] * t
+    return s - box.length[0] * wp.floor(s / box.length[0])
+
+
+@functools.cache
+def periodic_funcs(mask: int, lees_edwards: bool):
+    """(minimum_image, wrap_into_box, image_query_point) for a periodic `mask` and Lees-Edwards
+    flag; each is compiled for those only."""
+    px, py, pz = (mask & 1) != 0, (mask & 2) != 0, (mask & 4) != 0
+
+    @wp.func
+    def minimum_image(d: wp.vec3d, box: PeriodicBox, t: wp.float64):
+        """(d', dv_x): the separation `d` = x_j - x_i (float64, both centres in the box) of the
+        image of j nearest to i, and the x velocity that image has over j (Lees-Edwards), m/s."""
+        dx = d[0]
+        dy = d[1]
+        dz = d[2]
+        dv_x = wp.float64(0.0)
+        if wp.static(pz):
+            Lz = box.length[2]
+            if dz > wp.float64(0.5) * Lz:  # the image below i: the lower cell, shifted back
+                dz = dz - Lz
+                if wp.static(lees_edwards):
+                    dx = dx - shear_offset(box, t)
+                    dv_x = -box.shear_rate * Lz
+            elif dz < wp.float64(-0.5) * Lz:  # the image above i: the upper cell
+                dz = dz + Lz
+                if wp.static(lees_edwards):
+                    dx = dx + shear_offset(box, t)
+                    dv_x = box.shear_rate * Lz
+        if wp.static(py):
+            Ly = box.length[1]
+            if dy > wp.float64(0.5) * Ly:
+                dy = dy - Ly
+            elif dy < wp.float64(-0.5) * Ly:
+                dy = dy + Ly
+        if wp.static(px):
+            # after a Lees-Edwards shift |dx| may reach 2 length_x: the nearest whole number of cells
+            Lx = box.length[0]
+            dx = dx - Lx * wp.floor(dx / Lx + wp.float64(0.5))
+        return wp.vec3d(dx, dy, dz), dv_x
+
+    @wp.func
+    def wrap_into_box(x: wp.vec3d, v: wp.vec3f, box: PeriodicBox, t: wp.float64):
+        """(x', v'): a centre that has left the box along a periodic axis brought back through
+        the opposite face (one float64 addition of the length, so x' is exactly the float64 of
+        x -+ L), and its velocity with the Lees-Edwards jump, at time `t` (a step moves a centre
+        by far less than a length, so one addition suffices)."""
+        c0 = x[0]
+        c1 = x[1]
+        c2 = x[2]
+        vx = v[0]
+        if wp.static(pz):
+            lo = box.lower[2]
+            Lz = box.length[2]
+            if c2 >= lo + Lz:
+                c2 = c2 - Lz
+                if wp.static(lees_edwards):
+                    c0 = c0 - shear_offset(box, t)
+                    vx = vx - wp.float32(box.shear_rate * Lz)
+            elif c2 < lo:
+                c2 = c2 + Lz
+                if wp.static(lees_edwards):
+                    c0 = c0 + shear_offset(box, t)
+                    vx = vx + wp.float32(box.shear_rate * Lz)
+        if wp.static(py):
+            lo = box.lower[1]
+            if c1 >= lo + box.length[1]:
+                c1 = c1 - box.length[1]
+            elif c1 < lo:
+                c1 = c1 + box.length[1]
+        if wp.static(px):
+            lo = box.lower[0]
+            if c0 >= lo + box.length[0]:
+                c0 = c0 - box.length[0]
+            elif c0 < lo:
+                c0 = c0 + box.length[0]
+        return wp.vec3d(c0, c1, c2), wp.vec3f(vx, v[1], v[2])
+
+    @wp.func
+    def image_query_point(x: wp.vec3d, box: PeriodicBox, t: wp.float64, reach: wp.float64, image: wp.int32):
+        """(q, used): where the neighbour build queries for image `image` (0..26: (n_x, n_y, n_z)
+        in {-1, 0, 1}^3, 13 being the cell itself) of the other particles around a centre `x`,
+        and whether that image can hold a neighbour within `reach` at all. The image n of a
+        centre y lies at y + n L (Lees-Edwards: plus n_z times the offset along x), so the query
+        is at x - n L; an image is used only along a periodic axis and only where `x` (after the
+        z image's shift along x, wrapped back into the box) lies within `reach` of the face it
+        looks across. With every length above twice the reach, at most one image of a particle
+        lies within reach, so no pair is listed twice."""
+        nx = image % 3 - 1
+        ny = (image // 3) % 3 - 1
+        nz = image // 9 - 1
+        q0 = x[0]
+        q1 = x[1]
+        q2 = x[2]
+        used = True
+        if nz != 0:
+            if wp.static(pz):
+                lo = box.lower[2]
+                Lz = box.length[2]
+                if nz > 0:
+                    used = used and q2 > lo + Lz - reach
+                else:
+                    used = used and q2 < lo + reach
+                q2 = q2 - wp.float64(nz) * Lz
+                if wp.static(lees_edwards):
+                    # the image cell across z slides along x: look where its particles are
+                    q0 = q0 - wp.float64(nz) * shear_offset(box, t)
+                    Lx = box.length[0]
+                    q0 = q0 - Lx * wp.floor((q0 - box.lower[0]) / Lx)
+            else:
+                used = False
+        if ny != 0:
+            if wp.static(py):
+                lo = box.lower[1]
+                Ly = box.length[1]
+                if ny > 0:
+                    used = used and q1 > lo + Ly - reach
+                else:
+                    used = used and q1 < lo + reach
+                q1 = q1 - wp.float64(ny) * Ly
+            else:
+                used = False
+        if nx != 0:
+            if wp.static(px):
+                lo = box.lower[0]
+                Lx = box.length[0]
+                if nx > 0:
+                    used = used and q0 > lo + Lx - reach
+                else:
+                    used = used and q0 < lo + reach
+                q0 = q0 - wp.float64(nx) * Lx
+            else:
+                used = False
+        return wp.vec3d(q0, q1, q2), used
+
+    return minimum_image, wrap_into_box, image_query_point
+
+
+@wp.kernel(module="unique")
+def advance_clock_kernel(
+    # Model:
+    dt: wp.float32,
+    # State out:
+    step_out: wp.array(dtype=wp.int32),
+    time_out: wp.array(dtype=wp.float64),
+):
+    """The step counter and clock, advanced after a periodic run's integration (whose threads
+    read the time for the Lees-Edwards offset, so none of them may write it)."""
+    step_out[0] = step_out[0] + 1
+    time_out[0] = time_out[0] + wp.float64(dt)
+
+
+def eval_advance_clock(model, state) -> None:
+    """Advance `state`'s step and time by one step (`advance_clock_kernel`)."""
+    wp.launch(advance_clock_kernel, dim=1, inputs=[model.dt], outputs=[state.step, state.time], device=model.device)
+
+
+def minimum_image_np(d: np.ndarray, lower, length, periodic, shear_rate: float = 0.0, t: float = 0.0):
+    """NumPy float64 twin of `minimum_image` for (..., 3) separations: (d', dv_x)."""
+    d = np.array(d, np.float64, copy=True)
+    length = np.asarray(length, np.float64)
+    dv = np.zeros(d.shape[:-1])
+    if periodic[2]:
+        off = 0.0
+        if shear_rate != 0.0:
+            s = shear_rate * length[2] * t
+            off = s - length[0] * np.floor(s / length[0])
+        up = d[..., 2] > 0.5 * length[2]
+        down = d[..., 2] < -0.5 * length[2]
+        d[..., 2] = np.where(up, d[..., 2] - length[2], np.where(down, d[..., 2] + length[2], d[..., 2]))
+        d[..., 0] = np.where(up, d[..., 0] - off, np.where(down, d[..., 0] + off, d[..., 0]))
+        dv = np.where(up, -shear_rate * length[2], np.where(down, shear_rate * length[2], 0.0))
+    if periodic[1]:
+        dy = d[..., 1]
+        d[..., 1] = np.where(dy > 0.5 * length[1], dy - length[1], np.where(dy < -0.5 * length[1], dy + length[1], dy))
+    if periodic[0]:
+        d[..., 0] -= length[0] * np.floor(d[..., 0] / length[0] + 0.5)
+    return d, dv
