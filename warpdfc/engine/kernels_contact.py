@@ -41,7 +41,7 @@ NOT_HARD = wp.constant(-1.0e30)
 
 @functools.cache
 def pair_kernel(flags: ContactFlags, *, half: bool, walls_in_pair: bool = False, max_registers: int | None = None,
-                prefetch: bool = False, periodic: int = 0, lees_edwards: bool = False):
+                prefetch: bool = False, periodic: int = 0, lees_edwards: bool = False, virial: bool = False):
     """The particle-pair force kernel for `flags` (over the Verlet list).
 
     With `flags.thixotropy` a new contact takes the mean structural parameter of its two
@@ -73,7 +73,14 @@ def pair_kernel(flags: ContactFlags, *, half: bool, walls_in_pair: bool = False,
 
     `periodic` (a bit mask of the periodic axes, `warpdfc.engine.periodic`; 0: none, and none
     of this is compiled): each pair by the minimum image of its float64 separation; with
-    `lees_edwards` the image across a z face also slides along x and moves at -+rate Lz."""
+    `lees_edwards` the image across a z face also slides along x and moves at -+rate Lz.
+
+    With `virial`, each particle accumulates over time its share of its pair contacts' virial,
+    ``virial += dt * sum_j (x_i - x_j) (x) f_ij`` (f_ij the force of j on i, x_j the image nearest
+    to i; float64): the half list books a pair's whole term on its lower index, the gather half on
+    each side. Over the cell volume its rate is the contact part of the stress (compression
+    positive); wall contacts are not included. Likewise ``contact_time += dt * (pair contacts)``,
+    two per pair, booked as the virial is: its rate over the particles is the coordination."""
     history, spin, insertion, implicit = flags.history, flags.spin, flags.insertion, flags.implicit
     fn = contact_funcs(flags)
     new_pair_memory, find_pair_slot, load_memory = fn.new_pair_memory, fn.find_pair_slot, fn.load_memory
@@ -120,11 +127,16 @@ def pair_kernel(flags: ContactFlags, *, half: bool, walls_in_pair: bool = False,
         damping_rot_out: wp.array(dtype=wp.mat33f),
         structure_sum_out: wp.array(dtype=wp.float32),
         structure_count_out: wp.array(dtype=wp.int32),
+        virial_out: wp.array(dtype=wp.mat33d),
+        contact_time_out: wp.array(dtype=wp.float64),
     ):
         i = wp.tid()
         f = wp.vec3f(0.0)
         m = wp.vec3f(0.0)
         D = wp.mat33f(0.0)
+        if wp.static(virial):
+            W = wp.mat33d(wp.float64(0.0))
+            touching = int(0)
         K = wp.mat33f(0.0)
         lam_sum = float(0.0)
         lam_count = int(0)
@@ -259,6 +271,10 @@ def pair_kernel(flags: ContactFlags, *, half: bool, walls_in_pair: bool = False,
                     store_pair_contact(pair_history_out, slot, i, j, now, memory)
             F = area * s_tot
             f = f + F
+            if wp.static(virial):
+                # (x_i - x_j) (x) f_ij with f_ij = F, the force on i
+                W = W + wp.outer(wp.vec3d(-dx), wp.vec3d(F))
+                touching += 1
             arm = wp.vec3f(0.0)  # e_N x F: the moments of F on i and j are a_i and a_j times it
             if wp.static(spin):
                 arm = wp.cross(e_N, F)
@@ -321,6 +337,13 @@ def pair_kernel(flags: ContactFlags, *, half: bool, walls_in_pair: bool = False,
             e = energy_out[i]
             energy_out[i] = wp.vec3d(e[0] + wp.float64(dissipated * dt), e[1] + wp.float64(stored * dt),
                                      e[2] + wp.float64(supplied * dt))
+        if wp.static(virial):
+            weight = wp.float64(dt)
+            if wp.static(not half):
+                weight = wp.float64(0.5) * weight  # each pair is summed from both sides
+            virial_out[i] = virial_out[i] + weight * W
+            # the pair's two contacts (i with j and j with i), half of them from each side in a gather
+            contact_time_out[i] = contact_time_out[i] + wp.float64(2.0) * weight * wp.float64(touching)
 
     return pair_forces
 
@@ -347,7 +370,7 @@ def eval_pair_forces(kernel, model, state, *, block_dim: int) -> None:
                       s.x, s.v, s.w, s.active, s.step, s.time, s.neighbours, s.neighbour_count, s.wall_near,
                       s.structure_mean],
               outputs=[s.pair_history, s.wall_history, s.energy, s.force, s.torque, s.overflow, s.damping,
-                       s.damping_rot, s.structure_sum, s.structure_count],
+                       s.damping_rot, s.structure_sum, s.structure_count, s.virial, s.contact_time],
               device=m.device)
 
 

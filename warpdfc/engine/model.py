@@ -49,6 +49,8 @@ class Features:
         periodic: bit mask of the periodic axes (x 1, y 2, z 4; 0: none, and none of the
             periodic code is compiled), `warpdfc.engine.periodic`.
         lees_edwards: Lees-Edwards sliding z images (simple shear along x, gradient z).
+        virial: the pair kernel accumulates each particle's share of the contact virial (the
+            scene measures the stress from it).
     """
 
     spin: bool
@@ -68,6 +70,7 @@ class Features:
     thixotropy: bool = False
     periodic: int = 0
     lees_edwards: bool = False
+    virial: bool = False
 
     @staticmethod
     def decide(setups: list, materials: list[MaterialParams], *, energy: bool = True,
@@ -107,6 +110,7 @@ class Features:
             implicit_viscous=viscous == "implicit",
             periodic=periodic,
             lees_edwards=lees_edwards,
+            virial=needs.virial,
         )
 
 
@@ -294,6 +298,8 @@ def build(
         damping_rot=wp.zeros(n, dtype=wp.mat33f, device=device)
         if (f.implicit_viscous and f.spin)
         else _empty(wp.mat33f, device),
+        virial=wp.zeros(n, dtype=wp.mat33d, device=device) if f.virial else _empty(wp.mat33d, device),
+        contact_time=wp.zeros(n, dtype=wp.float64, device=device) if f.virial else _empty(wp.float64, device),
     )
     return model, state
 

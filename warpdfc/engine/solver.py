@@ -125,7 +125,7 @@ class Solver:
         contact = ContactFlags.of(f, series_log=policy.series_log)
         self._pair = pair_kernel(contact, half=self.half_list, walls_in_pair=walls_in_pair,
                                  max_registers=policy.pair_max_registers, prefetch=policy.pair_prefetch,
-                                 periodic=f.periodic, lees_edwards=f.lees_edwards)
+                                 periodic=f.periodic, lees_edwards=f.lees_edwards, virial=f.virial)
         compact = f.walls and not walls_in_pair and policy.compact_walls
         self._wall = wall_kernel(contact, compact=compact) if f.walls and not walls_in_pair else None
         self._cull = (wall_cull_kernel(box_faces=f.box_faces, insertion=f.insertion, compact=compact) if f.walls

@@ -159,6 +159,10 @@ class State:
         v_half, w_half: mid-step velocity and spin of velocity Verlet (empty otherwise).
         damping, damping_rot: summed linearised viscous resistance per particle, N s/m and
             N m s, (N,) mat33f (empty unless the viscous stresses are implicit).
+        virial: per particle, the time integral of its share of the pair contacts' virial
+            ``sum (x_i - x_j) (x) f_ij``, J s, (N,) mat33d (empty unless `Features.virial`);
+            contact_time: likewise its share of the time integral of the pair-contact count, s,
+            (N,) float64 (summed over the particles: twice the contacts' total time).
 
     The history tables are also offered under their flat names (``hist_id``, ``hist_eps``,
     ``hist_stamp``, ``hist_rest``, ``hist_strain``, ``hist_roll``, ``hist_lambda``; ``wall_hist``,
@@ -192,6 +196,8 @@ class State:
     w_half: wp.array
     damping: wp.array
     damping_rot: wp.array
+    virial: wp.array
+    contact_time: wp.array
 
     @property
     def hist_id(self) -> wp.array:

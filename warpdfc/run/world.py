@@ -123,6 +123,23 @@ class World:
             raise RuntimeError("this simulation keeps no per-particle energy bookkeeping")
         return self.sim.host("energy")[self.particles].astype(np.float64)
 
+    def contact_virial(self) -> np.ndarray:
+        """Per particle, the time integral of its share of the pair contacts' virial
+        ``sum (x_i - x_j) (x) f_ij`` (f_ij the force of j on i), J s, (n, 3, 3) float64 (index
+        [particle, branch, force]); needs ``Needs.virial``. Its rate, summed over the particles,
+        over the volume is the contact part of the stress, compression positive."""
+        if not self.model.features.virial:
+            raise RuntimeError("this simulation accumulates no contact virial (Needs.virial)")
+        return self.sim.host("virial")[self.particles].astype(np.float64)
+
+    def contact_time(self) -> np.ndarray:
+        """Per particle, its share of the time integral of the pair-contact count, s, (n,)
+        float64 (summed: twice the contacts' total time; its rate over the particle count is the
+        coordination number); needs ``Needs.virial``."""
+        if not self.model.features.virial:
+            raise RuntimeError("this simulation accumulates no contact virial (Needs.virial)")
+        return self.sim.host("contact_time")[self.particles].astype(np.float64)
+
     def masses(self) -> np.ndarray:
         return self.model.mass_np[self.particles]
 

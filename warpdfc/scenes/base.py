@@ -31,12 +31,15 @@ class Needs:
         hard_contacts: aggregate contacts can happen, so hard-contact shear history is kept
             (when the material's ``alpha_a > 0``).
         insertion: particles are inserted during the run (inactive ones are skipped).
+        virial: the engine accumulates the pair contacts' virial per particle (the stress of a
+            periodic cell, `World.contact_virial`).
     """
 
     spin: bool = True
     orientation: bool = False
     hard_contacts: bool = True
     insertion: bool = False
+    virial: bool = False
 
 
 @dataclass(eq=False)

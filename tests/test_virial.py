@@ -1,0 +1,91 @@
+"""The engine's contact virial and contact count (`Needs.virial`, `World.contact_virial`,
+`World.contact_time`) of a sheared periodic cell against a float64 NumPy virial of the DFC pair
+law (tests/reference_dfc.py), pairs across every face and the sliding z face among them; on the
+CPU's and on CUDA's kernel choices."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import reference_dfc as ref
+from conftest import engine_config, engine_device, make_setup
+
+MAT = dict(E_Nm=5e4, E_Na=1e8, alpha_a=0.25, beta=0.5, kappa0=100, sigma_t=2500, tau0=100, eta_inf=20, n=1.0,
+           mu_a=None)
+LOWER = np.array([-0.015, -0.0125, -0.0175])
+LENGTH = np.array([0.03, 0.025, 0.035])
+R_AGG, H_MORTAR = 1.5e-3, 1.0e-3
+
+
+def _cell_with_contacts(rng):
+    """Particles of a periodic cell, many in contact, pairs across the x, y and the sliding z
+    face among them, at the affine velocities of a shear at `RATE` plus noise, with spins."""
+    offset = RATE * LENGTH[2] * TIME % LENGTH[0]
+    x = LOWER + np.array([[1e-4, 0.3 * LENGTH[1], 0.6 * LENGTH[2]],
+                          [LENGTH[0] - 4e-3, 0.3 * LENGTH[1], 0.6 * LENGTH[2]],
+                          [0.8 * LENGTH[0], LENGTH[1] - 1e-3, 0.2 * LENGTH[2]],
+                          [0.8 * LENGTH[0], 3e-3, 0.2 * LENGTH[2]],
+                          [0.2 * LENGTH[0], 0.8 * LENGTH[1], 2e-4],
+                          [0.2 * LENGTH[0] + offset - 1e-3, 0.8 * LENGTH[1], LENGTH[2] - 3.5e-3]])
+    while len(x) < 90:
+        p = LOWER + rng.random(3) * LENGTH
+        if np.min(np.linalg.norm(_image(x - p)[0], axis=1)) > 3.4e-3:  # cores apart
+            x = np.vstack([x, p])
+    v = np.zeros((len(x), 3))
+    v[:, 0] = RATE * x[:, 2]
+    v += rng.normal(size=v.shape) * 0.01
+    w = rng.normal(size=v.shape) * 3.0
+    return x, v, w
+
+
+RATE = 20.0
+TIME = 0.0137  # the Lees-Edwards offset is RATE Lz TIME mod Lx, a third of Lx
+
+
+def _image(d):
+    from warpdfc.engine.periodic import minimum_image_np
+
+    return minimum_image_np(d, LOWER, LENGTH, (True, True, True), RATE, TIME)
+
+
+@pytest.fixture(scope="module")
+def cell():
+    return _cell_with_contacts(np.random.default_rng(7))
+
+
+def test_contact_virial_equals_numpy_virial_of_the_pair_law(device, cell):
+    from warpdfc.run.simulation import Simulation
+
+    x, v, w = cell
+    wp_device, options = engine_device(device)
+    setup = make_setup(x, R_AGG, H_MORTAR, v=v, w=w)
+    setup.periodic, setup.box_lower, setup.box_length, setup.shear_rate = (True,) * 3, LOWER, LENGTH, RATE
+    setup.needs.virial = True
+    dt = 1e-6
+    sim = Simulation(engine_config(material=MAT, solver={"dt": dt, "check_dt": False, "gravity": [0, 0, 0]}),
+                     device=wp_device, setup=setup, solver_options=options)
+    sim.state.time.assign(np.array([TIME]))
+    sim.solver.request_rebuild()  # the list built at t = 0 saw other sliding images
+    sim.advance(1)
+    got = sim.world.contact_virial().sum(axis=0) / float(np.float32(dt))
+    contacts = sim.world.contact_time().sum() / float(np.float32(dt))
+
+    # float64: every pair by its minimum image (the image's velocity with the Lees-Edwards jump)
+    # through the reference law, new contacts (no stored strain)
+    mat = ref.Material(**MAT)
+    want = np.zeros((3, 3))
+    touching = across_z = 0
+    for i in range(len(x)):
+        for j in range(i + 1, len(x)):
+            d, dv = _image(x[j] - x[i])
+            if np.linalg.norm(d) >= 2 * (R_AGG + H_MORTAR):
+                continue
+            out = ref.pair(x[i], x[i] + d, v[i], v[j] + [dv, 0, 0], w[i], w[j], R_AGG, R_AGG, H_MORTAR, H_MORTAR,
+                           mat, np.zeros(3), dt)
+            want += np.outer(-d, out["F_i"])
+            touching += 1
+            across_z += abs(x[j, 2] - x[i, 2]) > 0.5 * LENGTH[2]
+    assert touching > 40 and across_z >= 1  # the test means something: contacts, some across the sliding face
+    assert contacts == 2 * touching
+    scale = np.abs(want).max()
+    np.testing.assert_allclose(got, want, rtol=2e-4, atol=2e-4 * scale)
