@@ -15,12 +15,13 @@ from warpdfc.scenes.base import Scene, SceneSetup
 from warpdfc.scenes.bed import BedScene
 from warpdfc.scenes.particles import ParticlesScene
 from warpdfc.scenes.printing.scene import PrintScene
+from warpdfc.scenes.rheometer import RheometerScene
 from warpdfc.scenes.shear import ShearScene
 from warpdfc.scenes.slump import SlumpScene
 
 #: scene.kind -> its class.
 SCENES: dict[str, type[Scene]] = {cls.kind: cls for cls in (PrintScene, SlumpScene, ShearScene, ParticlesScene,
-                                                             BedScene)}
+                                                             BedScene, RheometerScene)}
 
 
 def kinds() -> tuple[str, ...]:

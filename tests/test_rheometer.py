@@ -1,0 +1,73 @@
+"""The rheometer scene (warpdfc/scenes/rheometer.py, docs/rheometer.md): the scene's stress
+(contact and kinetic parts) against a NumPy sum, a short run that gives a finite positive shear
+stress, and the validation of its keys (the engine's virial itself: tests/test_virial.py)."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_scene_stress_is_contact_virial_rate_plus_streaming_kinetic_part():
+    """`RheometerCase.stress` against a direct NumPy sum: the contact part the virial's mean
+    rate, the kinetic part with the velocities relative to the affine flow, over the volume."""
+    from warpdfc.scenes.rheometer import RheometerCase
+    from warpdfc.validation.sweep import validate_config
+
+    cfg = validate_config({"name": "t", "scene": {"kind": "rheometer", "rate": 5.0, "cell": [0.03, 0.03, 0.03]},
+                           "solver": {"duration": 0.5, "gravity": [0, 0, 0]}, "output": {"interval": 0.05}})
+    case = RheometerCase(cfg, np.random.default_rng(1))
+    rng = np.random.default_rng(2)
+    n = len(case.x)
+    virial0, virial1 = rng.normal(size=(3, 3)), rng.normal(size=(3, 3))
+    v = rng.normal(size=(n, 3))
+    mass = rng.random(n)
+    P = case.stress(0.1, 0.3, virial0, virial1, v, case.x, mass)
+    u = v - np.outer(5.0 * case.x[:, 2], [1.0, 0.0, 0.0])
+    kinetic = sum(mass[k] * np.outer(u[k], u[k]) for k in range(n))
+    np.testing.assert_allclose(P, ((virial1 - virial0) / 0.2 + kinetic) / 0.03**3, rtol=1e-12)
+    assert np.isclose(case.volume, 0.03**3) and n == 4 * 4**3  # four FCC cells a side at the default packing
+
+
+def test_short_rheometer_run_gives_a_finite_positive_shear_stress():
+    from warpdfc.run.simulation import run_case
+    from warpdfc.validation.sweep import validate_config
+
+    cfg = validate_config({
+        "name": "t", "seed": 3,
+        "material": {"aggregate_radius": 0.002, "mortar_thickness": 0.0015, "tau0": 50, "eta_inf": 4, "sigma_t": 200},
+        "scene": {"kind": "rheometer", "rate": 20.0, "cell": [0.024, 0.024, 0.024], "steady_strain": 0.5},
+        "solver": {"duration": 0.05, "gravity": [0, 0, 0]}, "output": {"interval": 0.005, "fields": []}})
+    result = run_case(cfg, device="cpu")
+    m = {k: float(q.value) for k, q in result.metrics.items()}
+    assert result.n_particles == 4 * 3**3
+    assert np.isfinite(m["shear_stress"]) and m["shear_stress"] > 0
+    assert m["steady_samples"] == 5
+    assert np.isclose(m["apparent_viscosity"], m["shear_stress"] / 20.0)
+    assert 0 < m["coordination"] <= 12.5 and 0 < m["packing_fraction"] < 0.74
+    assert np.isfinite(m["normal_stress"]) and np.isfinite(result.error)
+
+
+@pytest.mark.parametrize("key,value,fragment", [
+    ("scene.cell", "[0.01,0.04,0.04]", "each length must exceed"),
+    ("scene.cell", "[0.04,0.04]", "must be a list of 3 positive finite lengths"),
+    ("scene.cell", "[0.04,-0.04,0.04]", "must be a list of 3 positive finite lengths"),
+    ("scene.rate", "0", "must be a number > 0"),
+    ("scene.packing_fraction", "0.8", "must be null"),
+    ("scene.packing_fraction", "0.7", "can interpenetrate"),
+    ("solver.gravity", "[0,0,-9.81]", "must be [0, 0, 0]"),
+    ("scene.steady_strain", "10", None),  # longer than the run: solver.duration is named
+])
+def test_bad_rheometer_keys_exit_2_with_one_error_line(key, value, fragment, tmp_path, capsys):
+    from warpdfc.cli import main
+
+    assert main(["run", str(ROOT / "configs" / "rheometer.yaml"), "--out", str(tmp_path / "out"),
+                 "--set", f"{key}={value}"]) == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: ")
+    named = "solver.duration" if fragment is None else key
+    assert named in lines[0] and (fragment is None or fragment in lines[0])
+    assert not (tmp_path / "out").exists()  # nothing written
