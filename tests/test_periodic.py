@@ -260,3 +260,68 @@ def test_no_periodic_axis_compiles_none_of_it():
         assert func in _generated_source(getattr(sheared.solver, name))  # the test can see the code
         source = _generated_source(getattr(plain.solver, name))
         assert not any(f in source for f in ("image_query_point", "minimum_image", "wrap_into_box", "shear_offset"))
+
+
+def _periodic_particles_config(tmp_path, **periodic):
+    """A `particles` config: a layer of particles on a floor, periodic along x and y, drifting
+    along x fast enough to cross the x faces."""
+    rng = np.random.default_rng(5)
+    nx, ny = 6, 5
+    spacing = 2 * R_AGG + H_MORTAR
+    grid = np.stack(np.meshgrid(np.arange(nx), np.arange(ny), indexing="ij"), -1).reshape(-1, 2)
+    x = np.column_stack([(grid + 0.5) * spacing, np.full(len(grid), R_AGG + H_MORTAR)])
+    x[:, :2] += rng.uniform(-0.05, 0.05, (len(x), 2)) * spacing
+    x[:, 0] += 0.25 * spacing  # the last column 1 mm from the +x face
+    v = np.zeros_like(x)
+    v[:, 0] = 0.2
+    np.savez(tmp_path / "layer.npz", x=x, r=np.full(len(x), R_AGG), v=v)
+    box = {"axes": [True, True, False], "lower": [0.0, 0.0, -1.0], "length": [nx * spacing, ny * spacing, 3.0]}
+    box.update(periodic)
+    return {"name": "layer", "material": MAT, "output": {"interval": 0.01, "fields": ["x"]},
+            "scene": {"kind": "particles", "file": str(tmp_path / "layer.npz"), "periodic": box,
+                      "walls": [{"type": "plane", "point": [0, 0, 0], "normal": [0, 0, 1], "padding": 0.001}]},
+            "solver": {"duration": 0.02}}, box
+
+
+def test_a_particles_scene_can_be_periodic_over_a_floor(tmp_path):
+    from warpdfc.run.simulation import run_case
+    from warpdfc.validation.sweep import validate_config
+
+    cfg, box = _periodic_particles_config(tmp_path)
+    result = run_case(validate_config(cfg), device="cpu")
+    x = result.fields["x"][-1]
+    lower, length = np.asarray(box["lower"]), np.asarray(box["length"])
+    assert np.all((x[:, :2] >= lower[:2]) & (x[:, :2] < (lower + length)[:2]))  # wrapped along x and y
+    # the layer drifted along x: the column that started 1 mm from the face came back through it
+    start = result.fields["x"][0]
+    assert np.sum(x[:, 0] < start[:, 0] - 0.5 * length[0]) >= 5
+
+
+@pytest.mark.parametrize("change,fragment", [
+    ({"shear_rate": 5.0}, "must have x and z periodic"),
+    ({"length": [0.01, 0.0175, 3.0]}, "must exceed"),
+    ({"lower": [0.005, 0.0, -1.0]}, "every centre must lie in the box"),
+    ({"axes": [False, False, False]}, "at least one true"),
+])
+def test_bad_periodic_particles_keys_exit_2(tmp_path, capsys, change, fragment):
+    import yaml
+
+    from warpdfc.cli import main
+
+    cfg, _ = _periodic_particles_config(tmp_path, **change)
+    (tmp_path / "c.yaml").write_text(yaml.safe_dump(cfg))
+    assert main(["validate", str(tmp_path / "c.yaml")]) == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: scene.periodic") and fragment in lines[0]
+
+
+def test_gravity_along_a_periodic_axis_is_refused(tmp_path, capsys):
+    import yaml
+
+    from warpdfc.cli import main
+
+    cfg, _ = _periodic_particles_config(tmp_path, axes=[True, True, True])
+    (tmp_path / "c.yaml").write_text(yaml.safe_dump(cfg))
+    assert main(["validate", str(tmp_path / "c.yaml")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: solver.gravity") and "periodic axis z" in err

@@ -1,6 +1,11 @@
 """Scene ``particles``: particles given in a ``.npz`` file (``x`` [N,3] m, ``r`` [N] aggregate
 radii m, optional ``v`` [N,3] m/s and ``w`` [N,3] 1/s) and the walls listed in ``scene.walls``.
 
+Optionally periodic (``scene.periodic``: ``{axes: [px, py, pz], lower: [3], length: [3],
+shear_rate: null}``, docs/periodic.md): the box ``[lower, lower + length)`` along the periodic
+axes, which must hold every centre; ``shear_rate`` (1/s) adds Lees-Edwards simple shear (flow x,
+gradient z; needs x and z periodic). Gravity along a periodic axis is refused.
+
 Uses: pair kernel, wall kernel (when walls are given), spin, hard-contact history.
 Error estimate: relative energy-balance residual (see `warpdfc.run.simulation`).
 """
@@ -11,9 +16,10 @@ import zipfile
 
 import numpy as np
 
-from warpdfc.config.schema import REQUIRED, custom, make_error
+from warpdfc.config.schema import REQUIRED, custom, group, make_error, num, vec3
 from warpdfc.errors import InputError
 from warpdfc.physics.material import MaterialParams
+from warpdfc.physics.tolerances import SKIN_FRACTION
 from warpdfc.scenes.base import Needs, Scene, SceneSetup
 from warpdfc.walls.base import WallSpec
 from warpdfc.walls.registry import check_walls
@@ -65,6 +71,57 @@ def load_npz(path: str) -> dict:
     return {k: a.astype(np.float64) for k, a in arrays.items()}
 
 
+def _check_axes(v, key):
+    if not isinstance(v, (list, tuple)) or len(v) != 3 or not all(isinstance(a, bool) for a in v) or not any(v):
+        raise make_error(key, v, _AXES_ALLOWED)
+    return list(v)
+
+
+def _check_lengths(v, key):
+    if (not isinstance(v, (list, tuple)) or len(v) != 3
+            or not all(isinstance(c, (int, float)) and not isinstance(c, bool) and np.isfinite(c) and c > 0
+                       for c in v)):
+        raise make_error(key, v, _LENGTHS_ALLOWED)
+    return [float(c) for c in v]
+
+
+_AXES_ALLOWED = "must be a list of 3 booleans [x, y, z], at least one true"
+_LENGTHS_ALLOWED = "must be a list of 3 positive finite lengths"
+PERIODIC = group({
+    "axes": custom(REQUIRED, _check_axes, _AXES_ALLOWED, "", "periodic axes"),
+    "lower": vec3(REQUIRED, "m", "lower corner of the periodic box"),
+    "length": custom(REQUIRED, _check_lengths, _LENGTHS_ALLOWED, "m", "edge lengths of the periodic box"),
+    "shear_rate": num(None, "s-1", "Lees-Edwards shear rate d v_x / d z", null="no sliding images"),
+}, "periodic box", "docs/periodic.md", off="no periodic axis")
+
+
+def _check_periodic(cfg: dict, data: dict) -> None:
+    box = cfg["scene"]["periodic"]
+    axes, lower, length = box["axes"], np.asarray(box["lower"]), np.asarray(box["length"])
+    if box["shear_rate"] is not None and not (axes[0] and axes[2]):
+        raise InputError("scene.periodic.axes", axes, "must have x and z periodic with a shear_rate (Lees-Edwards: "
+                         "flow along x, gradient along z)")
+    gravity = cfg["solver"]["gravity"]
+    for a in range(3):
+        if axes[a] and gravity[a] != 0.0:
+            raise InputError("solver.gravity", gravity, f"must have no component along the periodic axis "
+                             f"{'xyz'[a]} (nothing holds the cell)")
+    R = float(data["r"].max()) + MaterialParams.from_config(cfg["material"]).mortar_thickness
+    shortest = 4.0 * R * (1.0 + SKIN_FRACTION)
+    x = data["x"]
+    for a in range(3):
+        if not axes[a]:
+            continue
+        if length[a] <= shortest:
+            raise InputError("scene.periodic.length", box["length"], f"must exceed {shortest:.4g} m along "
+                             f"{'xyz'[a]}: two neighbour cells (4 (r + h) plus twice the skin)")
+        outside = (x[:, a] < lower[a]) | (x[:, a] >= lower[a] + length[a])
+        if outside.any():
+            p = int(np.argmax(outside))
+            raise InputError("scene.periodic", f"particle {p} at {x[p].round(6).tolist()}",
+                             f"every centre must lie in the box [lower, lower + length) along {'xyz'[a]}")
+
+
 def _walls(cfg: dict) -> list[WallSpec]:
     h = MaterialParams.from_config(cfg["material"]).mortar_thickness
     return [WallSpec.from_config(entry, h) for entry in cfg["scene"].get("walls", [])]
@@ -77,6 +134,7 @@ class ParticlesScene(Scene):
                        "particle file", ".npz with x [N,3], r [N], optional v, w; a relative "
                        "path is relative to the config file's directory; resolved to absolute"),
         "walls": custom([], check_walls, "must be a list of walls", "", "walls"),
+        "periodic": PERIODIC,
     }
 
     @classmethod
@@ -103,6 +161,8 @@ class ParticlesScene(Scene):
     @classmethod
     def check(cls, cfg: dict) -> None:
         data = load_npz(cfg["scene"]["file"])
+        if cfg["scene"].get("periodic") is not None:
+            _check_periodic(cfg, data)
         for k, wall in enumerate(_walls(cfg)):
             gap = wall.distance(data["x"]) - data["r"]
             if (gap < 0).any():
@@ -124,6 +184,15 @@ class ParticlesScene(Scene):
         x = data["x"]
         R = data["r"] + h
         margin = 10 * R.max() + 1.0
+        lo, hi = x.min(0) - margin, x.max(0) + margin
+        box = cfg["scene"].get("periodic")
+        periodic = {}
+        if box is not None:
+            lower, length = np.asarray(box["lower"], float), np.asarray(box["length"], float)
+            axes = np.asarray(box["axes"], bool)
+            lo, hi = np.where(axes, lower - length, lo), np.where(axes, lower + 2.0 * length, hi)  # wrapped
+            periodic = dict(periodic=tuple(bool(a) for a in axes), box_lower=lower, box_length=length,
+                            shear_rate=box["shear_rate"])
         return SceneSetup(
             x=x,
             aggregate_radius=data["r"],
@@ -133,5 +202,6 @@ class ParticlesScene(Scene):
             w=data.get("w"),
             walls=walls,
             needs=Needs(spin=True, orientation="q" in cfg["output"]["fields"], hard_contacts=True),
-            bounds=(x.min(0) - margin, x.max(0) + margin),
+            bounds=(lo, hi),
+            **periodic,
         )
