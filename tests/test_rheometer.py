@@ -71,3 +71,29 @@ def test_bad_rheometer_keys_exit_2_with_one_error_line(key, value, fragment, tmp
     named = "solver.duration" if fragment is None else key
     assert named in lines[0] and (fragment is None or fragment in lines[0])
     assert not (tmp_path / "out").exists()  # nothing written
+
+
+def _small_cell(rate, cell, seed=3):
+    from warpdfc.validation.sweep import validate_config
+
+    return validate_config({
+        "name": "t", "seed": seed,
+        "material": {"aggregate_radius": 0.002, "mortar_thickness": 0.0015, "tau0": 50, "eta_inf": 4, "sigma_t": 200},
+        "scene": {"kind": "rheometer", "rate": rate, "cell": cell, "steady_strain": 0.2},
+        "solver": {"duration": 0.02, "dt": 4e-6, "gravity": [0, 0, 0]},
+        "output": {"interval": 0.005, "fields": ["x"]}})
+
+
+def test_rheometer_worlds_of_a_batch_equal_their_cases_run_alone():
+    """Worlds of different rates and cells (each its own periodic box and Lees-Edwards rate)
+    share one launch and one neighbour grid, and step as they do alone."""
+    from warpdfc.run.simulation import Simulation
+
+    configs = [_small_cell(20.0, [0.024, 0.024, 0.024]), _small_cell(40.0, [0.024, 0.032, 0.024])]
+    results = Simulation(configs, device="cpu").run_all()
+    for cfg, got in zip(configs, results):
+        alone = Simulation(cfg, device="cpu").run()
+        np.testing.assert_allclose(got.fields["x"], alone.fields["x"], rtol=0, atol=1e-9)
+        assert got.metrics["shear_stress"].value == pytest.approx(alone.metrics["shear_stress"].value, rel=1e-6)
+    assert results[0].metrics["shear_stress"].value != pytest.approx(results[1].metrics["shear_stress"].value,
+                                                                       rel=0.05)
