@@ -49,6 +49,7 @@ def test_short_rheometer_run_gives_a_finite_positive_shear_stress():
     assert np.isclose(m["apparent_viscosity"], m["shear_stress"] / 20.0)
     assert 0 < m["coordination"] <= 12.5 and 0 < m["packing_fraction"] < 0.74
     assert np.isfinite(m["normal_stress"]) and np.isfinite(result.error)
+    assert 0 < m["bulk_shear_rate"] < 2 * 20.0
 
 
 @pytest.mark.parametrize("key,value,fragment", [

@@ -31,6 +31,9 @@ the virial every step); the kinetic part is taken at the end of each interval.
   (the friction coefficient mu of granular rheology);
 - ``packing_fraction`` (aggregate volume over the cell volume, constant here) and
   ``coordination`` (mean number of pair contacts, outer spheres overlapping, per particle);
+- ``bulk_shear_rate``: the least-squares slope of v_x against z over the cell at the ends of the
+  steady intervals, averaged, 1/s: ``rate`` when the flow is homogeneous, less when the shear
+  localises in a band (as in the closed cell's metric of that name);
 - each averaged over the snapshot intervals that start at or after the shear strain
   ``steady_strain`` (``rate * t``), to the end.
 
@@ -147,7 +150,7 @@ class RheometerCase:
         self.w[:, 1] = 0.5 * self.rate  # the spin of simple shear: half the vorticity
         self.steady_start = float(sc["steady_strain"]) / self.rate
         self.last: dict = {}
-        self.samples: list = []  # per steady interval: (P (3, 3), coordination)
+        self.samples: list = []  # per steady interval: (P (3, 3), coordination, slope of v_x(z))
 
     def stress(self, t0, t1, virial0, virial1, v, x, mass) -> np.ndarray:
         """P (3, 3), Pa, compression positive, [branch or velocity, force or velocity]: the
@@ -166,10 +169,11 @@ class RheometerCase:
         coordination = float("nan")
         last = self.last
         if last and t > last["t"]:
-            P = self.stress(last["t"], t, last["virial"], virial, sim.velocities(), sim.positions(), sim.masses())
+            v, x = sim.velocities(), sim.positions()
+            P = self.stress(last["t"], t, last["virial"], virial, v, x, sim.masses())
             coordination = (touch - last["touch"]) / ((t - last["t"]) * len(self.x))
             if last["t"] >= self.steady_start - 1e-9:
-                self.samples.append((P, coordination))
+                self.samples.append((P, coordination, float(np.polyfit(x[:, 2], v[:, 0], 1)[0])))
         last.update(t=t, virial=virial, touch=touch)
         return {
             "cell_shear_stress": (-P[2, 0], "Pa", "shear stress sigma_zx of the cell over the last snapshot "
@@ -182,7 +186,7 @@ class RheometerCase:
 
     def finish(self, sim):
         nan = float("nan")
-        tau = sigma = pressure = coordination = sem = nan
+        tau = sigma = pressure = coordination = sem = slope = nan
         if self.samples:
             P = np.array([s[0] for s in self.samples])
             shear = -P[:, 2, 0]
@@ -190,6 +194,7 @@ class RheometerCase:
             sigma = float(P[:, 2, 2].mean())
             pressure = float(np.trace(P.mean(axis=0)) / 3.0)
             coordination = float(np.mean([s[1] for s in self.samples]))
+            slope = float(np.mean([s[2] for s in self.samples]))
             if len(shear) > 1:
                 sem = float(shear.std(ddof=1) / math.sqrt(len(shear)))
         metrics = {
@@ -202,6 +207,8 @@ class RheometerCase:
             "stress_ratio": Quantity(tau / sigma if sigma else nan, "1", "shear_stress / normal_stress"),
             "packing_fraction": Quantity(self.packing, "1", "aggregate volume fraction of the cell"),
             "coordination": Quantity(coordination, "1", "steady mean number of pair contacts per particle"),
+            "bulk_shear_rate": Quantity(slope, "s-1", "slope of v_x against z over the cell (least squares), mean "
+                                                      "over the steady snapshots: rate when the flow is homogeneous"),
             "steady_samples": Quantity(float(len(self.samples)), "1", "snapshot intervals averaged"),
         }
         err = sem / abs(tau) if tau else nan
