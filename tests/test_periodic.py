@@ -187,6 +187,39 @@ def test_lees_edwards_pair_across_the_z_face_sees_the_sliding_image(device):
     np.testing.assert_allclose(dv_face, dv_in, atol=1e-5)
 
 
+def test_list_keeps_up_with_fast_sliding_images_past_resting_particles(device):
+    """Particles at rest (a plug: nothing in their own motion asks for a rebuild) under a fast
+    Lees-Edwards shear: the images across the z faces slide 14 um a step, past a particle
+    diameter in the run, and every contact across the face must still be in the list."""
+    rng = np.random.default_rng(9)
+    x = np.empty((0, 3))
+    while len(x) < 90:
+        p = LOWER + rng.random(3) * LENGTH
+        if len(x) == 0 or np.min(np.linalg.norm(_brute_image(x - p, 0.0, 0.0), axis=1)) > 3.4e-3:
+            x = np.vstack([x, p])
+    rate = 200.0
+    sim = _periodic_sim(device, x, shear_rate=rate, dt=2e-6, spin=False)
+    assert rate * LENGTH[2] * sim.solver.chunk * 2e-6 <= 0.25 * sim.solver.skin  # short chunks
+    reach = 2 * (R_AGG + H_MORTAR)
+    missed = across = 0
+    for _ in range(4):
+        sim.advance(100)
+        t = float(sim.state.time.numpy()[0])
+        xs = sim.state.x.numpy()
+        want = _brute_force_pairs(xs, reach, (True, True, True), rate, t)
+        listed = _listed_pairs(sim)
+        missed += len(want - listed)
+        across += sum(abs(xs[i, 2] - xs[j, 2]) > 0.5 * LENGTH[2] for i, j in want)
+    assert across > 10
+    assert missed == 0
+
+
+def _brute_image(d, rate, t):
+    from warpdfc.engine.periodic import minimum_image_np
+
+    return minimum_image_np(d, LOWER, LENGTH, (True, True, True), rate, t)[0]
+
+
 @pytest.mark.parametrize("integrator", ["symplectic_euler", "velocity_verlet"])
 def test_momentum_is_conserved_in_a_periodic_box(device, integrator):
     from warpdfc.engine.periodic import minimum_image_np

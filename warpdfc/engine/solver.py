@@ -121,6 +121,11 @@ class Solver:
                                             lees_edwards=f.lees_edwards)
         #: Lees-Edwards: how fast (m/s) the sliding images move past the cell, at most
         self._image_speed = self._check_periodic_boxes() if f.periodic else 0.0
+        if self._image_speed > 0.0:
+            # chunks short enough that the images slide at most a quarter skin within one, so
+            # that the check between chunks (`_images_outran_list`) keeps every list fresh
+            fits = int(0.25 * self.skin / (self._image_speed * model.dt))
+            self.chunk = max(1, min(self.chunk, fits))
         walls_in_pair = f.walls and policy.walls_in_pair
         contact = ContactFlags.of(f, series_log=policy.series_log)
         self._pair = pair_kernel(contact, half=self.half_list, walls_in_pair=walls_in_pair,
