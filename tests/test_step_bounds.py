@@ -190,10 +190,11 @@ def _scene_configs(tmp_path):
                         "extrusion_speed": 0.05, "layer_height": 0.01, "layers": 1, "path_length": 0.05},
         "slump": {"kind": "slump", "cone": "mini", "base_padding": 0.002, "base_tau0": 50.0},
         "shear": {"kind": "shear"},
+        "rheometer": {"kind": "rheometer", "rate": 10.0, "cell": [0.024, 0.024, 0.024]},
     }
 
 
-@pytest.mark.parametrize("name", ["bed", "particles", "print", "print-block", "slump", "shear"])
+@pytest.mark.parametrize("name", ["bed", "particles", "print", "print-block", "slump", "shear", "rheometer"])
 def test_step_walls_are_the_walls_the_scene_builds(tmp_path, name):
     """What the bound sees before the build (`Scene.step_walls`) is each built wall's padding and
     material."""
@@ -203,7 +204,8 @@ def test_step_walls_are_the_walls_the_scene_builds(tmp_path, name):
     scene = _scene_configs(tmp_path)[name]
     cfg = validate_config({"name": "t", "scene": scene, "material": {"aggregate_radius": 0.0015,
                                                                      "mortar_thickness": 0.001},
-                           "solver": {"duration": {"slump": 2.5, "print": 1.5, "shear": 0.25}.get(scene["kind"], 0.05)},
+                           "solver": {"duration": {"slump": 2.5, "print": 1.5, "shear": 0.25, "rheometer": 0.25}.get(scene["kind"], 0.05),
+                                      "gravity": [0, 0, 0] if name == "rheometer" else [0, 0, -9.81]},
                            "output": {"interval": 0.05}})
     seen = {(p, tuple(sorted(m.items()))) for p, m in registry.step_traits(cfg)["walls"]}
     built = {(float(w.padding), tuple(sorted(w.material.items()))) for w in registry.build(cfg).walls}

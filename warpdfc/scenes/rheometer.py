@@ -248,8 +248,11 @@ class RheometerScene(Scene):
 
     @classmethod
     def traits(cls, cfg: dict) -> dict:
-        return {"walls": False, "spin": True,
-                "aggregate_radius": MaterialParams.from_config(cfg["material"]).aggregate_radius.smallest}
+        return dict(super().traits(cfg), walls=cls.step_walls(cfg))
+
+    @classmethod
+    def step_walls(cls, cfg: dict) -> list[tuple[float, dict]]:
+        return []  # a periodic cell has no wall
 
     @classmethod
     def imposed_speeds(cls, cfg: dict, data, mortar_thickness: float) -> list[tuple[str, float, str]]:
