@@ -194,6 +194,10 @@ def _scene_configs(tmp_path):
     }
 
 
+#: Shortest durations the scenes' checks accept for these configs, s.
+DURATIONS = {"slump": 2.5, "print": 1.5, "shear": 0.25, "rheometer": 0.25}
+
+
 @pytest.mark.parametrize("name", ["bed", "particles", "print", "print-block", "slump", "shear", "rheometer"])
 def test_step_walls_are_the_walls_the_scene_builds(tmp_path, name):
     """What the bound sees before the build (`Scene.step_walls`) is each built wall's padding and
@@ -204,7 +208,7 @@ def test_step_walls_are_the_walls_the_scene_builds(tmp_path, name):
     scene = _scene_configs(tmp_path)[name]
     cfg = validate_config({"name": "t", "scene": scene, "material": {"aggregate_radius": 0.0015,
                                                                      "mortar_thickness": 0.001},
-                           "solver": {"duration": {"slump": 2.5, "print": 1.5, "shear": 0.25, "rheometer": 0.25}.get(scene["kind"], 0.05),
+                           "solver": {"duration": DURATIONS.get(scene["kind"], 0.05),
                                       "gravity": [0, 0, 0] if name == "rheometer" else [0, 0, -9.81]},
                            "output": {"interval": 0.05}})
     seen = {(p, tuple(sorted(m.items()))) for p, m in registry.step_traits(cfg)["walls"]}
