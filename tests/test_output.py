@@ -247,3 +247,19 @@ def test_manifest_is_yaml_of_plain_data(tmp_path):
     assert "!!python" not in text
     m = yaml.safe_load(text)
     assert {"config", "cases", "versions", "device", "start_time", "end_time", "git_commit"} <= set(m)
+
+
+def test_summary_table_shows_each_metric_with_its_error_bar():
+    """The printed table puts ``M_error`` beside ``M`` (``value ± bar``), units in the header; a
+    metric without a finite bar prints alone, and the bars get no columns of their own."""
+    ds = xr.Dataset(
+        {"status": ("case", np.array(["ok", "ok"], dtype=object)),
+         "strand_width": ("case", [0.02809, 0.02345], {"units": "m"}),
+         "strand_width_error": ("case", [0.0022834, np.nan], {"units": "m"}),
+         "area_ratio": ("case", [0.87, 0.95], {"units": "1"}),
+         "error": ("case", [0.08, 0.02], {"units": "1"})},
+        coords={"case": ["a", "b"]})
+    lines = output.summary_table(ds).splitlines()
+    assert lines[0].split() == ["case", "strand_width", "[m]", "area_ratio", "[1]", "error", "[1]", "status"]
+    assert "0.02809 ± 0.0023" in lines[2] and "±" not in lines[3] and "0.02345" in lines[3]
+    assert "strand_width_error" not in lines[0]

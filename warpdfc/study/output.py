@@ -540,10 +540,20 @@ def _cell(value) -> str:
         return str(value)
 
 
+def _with_bar(ds, name: str, i: int) -> str:
+    """Row `i` of metric `name`, with its error bar ``M_error`` beside it where it has a finite one."""
+    value = f"{float(ds[name].values[i]):.4g}"
+    bar = f"{name}_error"
+    if bar in ds and np.isfinite(ds[bar].values[i]):
+        value += f" ± {float(ds[bar].values[i]):.2g}"
+    return value
+
+
 def summary_table(ds) -> str:
-    """Plain-text table of a sweep: one row per case with the swept values, the scene's metrics,
-    a convergence study's ``error_vs_finest`` and ``observed_order``, ``error``, ``wall_time`` and
-    ``status`` (units in the header). For a print sweep this is the printability table."""
+    """Plain-text table of a sweep: one row per case with the swept values, the scene's metrics
+    (each with its error bar, ``value ± M_error``, where it has one), a convergence study's
+    ``error_vs_finest`` and ``observed_order``, ``error``, ``wall_time`` and ``status`` (units in
+    the header). For a print sweep this is the printability table."""
     keys = [c for c in ds.coords if ds[c].attrs.get("config_key")]
     numeric = [v for v in ds.data_vars if ds[v].dims == ("case",) and ds[v].dtype.kind in "fiu"
                and v not in SUMMARY_SKIP and v not in SUMMARY_LAST and not _is_error_bar(v)]
@@ -555,7 +565,7 @@ def summary_table(ds) -> str:
     for i in range(ds.sizes["case"]):
         row = [str(ds["case"].values[i])]
         row += [_cell(ds[k].values[i]) for k in keys]
-        row += [f"{float(ds[m].values[i]):.4g}" for m in metrics]
+        row += [_with_bar(ds, m, i) for m in metrics]
         row.append(str(ds["status"].values[i]))
         rows.append(row)
     widths = [max(len(r[c]) for r in [head] + rows) for c in range(len(head))]
