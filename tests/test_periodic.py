@@ -134,7 +134,12 @@ def _sheared_pair(device, centre, *, drift, shear_rate=None, steps=8):
 
 
 def sim_half_list(device) -> bool:
-    return engine_device(device)[1].get("half_list", True)
+    """Whether the engine lists each pair once on this fixture device (its policy, with the
+    fixture's choices: on a GPU the gather lists both)."""
+    from warpdfc.engine.policy import policy_for
+
+    name, choices = engine_device(device)
+    return policy_for(name, **choices).half_list
 
 
 def test_contact_history_survives_a_face_and_a_wrap(device):
