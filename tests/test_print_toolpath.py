@@ -269,42 +269,75 @@ def test_the_nozzle_tip_follows_a_corner_and_an_arc(two_layers):
 
 @pytest.mark.slow
 def test_travel_pumps_nothing_and_g1_moves_deposit_their_volume(two_layers):
-    """While the nozzle travels (G0) the piston stands still in the bore and no batch goes in (the
-    schedule test above): the pump delivers nothing. Out of the nozzle by the end of each
-    extrusion: the volume its G1/G3 moves carry, within one batch (the insertion's granularity).
-    The strand's tension draws some of the column out of the bore as the nozzle rises and travels
-    (measured: 2.3 batches); the next extrusion then first refills the bore, so travel plus the
-    next extrusion put out that extrusion's volume, within one batch."""
+    """The pump: while the nozzle travels (G0) the piston stands still in the bore and no batch goes
+    in (the schedule test above); while G1/G3 extrude it moves down relative to the nozzle at the
+    stroke of the flow (``s_z`` per batch volume). That is kinematics, exact.
+
+    Out of the nozzle (a physical outcome, bounded, not exact): with the bore full, the first
+    extrusion puts out its G1/G3 volume within one batch (the insertion's granularity; the column
+    under the piston is compressed by at most 0.12 batch, measured). Travel puts out more than the
+    pump: the strand, anchored to the bed, holds the column where it is while the nozzle rises, so
+    the lift draws out the lift over ``s_z`` batches (8 mm, 2.34; measured 2.28 and 2.30 at steps
+    of 1.996e-6 and 1.976e-6 s, the piston standing still with a gap growing under it), and the
+    strand dragged along the travel draws out more (0.69 and 1.17 batches: it tears at no set
+    place, so this part changes with a 1 % change of step). The next extrusion first pushes the
+    piston down that gap: its 2.34 batches refilled the bore by 2.25 and 1.63 and put out 0.09 and
+    0.71. So by the end more is out than the piston pushed (0.52 and 1.64 batches), by what the
+    bore then lacks, which is at most what travel drew out; and no less than it pushed less one
+    batch (a bore never ends fuller than full)."""
     res, scene = run(config({"gcode": two_layers}))
-    path = scene.plan.path
-    travel_start, travel_end = path.times[3], path.times[5]
+    path, b = scene.plan.path, scene.b
+    travel_start, lift_end, travel_end, end = path.times[3], path.times[4], path.times[5], path.times[6]
+    velocity = res.walls["velocity"]
     travel = (res.times > travel_start + 2 * res.dt) & (res.times < travel_end - 2 * res.dt)
     assert travel.sum() >= 20
-    velocity = res.walls["velocity"][travel]
-    np.testing.assert_allclose(velocity[:, print_scene.PISTON], velocity[:, print_scene.NOZZLE], atol=1e-12)
+    np.testing.assert_allclose(velocity[travel, print_scene.PISTON], velocity[travel, print_scene.NOZZLE], atol=1e-12)
     gap = res.walls["origin"][travel, print_scene.PISTON, 2] - res.walls["origin"][travel, print_scene.NOZZLE, 2]
     assert np.ptp(gap) < 1e-12
+    # while extruding, the piston's speed down the bore is the stroke of the batch being pushed
+    # (s_z over its volume) times the flow's rate: between the smallest and the largest stroke
+    away = np.min(np.abs(res.times[:, None] - path.times[None, :]), axis=1) > 2 * res.dt
+    extruding = away & np.array([path.segments[k].extrudes for k in path.segment_at(res.times)]) & (res.times < end)
+    assert extruding.sum() >= 50
+    push = velocity[extruding, print_scene.NOZZLE, 2] - velocity[extruding, print_scene.PISTON, 2]
+    rate = np.array([scene.flow.rate(t) for t in res.times[extruding]])
+    assert np.all(push >= b.strokes.min() * rate * (1 - 1e-9)) and np.all(push <= b.strokes.max() * rate * (1 + 1e-9))
+
     deposited = res.series["deposited_volume_t"].value
     at = lambda t: deposited[np.argmin(np.abs(res.times - t))]  # noqa: E731
     batch = batch_volume(scene)
     layer0 = scene.flow.volume(travel_start)
+    pushed1 = scene.flow.total - layer0  # the second extrusion's G1 volume
     assert at(travel_start) == pytest.approx(layer0, abs=batch)
-    assert at(path.times[6]) - at(travel_start) == pytest.approx(scene.flow.total - layer0, abs=batch)
-    assert at(path.times[6]) == pytest.approx(scene.flow.total, abs=batch)
+    lift = path.segments[3].end[2] - path.segments[3].start[2]
+    assert at(lift_end) - at(travel_start) == pytest.approx(lift / b.s_z * batch, abs=batch)  # the column stays put
+    drawn = at(travel_end) - at(travel_start)  # out of the nozzle during travel, none of it pumped
+    assert at(end) - at(travel_end) <= pushed1 + batch  # the second extrusion: its volume less the refill
+    assert scene.flow.total - batch <= at(end) <= scene.flow.total + drawn + batch
     assert res.metrics["extruded_volume"].value == pytest.approx(scene.flow.total, rel=1e-12)
 
 
 @pytest.mark.slow
 def test_layers_follow_from_z_in_a_two_layer_print(two_layers):
-    """The particles out of the nozzle in the second layer's extrusion are tagged layer 1, lie on
-    top of layer 0 and carry the second layer's volume; both layers count as printed."""
+    """A particle's layer is the path's layer when it left the bore, and travel belongs to the
+    layer it leads to: the particles tagged layer 1 are those out after the first layer's last
+    extrusion (drawn out during travel, and put out by the second extrusion), and carry the volume
+    out over that time; those tagged layer 0 carry the volume out by then and the start plug. Both
+    within one batch: a particle counts whole once more than half of it is out, the volume by the
+    part out, and the particles across the tip plane at a time are at most one batch spacing of
+    the column (measured: 0.43 batch at the layer's end, 0.52 and 0.46 for layer 1 at steps of
+    1.996e-6 and 1.976e-6 s). How that volume compares with the pump's is the test above's; both
+    layers count as printed."""
     res, scene = run(config({"gcode": two_layers}))
     assert res.metrics["layers_printed"].value == 2.0
     x = res.fields.get("x")
     assert x is None  # metrics only; the tags are the scene's
     tagged = [scene.vol[scene.layer == k].sum() for k in (0, 1)]
-    layer0 = scene.flow.volume(scene.plan.layer_end[0])
-    assert tagged[1] == pytest.approx(scene.flow.total - layer0, abs=2 * batch_volume(scene))
+    deposited = res.series["deposited_volume_t"].value
+    at = lambda t: deposited[np.argmin(np.abs(res.times - t))]  # noqa: E731
+    layer_end, end, batch = scene.plan.layer_end[0], scene.plan.path.times[6], batch_volume(scene)
+    assert tagged[0] == pytest.approx(scene.V_dep0 + at(layer_end), abs=batch)
+    assert tagged[1] == pytest.approx(at(end) - at(layer_end), abs=batch)
     assert tagged[0] > tagged[1] > 0
 
 
