@@ -1,6 +1,6 @@
 """The print scene along a toolpath (``scene.path``, ``scene.gcode``): the geometry and schedule it
 derives (fast), the refusals through the command line (fast), and one small two-layer G-code print
-(CPU, slow): the nozzle's tip on the path through a corner and along an arc, no deposit during
+(CPU, slow): the nozzle's tip on the path through a corner and along an arc, no pumping during
 travel, the volume of the G1 moves, layers from Z; and a straight ``scene.path`` against the
 default straight pass. Material and nozzle are tests/test_print.py's.
 """
@@ -294,14 +294,16 @@ def test_travel_pumps_nothing_and_g1_moves_deposit_their_volume(two_layers):
     np.testing.assert_allclose(velocity[travel, print_scene.PISTON], velocity[travel, print_scene.NOZZLE], atol=1e-12)
     gap = res.walls["origin"][travel, print_scene.PISTON, 2] - res.walls["origin"][travel, print_scene.NOZZLE, 2]
     assert np.ptp(gap) < 1e-12
-    # while extruding, the piston's speed down the bore is the stroke of the batch being pushed
-    # (s_z over its volume) times the flow's rate: between the smallest and the largest stroke
-    away = np.min(np.abs(res.times[:, None] - path.times[None, :]), axis=1) > 2 * res.dt
+    # while extruding, the piston's speed down the bore is the stroke of the cycle's batch (s_z
+    # over its volume) times the flow's rate (snapshots off the path's and the batches' times)
+    stops = np.concatenate([path.times, b.cycle_start])
+    away = np.min(np.abs(res.times[:, None] - stops[None, :]), axis=1) > 2 * res.dt
     extruding = away & np.array([path.segments[k].extrudes for k in path.segment_at(res.times)]) & (res.times < end)
     assert extruding.sum() >= 50
     push = velocity[extruding, print_scene.NOZZLE, 2] - velocity[extruding, print_scene.PISTON, 2]
+    cycle = np.searchsorted(b.cycle_start, res.times[extruding], side="right") - 1
     rate = np.array([scene.flow.rate(t) for t in res.times[extruding]])
-    assert np.all(push >= b.strokes.min() * rate * (1 - 1e-9)) and np.all(push <= b.strokes.max() * rate * (1 + 1e-9))
+    np.testing.assert_allclose(push, b.strokes[cycle] * rate, rtol=1e-9)
 
     deposited = res.series["deposited_volume_t"].value
     at = lambda t: deposited[np.argmin(np.abs(res.times - t))]  # noqa: E731
