@@ -51,7 +51,7 @@ def _cfg(rate=8.0, tau0=50.0, eta_inf=4.0, **scene):
 
 
 @pytest.mark.parametrize("key,value,match", [
-    ("periodic", True, "scene.periodic.*no periodic boundaries"),
+    ("periodic", True, "scene.periodic.*closed.*rheometer"),
     ("normal_stress", 100.0, "scene.normal_stress.*must be 0"),
     ("central_fraction", 0.8, "scene.central_fraction.*ribbed zone"),
     ("gap", 0.006, "scene.gap.*two zero-stress spacings"),

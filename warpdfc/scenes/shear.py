@@ -24,7 +24,8 @@ Geometry (gap along z, shear along x, y across):
   yield stress ``plate_tau0`` (default 5 kPa) so that they do not slip either (below it a
   contact creeps at ``stress / (kappa0 eta_inf)``); their viscosity is the mortar's (the
   explicit step bound assumes no stiffer contact).
-- The engine has no periodic boundaries (``periodic: true`` is refused), so the cell is closed by
+- This cell is closed, not periodic (``periodic: true`` is refused; homogeneous shear of a
+  periodic cell is the ``rheometer`` scene, docs/rheometer.md), so the cell is closed by
   two end walls (normal to x) and two side walls (normal to y), fixed and smooth (yield stress 0,
   1 % of the mortar's plastic viscosity, no tensile strength to speak of, no hard-contact
   friction). With the plates moving in opposite directions the net flux of a Couette profile
@@ -106,8 +107,9 @@ def check(cfg: dict) -> None:
     sc = cfg["scene"]
     g = geometry(cfg)
     if sc["periodic"]:
-        raise InputError("scene.periodic", True, "must be false: the engine has no periodic boundaries; the shear "
-                         "cell is closed by smooth end walls and measured at its centre (see the scene's docs)")
+        raise InputError("scene.periodic", True, "must be false: the shear cell is closed by smooth end walls and "
+                         "measured at its centre; homogeneous shear of a periodic cell (Lees-Edwards boundaries, no "
+                         "walls) is scene.kind: rheometer")
     if sc["normal_stress"] != 0.0:
         raise InputError("scene.normal_stress", sc["normal_stress"],
                          "must be 0: the plates move at a prescribed velocity (no servo-controlled normal load)")
@@ -413,9 +415,8 @@ class ShearScene(Scene):
         "width": num(0.02, "m", "cell width", gt=0, doc="along y, between the smooth side walls"),
         "normal_stress": num(0.0, "Pa", "normal stress on the plates", ge=0,
                              doc="only 0 is supported: the plates are velocity-controlled"),
-        "periodic": flag(False, "periodic cell", "only false is supported (no periodic boundaries "
-                         "in the engine): the cell is closed by smooth end walls, measured at its "
-                         "centre"),
+        "periodic": flag(False, "periodic cell", "only false is supported: the cell is closed by smooth "
+                         "end walls, measured at its centre (a periodic cell is the rheometer scene)"),
         "steady_strain": num(1.0, "1", "shear strain before the stress is averaged", ge=0),
         "central_fraction": num(0.25, "1", "measuring window, fraction of the length", gt=0,
                                 lt=1),

@@ -69,7 +69,6 @@ import re
 from contextlib import contextmanager
 from pathlib import Path
 
-import netCDF4
 import numpy as np
 import xarray as xr
 import yaml
@@ -335,6 +334,8 @@ class CaseFileWriter:
         # without fields `time` is made by `finish`, of fixed length as in `write_netcdf`'s file
         xr.Dataset(variables).to_netcdf(self.tmp, engine="netcdf4", encoding=encoding,
                                         unlimited_dims=["time"] if variables else None)
+        import netCDF4  # here, not at import: a bench or a device without netCDF4 imports this module too
+
         self._file = netCDF4.Dataset(self.tmp, "a")
         self.snapshots = 0
 
