@@ -165,7 +165,11 @@ def _run(args):
     res = run_case(cfg, device="cpu")
     ds = case_dataset(res, "test", cfg, {})  # what the runner writes: names must not clash
     netcdf = {name: (v.dims, v.attrs.get("units"), v.attrs.get("long_name")) for name, v in ds.variables.items()}
-    return {k: float(q.value) for k, q in res.metrics.items()} | {"netcdf": netcdf}
+    # the plates' tractions over each snapshot interval of the steady part, the run's last
+    # `steady_samples` intervals (what the means average)
+    n = int(res.metrics["steady_samples"].value)
+    tractions = {k: np.asarray(res.series[k].value)[len(res.times) - n:] for k in ("bottom_traction", "top_traction")}
+    return {k: float(q.value) for k, q in res.metrics.items()} | {"netcdf": netcdf, "tractions": tractions}
 
 
 @pytest.fixture(scope="module")
@@ -209,13 +213,36 @@ def test_fitted_viscosity_rises_with_eta_inf(curves):
 
 
 @pytest.mark.slow
-def test_plates_shear_the_gap_and_balance(curves):
+def test_plates_shear_the_gap(curves):
     """The ribbed plates carry their layers along: the velocity profile across the gap has about
-    the nominal slope; both plates pull with about the same traction (momentum balance)."""
+    the nominal slope; the plates' steady stresses are the means of their interval tractions."""
     for name, c in curves.items():
         for rate, row in zip(c["rates"], c["rows"]):
             assert 0.7 * rate < row["bulk_shear_rate"] < 1.4 * rate, (name, rate, row)
             assert row["steady_samples"] >= 14  # strain 1 to 2.5 in steps of 0.1
+            bottom, top = row["tractions"]["bottom_traction"], row["tractions"]["top_traction"]
+            assert len(top) == row["steady_samples"]
+            assert row["top_plate_stress"] == pytest.approx(top.mean())
+            assert row["bottom_plate_stress"] == pytest.approx(bottom.mean())
+            assert row["traction_imbalance"] == pytest.approx(abs((top - bottom).mean()) / row["shear_stress"])
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="measured: the base mortar at 10 1/s has top - bottom = -18.8 +- 5.1 Pa "
+                   "(3.7 standard errors, 19 % of the stress; the other 8 cases within 1 standard error); not yet "
+                   "explained (issue #20 item 6)")
+def test_plates_balance(curves):
+    """Momentum balance of the sheared layer in the window: both plates pull with the same steady
+    traction. The mean of the paired difference top - bottom over the steady intervals lies within
+    three standard errors of zero, the standard error widened for the intervals' lag-1
+    autocorrelation rho (AR(1): by sqrt((1 + rho) / (1 - rho)), rho >= 0)."""
+    for name, c in curves.items():
+        for rate, row in zip(c["rates"], c["rows"]):
+            diff = row["tractions"]["top_traction"] - row["tractions"]["bottom_traction"]
+            centred = diff - diff.mean()
+            rho = max(0.0, float(np.sum(centred[1:] * centred[:-1]) / np.sum(centred * centred)))
+            standard_error = diff.std(ddof=1) / np.sqrt(len(diff)) * np.sqrt((1 + rho) / (1 - rho))
+            assert abs(diff.mean()) <= 3.0 * standard_error, (name, rate, diff.mean(), standard_error)
 
 
 @pytest.mark.slow
