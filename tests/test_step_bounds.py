@@ -214,3 +214,16 @@ def test_step_walls_are_the_walls_the_scene_builds(tmp_path, name):
     seen = {(p, tuple(sorted(m.items()))) for p, m in registry.step_traits(cfg)["walls"]}
     built = {(float(w.padding), tuple(sorted(w.material.items()))) for w in registry.build(cfg).walls}
     assert seen == built
+
+
+def test_walls_with_group_overrides_are_bounded_once_each():
+    """A wall may override a material group (a dict): the bound takes it, and equal walls once."""
+    from warpdfc.physics.material import MaterialParams
+    from warpdfc.physics.stability import wall_contacts
+
+    mortar = MaterialParams.from_config({})
+    grip = {"static_friction": {"mu": 0.5, "k_t": 1e6}}
+    contacts = wall_contacts(mortar, [(0.001, grip), (0.001, dict(grip)), (0.001, {}), (0.002, {})])
+    assert len(contacts) == 3
+    assert contacts[0].material.static_friction is not None and contacts[0].material.static_friction.k_t == 1e6
+    assert contacts[1].material == mortar and contacts[2].padding == 0.002

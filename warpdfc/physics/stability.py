@@ -34,11 +34,13 @@ class WallContact:
 def wall_contacts(material: MaterialParams, walls) -> tuple[WallContact, ...]:
     """The distinct `WallContact`s of `walls`: (padding m, material overrides dict) pairs, as
     `warpdfc.scenes.step_traits` gives them."""
-    seen = {}
+    distinct = []
     for padding, overrides in walls:
-        key = (float(padding), tuple(sorted((overrides or {}).items())))
-        seen.setdefault(key, WallContact(float(padding), material.with_overrides(dict(overrides or {}))))
-    return tuple(seen.values())
+        # compared, not hashed: a group override (static_friction, rolling, thixotropy) is a dict
+        contact = WallContact(float(padding), material.with_overrides(dict(overrides or {})))
+        if contact not in distinct:
+            distinct.append(contact)
+    return tuple(distinct)
 
 
 def bounds_for(cfg: dict, *, walls=(), spin: bool = True, aggregate_radius: float | None = None,

@@ -73,10 +73,6 @@ def _particle_file(cfg: dict):
     return scene_class(cfg["scene"]["kind"]).particle_data(cfg)
 
 
-def _radii(cfg: dict, data) -> tuple[float, float]:
-    return particle_radii(cfg, data)
-
-
 def _material(cfg: dict) -> MaterialParams:
     return MaterialParams.from_config(cfg["material"])
 
@@ -93,7 +89,7 @@ def _ruling_bound(cfg: dict) -> str:
                 f"{mat.eta0:.3g} Pa s): solver.viscous: implicit "
                 f"takes the elastic bound {b['elastic']:.3g} s")
     return (f"the elastic bound {b['elastic']:.3g} s rules (E_Na = {mat.E_Na:.3g} Pa on aggregates "
-            f"of r = {_radii(cfg, None)[0]:.3g} m): a smaller E_Na or larger aggregates allow a longer step")
+            f"of r = {particle_radii(cfg, None)[0]:.3g} m): a smaller E_Na or larger aggregates allow a longer step")
 
 
 # ----------------------------------------------------------------------------- checks
@@ -217,7 +213,7 @@ def check_impact(cfg: dict, data) -> None:
         return
     mat = _material(cfg)
     h = mat.mortar_thickness
-    r = _radii(cfg, data)[0]
+    r = particle_radii(cfg, data)[0]
     R = r + h
     m = mat.mass(R)
     k = mat.E_Na * math.pi * (R * R - r * r) / (2.0 * r)
@@ -238,7 +234,7 @@ def check_imposed_speeds(cfg: dict, dt: float, data) -> None:
         return
 
     h = _material(cfg).mortar_thickness
-    R_max = _radii(cfg, data)[1] + h
+    R_max = particle_radii(cfg, data)[1] + h
     skin = SKIN_FRACTION * 2.0 * R_max
     follow = list_speed_limit(R_max, dt)  # a quarter skin per chunk of steps
     for key, v, _ in speeds:
@@ -267,7 +263,7 @@ def check_viscous_drive(cfg: dict, data) -> None:
     with eta_inf = 1e3 Pa s, 0.38 r with n = 2, at any step and with implicit viscous stresses)."""
     mat = _material(cfg)
     h = mat.mortar_thickness
-    r = _radii(cfg, data)[1]  # the largest aggregates have the thinnest relative mortar layer
+    r = particle_radii(cfg, data)[1]  # the largest aggregates have the thinnest relative mortar layer
     capacity = mat.E_Nm * abs(math.log(2 * r / (2 * r + h)))
     for key, v, L0 in imposed_speeds(cfg, data):
         rate = v / L0
