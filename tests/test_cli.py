@@ -302,6 +302,15 @@ def test_end_to_end_on_the_real_engine(tmp_path):
             assert ds[f"{m}_error"].attrs["units"] == ds[m].attrs["units"] and ds[f"{m}_error"].attrs["long_name"]
             assert np.isfinite(ds[f"{m}_error"].values).all()
         assert list(ds["error_status"].values) == ["ok", "ok"] and (ds["error_wall_time"].values > 0).all()
+        # solver.viscous: auto, resolved per case and recorded
+        from warpdfc.physics.stability import viscous_treatment
+        from warpdfc.scenes.registry import step_traits
+        from warpdfc.validation.sweep import expand_sweep, load_config
+
+        cases = {c.id: c.config for c in expand_sweep(load_config(str(config), ["solver.dt=3.125e-7"]))}
+        assert list(ds["viscous_treatment"].values) == [viscous_treatment(cases[k], **step_traits(cases[k]))
+                                                        for k in ds["case"].values]
+        assert ds["viscous_treatment"].attrs["long_name"]
         first = ds.load()
         ids = list(ds["case"].values)
     for cid in ids:

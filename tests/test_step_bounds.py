@@ -61,7 +61,7 @@ def _run(mortar, h, p, dt, *, z0, v0=(0.0, 0.0, 0.0), gravity, wall_overrides=No
     wall = WallSpec(kind=WallKind.PLANE, origin=np.zeros(3), axis=np.array([0.0, 0.0, 1.0]), padding=p,
                     material=dict(wall_overrides or {}))
     cfg = engine_config(material={**mortar, "aggregate_radius": R_AGG, "mortar_thickness": h, "density": DENSITY},
-                        solver={"dt": dt, "check_dt": False, "gravity": [0.0, 0.0, gravity], "coordination": 1})
+                        solver={"dt": dt, "check_dt": False, "viscous": "explicit", "gravity": [0.0, 0.0, gravity], "coordination": 1})
     sim = Simulation(cfg, device="cpu", setup=make_setup([[0.0, 0.0, z0]], R_AGG, h, v=[list(v0)], walls=[wall],
                                                          spin=False))
     xs, vs = [], []
@@ -171,8 +171,10 @@ def test_no_yield_stress_and_shear_thinning_is_refused_with_explicit_viscous_str
     from warpdfc.physics.stability import bounds_for
 
     with pytest.raises(InputError, match="material.n"):
-        engine_config(material={"tau0": 0.0, "n": 0.5})
+        engine_config(material={"tau0": 0.0, "n": 0.5}, solver={"viscous": "explicit"})
     bounds_for(engine_config(material={"tau0": 0.0, "n": 0.5}, solver={"viscous": "implicit"}))
+    # the default (auto) takes the implicit treatment, which needs no viscous bound
+    assert bounds_for(engine_config(material={"tau0": 0.0, "n": 0.5}))["bound"] > 0
 
 
 def _scene_configs(tmp_path):

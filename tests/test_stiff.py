@@ -78,3 +78,47 @@ def test_implicit_viscous_with_velocity_verlet_is_refused():
 
     with pytest.raises(InputError, match="solver.viscous"):
         engine_config(solver={"viscous": "implicit", "integrator": "velocity_verlet"})
+
+
+def test_auto_takes_implicit_where_it_lengthens_the_step_and_bounds_what_viscosity_costs():
+    """``solver.viscous: auto`` (the default): implicit exactly where the elastic step exceeds the
+    explicit one by more than the threshold, so that a hundredfold viscosity costs at most that
+    factor in steps; explicit with velocity Verlet."""
+    from warpdfc.physics.stability import IMPLICIT_WHEN_VISCOUS_RULES_BY, bounds_for, choose_dt, viscous_treatment
+    from warpdfc.scenes.registry import step_traits
+
+    steps = {}
+    for eta in (1.0, 10.0, 100.0, 1000.0):
+        cfg = _bed_config(eta, "auto")
+        traits = step_traits(cfg)
+        explicit = bounds_for({**cfg, "solver": {**cfg["solver"], "viscous": "explicit"}}, **traits)
+        lengthens = explicit["elastic"] / explicit["bound"] > IMPLICIT_WHEN_VISCOUS_RULES_BY
+        assert viscous_treatment(cfg, **traits) == ("implicit" if lengthens else "explicit"), eta
+        steps[eta] = cfg["solver"]["duration"] / choose_dt(cfg, **traits)
+    assert viscous_treatment(_bed_config(1.0, "auto"), **step_traits(_bed_config(1.0, "auto"))) == "explicit"
+    assert viscous_treatment(_bed_config(1000.0, "auto"), **step_traits(_bed_config(1000.0, "auto"))) == "implicit"
+    for low, high in ((1.0, 100.0), (10.0, 1000.0)):
+        assert steps[high] <= IMPLICIT_WHEN_VISCOUS_RULES_BY * steps[low] * 1.01, (low, high, steps)
+    verlet = _bed_config(1000.0, "auto", integrator="velocity_verlet")
+    assert viscous_treatment(verlet, **step_traits(verlet)) == "explicit"
+
+
+def test_auto_keeps_the_step_the_neighbour_list_follows_a_moving_wall_at():
+    """The implicit step of ``auto`` is the program's choice: a wall driven at 3 m/s that the
+    elastic step would make too fast for the neighbour list (refused with viscous: implicit) runs
+    at the longest step the list follows."""
+    from pathlib import Path
+
+    from warpdfc.errors import InputError
+    from warpdfc.physics.stability import choose_dt, viscous_treatment
+    from warpdfc.scenes.registry import step_traits
+    from warpdfc.validation.sweep import load_config
+
+    path = Path(__file__).parent / "extreme" / "wall_3ms.yaml"
+    with pytest.raises(InputError, match=r"scene.walls\[1\].velocity"):
+        load_config(str(path), ["solver.viscous=implicit"])
+    cfg = load_config(str(path), ["solver.viscous=auto"])
+    traits = step_traits(cfg)
+    assert viscous_treatment(cfg, **traits) == "implicit"
+    explicit = load_config(str(path))
+    assert traits["speed_limited_dt"] >= choose_dt(cfg, **traits) > 3 * choose_dt(explicit, **step_traits(explicit))

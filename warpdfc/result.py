@@ -41,7 +41,9 @@ class CaseResult:
             variables, e.g. ``strand_width``; a scene's bookkeeping residual is one of them:
             ``energy_residual``, ``mass_residual``, ...). Their error bars and the case's
             ``error`` come from companion runs the runner schedules (`warpdfc.study.errorbars`).
-        steps: time steps taken. dt: time step, seconds. n_particles: particles (inserted or not).
+        steps: time steps taken. dt: time step, seconds. viscous_treatment: ``explicit`` or
+            ``implicit``, what ``solver.viscous`` (``auto`` included) resolved to.
+            n_particles: particles (inserted or not).
         wall_time: seconds of wall clock spent simulating (kernel compilation not included).
         device: the Warp device that ran it.
     """
@@ -55,6 +57,7 @@ class CaseResult:
     metrics: dict = field(default_factory=dict)
     steps: int = 0
     dt: float = float("nan")
+    viscous_treatment: str = "explicit"
     n_particles: int = 0
     wall_time: float = 0.0
     device: str = "cpu"

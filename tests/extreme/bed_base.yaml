@@ -4,7 +4,7 @@ name: extreme-bed_base
 device: cpu
 seed: 1
 scene: {kind: bed, particles: 64}
-solver: {duration: 0.02}
+solver: {viscous: explicit, duration: 0.02}
 output:
   interval: 0.005
   fields: [x, v]

@@ -4,7 +4,7 @@ name: extreme-dt_fixed_3x_bound
 device: cpu
 seed: 1
 scene: {kind: bed, particles: 64}
-solver: {duration: 0.02, dt: 4.4e-06}
+solver: {viscous: explicit, duration: 0.02, dt: 4.4e-06}
 output:
   interval: 0.005
   fields: [x, v]

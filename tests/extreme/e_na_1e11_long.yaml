@@ -5,7 +5,7 @@ device: cpu
 seed: 1
 material: {E_Na: 100000000000.0, aggregate_radius: 0.0005, mortar_thickness: 0.000375}
 scene: {kind: bed, particles: 64}
-solver: {duration: 20.0}
+solver: {viscous: explicit, duration: 20.0}
 output:
   interval: 1.0
   fields: [x, v]

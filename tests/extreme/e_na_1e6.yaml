@@ -5,7 +5,7 @@ device: cpu
 seed: 1
 material: {E_Na: 1000000.0}
 scene: {kind: bed, particles: 64}
-solver: {duration: 0.02}
+solver: {viscous: explicit, duration: 0.02}
 output:
   interval: 0.005
   fields: [x, v]

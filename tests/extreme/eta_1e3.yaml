@@ -5,7 +5,7 @@ device: cpu
 seed: 1
 material: {eta_inf: 1000.0}
 scene: {kind: bed, particles: 64}
-solver: {duration: 0.002}
+solver: {viscous: explicit, duration: 0.002}
 output:
   interval: 0.001
   fields: [x, v]

@@ -5,7 +5,7 @@ device: cpu
 seed: 1
 material: {eta_inf: 10000.0}
 scene: {kind: bed, particles: 64}
-solver: {duration: 1.0}
+solver: {viscous: explicit, duration: 1.0}
 output:
   interval: 0.1
   fields: [x, v]

@@ -17,7 +17,7 @@ scene:
     normal: [1, 0, 0]
     padding: 0.0015
     velocity: [0.1, 0, 0]
-solver: {duration: 0.055}
+solver: {viscous: explicit, duration: 0.055}
 output:
   interval: 0.0055
   fields: [x, v]

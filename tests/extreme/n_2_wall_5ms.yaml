@@ -17,7 +17,7 @@ scene:
     normal: [1, 0, 0]
     padding: 0.0015
     velocity: [5.0, 0, 0]
-solver: {duration: 0.0022}
+solver: {viscous: explicit, duration: 0.0022}
 output:
   interval: 0.0002
   fields: [x, v]

@@ -4,7 +4,7 @@ name: extreme-overlap_aggregate_deep
 device: cpu
 seed: 1
 scene: {kind: particles, file: overlap_aggregate_deep.npz}
-solver: {duration: 0.01}
+solver: {viscous: explicit, duration: 0.01}
 output:
   interval: 0.005
   fields: [x, v]

@@ -5,7 +5,7 @@ device: cpu
 seed: 1
 material: {E_Na: 100000000000.0}
 scene: {kind: particles, file: overlap_aggregate_slight.npz}
-solver: {duration: 0.002}
+solver: {viscous: explicit, duration: 0.002}
 output:
   interval: 0.0005
   fields: [x, v]

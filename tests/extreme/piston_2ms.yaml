@@ -17,7 +17,7 @@ scene:
     normal: [0, 0, -1]
     padding: 0.0015
     velocity: [0, 0, -2.0]
-solver: {duration: 0.001}
+solver: {viscous: explicit, duration: 0.001}
 output:
   interval: 0.0002
   fields: [x, v]

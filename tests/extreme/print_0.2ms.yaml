@@ -5,7 +5,7 @@ device: cpu
 seed: 1
 scene: {kind: print, nozzle_speed: 0.2, extrusion_speed: 0.05, layer_height: 0.006, path_length: 0.05,
   stations: 1}
-solver: {duration: 0.36}
+solver: {viscous: explicit, duration: 0.36}
 output:
   interval: 0.04
   fields: [x, v]

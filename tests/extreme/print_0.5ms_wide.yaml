@@ -5,7 +5,7 @@ device: cpu
 seed: 1
 scene: {kind: print, nozzle_speed: 0.5, extrusion_speed: 0.25, layer_height: 0.006, path_length: 0.06,
   stations: 2}
-solver: {duration: 0.16}
+solver: {viscous: explicit, duration: 0.16}
 output:
   interval: 0.02
   fields: [x, v]

@@ -5,7 +5,7 @@ device: cpu
 seed: 1
 material: {aggregate_radius: 0.0005, mortar_thickness: 0.000375}
 scene: {kind: bed, particles: 64}
-solver: {duration: 0.01}
+solver: {viscous: explicit, duration: 0.01}
 output:
   interval: 0.005
   fields: [x, v]

@@ -15,7 +15,7 @@ scene:
     hi: [0.024, 0.024, 0.04]
     open_top: true
     padding: 0.0005
-solver: {duration: 0.01}
+solver: {viscous: explicit, duration: 0.01}
 output:
   interval: 0.005
   fields: [x, v]

@@ -14,7 +14,7 @@ scene:
     hi: [0.036, 0.036, 0.05]
     open_top: true
     padding: 0.0015
-solver: {duration: 0.02}
+solver: {viscous: explicit, duration: 0.02}
 output:
   interval: 0.005
   fields: [x, v]

@@ -17,7 +17,7 @@ scene:
     normal: [1, 0, 0]
     padding: 0.0015
     velocity: [1.0, 0, 0]
-solver: {duration: 0.011}
+solver: {viscous: explicit, duration: 0.011}
 output:
   interval: 0.001
   fields: [x, v]

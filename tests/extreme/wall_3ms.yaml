@@ -16,7 +16,7 @@ scene:
     normal: [1, 0, 0]
     padding: 0.0015
     velocity: [3.0, 0, 0]
-solver: {duration: 0.0036667}
+solver: {viscous: explicit, duration: 0.0036667}
 output:
   interval: 0.00036667
   fields: [x, v]

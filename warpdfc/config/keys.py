@@ -127,9 +127,12 @@ SOLVER: dict[str, Spec] = {
     "gravity": vec3([0.0, 0.0, -9.81], "m s-2", "gravity"),
     "integrator": choice("symplectic_euler", ("symplectic_euler", "velocity_verlet"),
                          "time integrator"),
-    "viscous": choice("explicit", ("explicit", "implicit"), "time treatment of viscous stresses",
+    "viscous": choice("auto", ("auto", "explicit", "implicit"), "time treatment of viscous stresses",
                       doc="explicit: the paper's scheme, bounded by the viscous time-step limit; "
-                          "implicit: linearised backward Euler per particle, stable at the elastic limit"),
+                          "implicit: linearised backward Euler per particle, stable at the elastic limit; "
+                          "auto: implicit where the explicit viscous bound is below half the elastic one "
+                          "(symplectic Euler only), else explicit; sweep.nc records the choice "
+                          "(viscous_treatment)"),
     "safety": num(0.5, "1", "fraction of the stable time step used by dt=auto", gt=0, le=1),
     "check_dt": flag(True, "refuse an unstable fixed dt"),
     "history_slots": custom("auto", _check_slots, _SLOTS_ALLOWED, "1",

@@ -43,34 +43,83 @@ def wall_contacts(material: MaterialParams, walls) -> tuple[WallContact, ...]:
     return tuple(distinct)
 
 
-def bounds_for(cfg: dict, *, walls=(), spin: bool = True, aggregate_radius: float | None = None,
-               drive_rate: float = 0.0) -> dict:
-    """Stable-step bounds (s) for a validated case config (smallest particle, see
-    `stable_dt_bounds`). `walls`: the scene's walls as (padding m, material overrides) pairs,
-    `aggregate_radius`: its smallest aggregate radius (default: the smallest
-    ``material.aggregate_radius`` allows), `drive_rate`: the fastest strain rate its imposed
-    speeds drive, 1/s (all from `warpdfc.scenes.step_traits`)."""
+#: ``solver.viscous: auto`` treats the viscous stresses implicitly where that lengthens the step
+#: by more than this factor. Below it the explicit run takes at most this many times the steps
+#: of the implicit one (whose steps cost about 1.4 times more), so a viscosity raised a hundredfold
+#: costs at most about this factor in wall time, and the paper's scheme is kept
+#: (docs/stability.md, "The viscous treatment").
+IMPLICIT_WHEN_VISCOUS_RULES_BY = 3.0
+
+
+def _step_materials(cfg: dict, walls) -> tuple[MaterialParams, tuple[WallContact, ...]]:
     mat = MaterialParams.from_config(cfg["material"])
-    r_min = mat.aggregate_radius.smallest if aggregate_radius is None else float(aggregate_radius)
-    implicit = cfg["solver"].get("viscous", "explicit") == "implicit"
-    contacts = wall_contacts(mat, walls)
-    if not implicit:
-        for m in (mat,) + tuple(w.material for w in contacts):
-            if m.tau0 == 0.0 and m.n < 1.0:
-                raise InputError(
-                    "material.n", m.n,
-                    "must be >= 1 with tau0 = 0 and explicit viscous stresses: without a yield stress the "
-                    "viscosity eta_inf gdot^(n-1) of a shear-thinning mortar grows without bound as the rate "
-                    "falls, and no explicit step is stable; give tau0 > 0, n >= 1, or solver.viscous: implicit")
+    return mat, wall_contacts(mat, walls)
+
+
+def _without_explicit_bound(mat: MaterialParams, contacts) -> MaterialParams | None:
+    """The first material (mortar or a wall's) whose viscosity has no explicit bound: no yield
+    stress and shear-thinning, so ``eta_inf gdot^(n-1)`` grows without bound as the rate falls."""
+    return next((m for m in (mat,) + tuple(w.material for w in contacts) if m.tau0 == 0.0 and m.n < 1.0), None)
+
+
+def _bounds(cfg: dict, mat: MaterialParams, contacts, *, spin, aggregate_radius, drive_rate, implicit) -> dict:
     return stable_dt_bounds(
         mat,
-        aggregate_radius=r_min,
+        aggregate_radius=mat.aggregate_radius.smallest if aggregate_radius is None else float(aggregate_radius),
         coordination=int(cfg["solver"].get("coordination", 12)),
         spin=spin,
         walls=contacts,
         implicit_viscous=implicit,
         drive_rate=drive_rate,
     )
+
+
+def viscous_treatment(cfg: dict, *, walls=(), spin: bool = True, aggregate_radius: float | None = None,
+                      drive_rate: float = 0.0, speed_limited_dt: float = math.inf) -> str:
+    """``explicit`` or ``implicit``: the time treatment of the viscous stresses a case runs with.
+    ``solver.viscous`` as given, or for ``auto``: implicit where it lengthens the step by more
+    than `IMPLICIT_WHEN_VISCOUS_RULES_BY` (the implicit step being the elastic bound, no longer
+    than `speed_limited_dt` allows) or where the explicit viscous bound does not exist; explicit
+    otherwise and always with velocity Verlet (the implicit treatment goes with symplectic Euler
+    only). Traits as for `bounds_for`."""
+    asked = cfg["solver"].get("viscous", "auto")
+    if asked != "auto":
+        return asked
+    if cfg["solver"].get("integrator", "symplectic_euler") != "symplectic_euler":
+        return "explicit"
+    mat, contacts = _step_materials(cfg, walls)
+    if _without_explicit_bound(mat, contacts) is not None:
+        return "implicit"
+    b = _bounds(cfg, mat, contacts, spin=spin, aggregate_radius=aggregate_radius, drive_rate=drive_rate,
+                implicit=False)
+    safety = float(cfg["solver"].get("safety", 0.5))
+    gain = min(safety * b["elastic"], speed_limited_dt) / (safety * b["bound"])
+    return "implicit" if gain > IMPLICIT_WHEN_VISCOUS_RULES_BY else "explicit"
+
+
+def bounds_for(cfg: dict, *, walls=(), spin: bool = True, aggregate_radius: float | None = None,
+               drive_rate: float = 0.0, speed_limited_dt: float = math.inf) -> dict:
+    """Stable-step bounds (s) for a validated case config (smallest particle, see
+    `stable_dt_bounds`), with the viscous treatment it runs with (`viscous_treatment`).
+    `walls`: the scene's walls as (padding m, material overrides) pairs,
+    `aggregate_radius`: its smallest aggregate radius (default: the smallest
+    ``material.aggregate_radius`` allows), `drive_rate`: the fastest strain rate its imposed
+    speeds drive, 1/s, `speed_limited_dt`: the longest step the neighbour list follows its
+    imposed speeds at, s (all from `warpdfc.scenes.step_traits`; only `viscous_treatment` reads
+    the last)."""
+    traits = dict(walls=walls, spin=spin, aggregate_radius=aggregate_radius, drive_rate=drive_rate,
+                  speed_limited_dt=speed_limited_dt)
+    implicit = viscous_treatment(cfg, **traits) == "implicit"
+    mat, contacts = _step_materials(cfg, walls)
+    unbounded = None if implicit else _without_explicit_bound(mat, contacts)
+    if unbounded is not None:
+        raise InputError(
+            "material.n", unbounded.n,
+            "must be >= 1 with tau0 = 0 and explicit viscous stresses: without a yield stress the "
+            "viscosity eta_inf gdot^(n-1) of a shear-thinning mortar grows without bound as the rate "
+            "falls, and no explicit step is stable; give tau0 > 0, n >= 1, or solver.viscous: implicit or auto")
+    return _bounds(cfg, mat, contacts, spin=spin, aggregate_radius=aggregate_radius, drive_rate=drive_rate,
+                   implicit=implicit)
 
 
 def choose_dt(cfg: dict, **traits) -> float:
@@ -81,6 +130,10 @@ def choose_dt(cfg: dict, **traits) -> float:
     interval = float(cfg["output"]["interval"])
     if dt == "auto":
         raw = float(cfg["solver"].get("safety", 0.5)) * bounds_for(cfg, **traits)["bound"]
+        if cfg["solver"].get("viscous", "auto") == "auto" and viscous_treatment(cfg, **traits) == "implicit":
+            # the longer step is ours to choose: it must not make the imposed speeds too fast for
+            # the neighbour list, where the explicit step would have run
+            raw = min(raw, traits.get("speed_limited_dt", math.inf))
         return interval / math.ceil(interval / raw - 1e-9)
     return float(dt)
 

@@ -32,6 +32,9 @@ LOOK_AHEAD_CHUNKS = 2.0
 GUARD_STEPS = 2000
 #: Speed (m/s) above which a particle is taken as runaway; far above any printing process.
 RUNAWAY_SPEED = 50.0
+#: A particle struck by an imposed motion (wall, nozzle, plate) may leave at up to this many
+#: times its speed; the pre-run checks hold that speed to the list's and the guard's limits.
+REBOUND = 2.0
 
 
 def list_speed_limit(max_outer_radius: float, dt: float, *, skin_fraction: float = SKIN_FRACTION,
@@ -39,6 +42,14 @@ def list_speed_limit(max_outer_radius: float, dt: float, *, skin_fraction: float
     """Fastest speed (m/s) the neighbour list follows: a quarter of the skin
     (``skin_fraction * 2 R_max``) within one chunk of `chunk` steps of `dt` seconds."""
     return skin_fraction * 2.0 * max_outer_radius / (4.0 * chunk * dt)
+
+
+def speed_limited_dt(max_outer_radius: float, imposed_speed: float) -> float:
+    """Longest step (s) at which particles driven at `imposed_speed` (m/s, leaving at up to
+    `REBOUND` times it) stay within `list_speed_limit`; infinite when nothing is driven."""
+    if imposed_speed <= 0.0:
+        return float("inf")
+    return list_speed_limit(max_outer_radius, 1.0) / (REBOUND * imposed_speed)
 #: Deepest aggregate interpenetration, fraction of the smaller radius, that the pre-run limits
 #: let a case reach (start overlaps, impacts: `warpdfc.validation.limits`) and the extreme
 #: matrix holds runs to; the step bound takes the hard contact's stiffness there.

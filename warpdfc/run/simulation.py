@@ -23,7 +23,7 @@ from warpdfc.engine.model import upload_walls
 from warpdfc.engine.solver import Solver
 from warpdfc.errors import CaseFailure
 from warpdfc.physics.material import MaterialParams
-from warpdfc.physics.stability import choose_dt
+from warpdfc.physics.stability import choose_dt, viscous_treatment
 from warpdfc.physics.tolerances import GUARD_STEPS
 from warpdfc.result import CaseResult
 from warpdfc.run.activities import SceneEvents, Snapshots
@@ -95,10 +95,16 @@ class Simulation:
         sol = first["solver"]
         # each world's step: the one its pre-run checks saw (`scenes.step_traits`), or for a
         # setup handed in, from that setup's own walls, spin and radii
-        self.dt = min(choose_dt(c, **(scenes.step_traits(c) if built_here else
-                                      {"walls": [(w.padding, w.material) for w in s.walls], "spin": s.needs.spin,
-                                       "aggregate_radius": float(np.min(s.aggregate_radius))}))
-                      for c, s in zip(configs, setups))
+        traits = [scenes.step_traits(c) if built_here else
+                  {"walls": [(w.padding, w.material) for w in s.walls], "spin": s.needs.spin,
+                   "aggregate_radius": float(np.min(s.aggregate_radius))}
+                  for c, s in zip(configs, setups)]
+        self.dt = min(choose_dt(c, **t) for c, t in zip(configs, traits))
+        # ``solver.viscous: auto`` resolves per world from its bounds; one launch has one treatment
+        treatments = {viscous_treatment(c, **t) for c, t in zip(configs, traits)}
+        if len(treatments) > 1:
+            raise ValueError("worlds of one simulation must share the viscous treatment (solver.viscous)")
+        self.viscous_treatment = treatments.pop()
         self.duration = float(sol["duration"])
         self.interval = float(first["output"]["interval"])
         self.total_steps = int(round(self.duration / self.dt))
@@ -118,7 +124,7 @@ class Simulation:
                 history_slots=None if sol.get("history_slots", "auto") == "auto" else int(sol["history_slots"]),
                 device=device,
                 integrator=sol.get("integrator", "symplectic_euler"),
-                viscous=sol.get("viscous", "explicit"),
+                viscous=self.viscous_treatment,
             )
             extent = np.max([_extent(s) for s in setups], axis=0)
             self.solver = Solver(self.model, self.state, extent=extent,

@@ -313,6 +313,7 @@ class World:
             metrics=metrics,
             steps=self.sim.total_steps,
             dt=self.dt,
+            viscous_treatment=self.sim.viscous_treatment,
             n_particles=self.n_particles,
             wall_time=wall_time,
             device=str(self.sim.device),

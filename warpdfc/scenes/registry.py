@@ -13,6 +13,7 @@ from warpdfc.config.schema import Spec
 from warpdfc.errors import InputError
 from warpdfc.physics.material import MaterialParams
 from warpdfc.physics.sizes import radius_range
+from warpdfc.physics.tolerances import speed_limited_dt
 from warpdfc.scenes.base import Scene, SceneSetup
 from warpdfc.scenes.bed import BedScene
 from warpdfc.scenes.particles import ParticlesScene
@@ -46,15 +47,19 @@ def schemas() -> dict[str, dict[str, Spec]]:
 def step_traits(cfg: dict) -> dict:
     """What the time-step bound needs to know of a case's scene before it is built: its walls
     as (padding m, material overrides) pairs, whether particle spin is integrated, its smallest
-    aggregate radius and the fastest strain rate its imposed speeds drive, 1/s (``walls=``,
-    ``spin=``, ``aggregate_radius=``, ``drive_rate=`` of `warpdfc.physics.stability.choose_dt`;
+    aggregate radius, the fastest strain rate its imposed speeds drive, 1/s, and the longest step
+    at which the neighbour list follows them, s (``walls=``, ``spin=``, ``aggregate_radius=``,
+    ``drive_rate=``, ``speed_limited_dt=`` of `warpdfc.physics.stability.choose_dt`;
     `Scene.traits`)."""
     cls = scene_class(cfg["scene"]["kind"])
     traits = cls.traits(cfg)
-    speeds = imposed_speeds(cfg, cls.particle_data(cfg))
+    data = cls.particle_data(cfg)
+    speeds = imposed_speeds(cfg, data)
+    largest_outer = particle_radii(cfg, data)[1] + MaterialParams.from_config(cfg["material"]).mortar_thickness
     return {"walls": [(float(p), dict(m)) for p, m in traits["walls"]], "spin": bool(traits["spin"]),
             "aggregate_radius": float(traits["aggregate_radius"]),
-            "drive_rate": max((v / L0 for _, v, L0 in speeds), default=0.0)}
+            "drive_rate": max((v / L0 for _, v, L0 in speeds), default=0.0),
+            "speed_limited_dt": speed_limited_dt(largest_outer, max((v for _, v, _ in speeds), default=0.0))}
 
 
 def particle_radii(cfg: dict, data) -> tuple[float, float]:

@@ -12,7 +12,7 @@ import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 
 from warpdfc.errors import InputError
-from warpdfc.physics.stability import choose_dt
+from warpdfc.physics.stability import choose_dt, viscous_treatment
 from warpdfc.result import CaseResult
 from warpdfc.scenes.registry import step_traits
 from warpdfc.study import errorbars, output
@@ -66,8 +66,10 @@ def batch_key(job: Job) -> tuple:
     material: its peak viscosity depends on tau0 and n)."""
     c = job.config
     sol = c["solver"]
+    traits = step_traits(c)
     return (job.device, c["scene"]["kind"], sol["duration"], sol["integrator"], sol["history_slots"],
-            c["output"]["interval"], len(c["scene"].get("walls") or []), choose_dt(c, **step_traits(c)))
+            c["output"]["interval"], len(c["scene"].get("walls") or []), choose_dt(c, **traits),
+            viscous_treatment(c, **traits))
 
 
 def batch(jobs, *, engine, workers, scheduler, progress):

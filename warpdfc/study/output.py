@@ -287,7 +287,8 @@ def case_dataset(result: CaseResult, case_id: str, config: dict, meta: dict, bar
     add("error", (), float(error[0]), error[1], error[2])
     attrs = _case_attrs(case_id, config, meta, status="ok", steps=result.steps, dt=result.dt,
                         wall_time=result.wall_time, n_particles=n, device=result.device)
-    attrs.update(error_status=bars.status if bars is not None else "off",
+    attrs.update(viscous_treatment=result.viscous_treatment,
+                 error_status=bars.status if bars is not None else "off",
                  error_wall_time=float(bars.wall_time) if bars is not None else 0.0)
     coords = {
         "time": ("time", times, {"units": "s", "long_name": "simulated time"}),
@@ -405,13 +406,15 @@ def case_summary(ds: xr.Dataset) -> dict:
     return {"status": str(a["status"]), "wall_time": float(a["wall_time"]), "steps": int(a["steps"]),
             "dt": float(a["dt"]), "n_particles": int(a["n_particles"]), "scalars": scalars,
             "error_status": str(a.get("error_status", "unknown")),
+            "viscous_treatment": str(a.get("viscous_treatment", "unknown")),
             "error_wall_time": float(a.get("error_wall_time", math.nan)), "traceback": a.get("traceback")}
 
 
 def pending_summary(status: str = "pending") -> dict:
     """The sweep row of a case that has not run (yet)."""
     return {"status": status, "wall_time": math.nan, "steps": INT_FILL, "dt": math.nan,
-            "n_particles": INT_FILL, "scalars": {}, "error_status": status, "error_wall_time": math.nan}
+            "n_particles": INT_FILL, "scalars": {}, "error_status": status, "error_wall_time": math.nan,
+            "viscous_treatment": status}
 
 
 def read_case(path, case_id: str, config: dict | None = None):
@@ -489,6 +492,11 @@ def sweep_dataset(case_ids, params, summaries, param_meta, attrs) -> xr.Dataset:
         "error_status": xr.Variable("case", np.array([r.get("error_status", "unknown") for r in s], dtype=object),
                                     {"units": "1", "long_name": "error bars: ok, off (error.estimates: []) or why "
                                                                 "they are NaN"}),
+        "viscous_treatment": xr.Variable("case", np.array([r.get("viscous_treatment", "unknown") for r in s],
+                                                          dtype=object),
+                                         {"units": "1", "long_name": "time treatment of the viscous stresses the "
+                                                                     "case ran with: explicit or implicit "
+                                                                     "(solver.viscous, auto resolved)"}),
     }
     data["steps"].attrs.update(units="1", long_name="time steps taken")
     data["n_particles"].attrs.update(units="1", long_name="number of particles")
@@ -521,7 +529,8 @@ def sweep_dataset(case_ids, params, summaries, param_meta, attrs) -> xr.Dataset:
 #: `warpdfc.scenes.base.Scene.summary_metrics`, scenes in registry order), then the others.
 SUMMARY_FIRST = tuple(m for kind in kinds() for m in scene_class(kind).summary_metrics)
 #: Row variables that the table leaves out (bookkeeping, not results).
-SUMMARY_SKIP = ("status", "steps", "n_particles", "dt", "wall_time", "traceback", "error_wall_time")
+SUMMARY_SKIP = ("status", "steps", "n_particles", "dt", "wall_time", "traceback", "error_wall_time",
+                "viscous_treatment")
 #: Shown last, when the sweep has them: a convergence study's bookkeeping (`warpdfc.study.convergence`),
 #: the case's own error, its cost.
 SUMMARY_LAST = ("error_vs_finest", "observed_order", "error", "wall_time")

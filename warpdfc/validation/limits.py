@@ -35,8 +35,9 @@ import numpy as np
 from warpdfc.errors import InputError
 from warpdfc.physics.law_np import pair_elastic_energy, viscosity
 from warpdfc.physics.material import MaterialParams
-from warpdfc.physics.stability import bounds_for, choose_dt
-from warpdfc.physics.tolerances import CHUNK, MAX_INTERPENETRATION, RUNAWAY_SPEED, SKIN_FRACTION, list_speed_limit
+from warpdfc.physics.stability import bounds_for, choose_dt, viscous_treatment
+from warpdfc.physics.tolerances import (CHUNK, MAX_INTERPENETRATION, REBOUND, RUNAWAY_SPEED, SKIN_FRACTION,
+                                        list_speed_limit)
 from warpdfc.scenes.registry import imposed_speeds, particle_radii, scene_class, step_traits
 
 #: Most time steps one case may take (duration / dt).
@@ -49,8 +50,6 @@ FLOOR_SPACINGS = 10
 #: Deepest aggregate interpenetration a start may have, fraction of the smaller radius (the same
 #: bound the extreme matrix applies to the runs, and the step bound's hard contact).
 MAX_START_INTERPENETRATION = MAX_INTERPENETRATION
-#: A particle hit by a wall moving at V can leave at up to twice V (elastic rebound).
-REBOUND = 2.0
 
 
 def check_limits(cfg: dict, **traits) -> None:
@@ -84,7 +83,7 @@ def _dt_words(cfg: dict, dt: float) -> str:
 def _ruling_bound(cfg: dict) -> str:
     mat = _material(cfg)
     b = bounds_for(cfg, **step_traits(cfg))
-    if cfg["solver"]["viscous"] == "explicit" and b["viscous"] < b["elastic"]:
+    if viscous_treatment(cfg, **step_traits(cfg)) == "explicit" and b["viscous"] < b["elastic"]:
         return (f"the explicit viscous bound {b['viscous']:.3g} s rules (eta0 = kappa0 eta_inf = "
                 f"{mat.eta0:.3g} Pa s): solver.viscous: implicit "
                 f"takes the elastic bound {b['elastic']:.3g} s")
