@@ -7,8 +7,8 @@
 # to 5 % (r = 1.5 mm), within the scatter of the width there (docs/stability.md).
 #   warpdfc run configs/convergence-print-size-gpu.yaml --device cuda --workers 5
 #   python experiments/work_precision.py results/convergence-print-size-gpu
-# Not yet run: docs/stability.md ("Particle size") has the command with timeouts and what it
-# is expected to cost.
+# Run with a sixth size and three seeds as configs/convergence-print-size-seeds-gpu.yaml
+# (docs/stability.md, "Particle size": 138 s for its 18 cases on an H200).
 name: convergence-print-size-gpu
 seed: 1
 material:

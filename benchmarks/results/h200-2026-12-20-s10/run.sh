@@ -1,0 +1,32 @@
+#!/usr/bin/env bash
+# Session 10's device runs (one GPU; Warp and netCDF4 brought in by the caller, see
+# docs/performance.md). Usage: run.sh seeds|accuracy OUT
+set -u
+what=$1; out=$2
+mkdir -p "$out" /tmp/r
+export WARP_CACHE_PATH=/tmp/wcache
+nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv,noheader > "$out/gpu.txt"
+run() { local name=$1; shift; local t0=$SECONDS resume=""
+  [ -f /tmp/r/$name/manifest.yaml ] && resume=--resume
+  python -m warpdfc run "$@" $resume --device cuda --out /tmp/r/$name > "$out/$name.stdout" 2> "$out/$name.stderr"
+  echo "$name rc=$? wall=$((SECONDS - t0)) s" | tee -a "$out/timings.txt"
+  cp -r /tmp/r/$name "$out/" 2>/dev/null; rm -rf "$out/$name/cases"; }
+case $what in
+seeds)
+  run seeds configs/convergence-print-size-seeds-gpu.yaml --executor batch --quiet ;;
+accuracy)
+  run mortar_explicit configs/print-mortar.yaml --set solver.viscous=explicit --quiet
+  run mortar_auto configs/print-mortar.yaml --quiet
+  R="--set material.aggregate_radius=0.00070711 --set material.mortar_thickness=0.0004714"
+  run window_bars configs/print-window.yaml $R --executor batch --quiet
+  run window_ref configs/print-window.yaml $R --set solver.safety=0.125 --set 'error.estimates=[]' --executor batch --quiet ;;
+esac
+python - "$out" <<'PY'
+import sys, glob, xarray as xr
+for f in sorted(glob.glob(sys.argv[1] + "/*/sweep.nc")):
+    ds = xr.open_dataset(f)
+    keep = [v for v in ("status", "viscous_treatment", "dt", "steps", "wall_time", "error_wall_time", "strand_width",
+                        "strand_width_error", "strand_height", "strand_height_error", "area_ratio", "area_ratio_error")
+            if v in ds]
+    print(f); print(ds[keep].to_dataframe().to_string())
+PY
