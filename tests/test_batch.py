@@ -8,7 +8,8 @@ from conftest import engine_config
 
 
 def _bed(tau0, eta_inf, n=60, dt=None):
-    solver = {"duration": 0.004, **({"dt": dt} if dt else {})}
+    # explicit: worlds of one launch share the viscous treatment, which auto picks per material
+    solver = {"duration": 0.004, "viscous": "explicit", **({"dt": dt} if dt else {})}
     cfg = engine_config(material={"tau0": tau0, "eta_inf": eta_inf}, solver=solver,
                         output={"interval": 0.002, "fields": ["x", "v"]})
     cfg["scene"] = {"kind": "bed", "particles": n, "lattice_spacing": None, "jitter": 0.05, "box_aspect": 1.0}

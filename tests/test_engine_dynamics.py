@@ -15,7 +15,9 @@ MAT = dict(E_Nm=5e4, E_Na=1e8, alpha_a=0.25, beta=0.5, kappa0=100, sigma_t=2500,
 def _sim(setup, material=MAT, **solver):
     from warpdfc.run.simulation import Simulation
 
-    cfg = engine_config(material=material, solver=solver)
+    # the paper's explicit scheme, whose pair forces are equal and opposite (the implicit
+    # viscous treatment filters each particle's force: docs/stability.md, "The viscous treatment")
+    cfg = engine_config(material=material, solver={"viscous": "explicit", **solver})
     return Simulation(cfg, device="cpu", setup=setup)
 
 
@@ -216,11 +218,16 @@ def test_nan_guard_trips_on_unstable_step():
 def test_fixed_dt_above_stable_bound_is_refused():
     from warpdfc.errors import InputError
     from warpdfc.physics.stability import bounds_for
+    from warpdfc.scenes.registry import step_traits
 
     with pytest.raises(InputError, match=r"solver.dt: got 0.001; must be <= .* the stable bound"):
         engine_config(material=MAT, solver={"dt": 1e-3})  # config validation refuses it
-    b = bounds_for(engine_config(material=MAT))["bound"]
-    engine_config(material=MAT, solver={"dt": 0.9 * b})  # below the bound: accepted
+    for viscous in ("explicit", "auto", "implicit"):
+        cfg = engine_config(material=MAT, solver={"viscous": viscous})
+        b = bounds_for(cfg, **step_traits(cfg))["bound"]
+        engine_config(material=MAT, solver={"dt": 0.9 * b, "viscous": viscous})  # below the bound: accepted
+        with pytest.raises(InputError, match="solver.dt"):
+            engine_config(material=MAT, solver={"dt": 1.1 * b, "viscous": viscous})
 
 
 def test_moving_wall_culling_misses_no_contact(monkeypatch):

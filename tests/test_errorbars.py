@@ -195,7 +195,7 @@ def test_auto_ratio_keeps_the_companion_stable_and_cheap(tmp_path):
     assert errorbars.dt_companion(_fake_cfg(tmp_path, dt_ratio=3), 0.1 * bound).ratio == pytest.approx(3.0, rel=1e-3)
     # velocity Verlet: nominal order 2
     vv = dict(cfg, solver=dict(cfg["solver"], integrator="velocity_verlet"))
-    assert errorbars.dt_companion(vv, dt).order == 2.0
+    assert errorbars.dt_companion(vv, 0.5 * bounds_for(vv, **step_traits(vv))["bound"]).order == 2.0
 
 
 def test_a_failing_companion_gives_nan_error_bars_and_the_reason(tmp_path, monkeypatch):

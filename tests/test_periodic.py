@@ -26,7 +26,7 @@ def _periodic_sim(device, x, *, v=None, axes=(True, True, True), shear_rate=None
     setup = make_setup(x, R_AGG, H_MORTAR, v=v, spin=spin)
     setup.periodic, setup.box_lower, setup.box_length = tuple(axes), np.asarray(lower), np.asarray(length)
     setup.shear_rate = shear_rate
-    cfg = engine_config(material=MAT, solver={"dt": dt, "check_dt": False, "gravity": [0, 0, 0],
+    cfg = engine_config(material=MAT, solver={"dt": dt, "check_dt": False, "gravity": [0, 0, 0], "viscous": "explicit",
                                               "integrator": integrator})
     return Simulation(cfg, device=wp_device, setup=setup, solver_options=options)
 

@@ -61,7 +61,8 @@ def _run(mortar, h, p, dt, *, z0, v0=(0.0, 0.0, 0.0), gravity, wall_overrides=No
     wall = WallSpec(kind=WallKind.PLANE, origin=np.zeros(3), axis=np.array([0.0, 0.0, 1.0]), padding=p,
                     material=dict(wall_overrides or {}))
     cfg = engine_config(material={**mortar, "aggregate_radius": R_AGG, "mortar_thickness": h, "density": DENSITY},
-                        solver={"dt": dt, "check_dt": False, "viscous": "explicit", "gravity": [0.0, 0.0, gravity], "coordination": 1})
+                        solver={"dt": dt, "check_dt": False, "viscous": "explicit", "gravity": [0.0, 0.0, gravity],
+                                "coordination": 1})
     sim = Simulation(cfg, device="cpu", setup=make_setup([[0.0, 0.0, z0]], R_AGG, h, v=[list(v0)], walls=[wall],
                                                          spin=False))
     xs, vs = [], []

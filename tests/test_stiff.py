@@ -122,3 +122,22 @@ def test_auto_keeps_the_step_the_neighbour_list_follows_a_moving_wall_at():
     assert viscous_treatment(cfg, **traits) == "implicit"
     explicit = load_config(str(path))
     assert traits["speed_limited_dt"] >= choose_dt(cfg, **traits) > 3 * choose_dt(explicit, **step_traits(explicit))
+
+
+@pytest.mark.parametrize("config", ["rheometer.yaml", "shear-flow-curve.yaml"])
+def test_auto_stays_explicit_where_the_metrics_are_contact_forces(config):
+    """A virial or a plate's traction is the sum of the contact forces, which the implicit
+    treatment filters per particle afterwards: ``auto`` keeps such scenes explicit however
+    viscous the mortar (``implicit`` can still be asked for)."""
+    from pathlib import Path
+
+    from warpdfc.physics.stability import viscous_treatment
+    from warpdfc.scenes.registry import step_traits
+    from warpdfc.validation.sweep import expand_sweep, load_config
+
+    path = str(Path(__file__).parents[1] / "configs" / config)
+    cfg = expand_sweep(load_config(path, ["material.eta_inf=200"]))[0].config
+    assert step_traits(cfg)["measures_contact_forces"]
+    assert viscous_treatment(cfg, **step_traits(cfg)) == "explicit"
+    bed = _bed_config(200.0, "auto")
+    assert viscous_treatment(bed, **step_traits(bed)) == "implicit"  # the same mortar elsewhere

@@ -75,17 +75,21 @@ def _bounds(cfg: dict, mat: MaterialParams, contacts, *, spin, aggregate_radius,
 
 
 def viscous_treatment(cfg: dict, *, walls=(), spin: bool = True, aggregate_radius: float | None = None,
-                      drive_rate: float = 0.0, speed_limited_dt: float = math.inf) -> str:
+                      drive_rate: float = 0.0, speed_limited_dt: float = math.inf,
+                      measures_contact_forces: bool = False) -> str:
     """``explicit`` or ``implicit``: the time treatment of the viscous stresses a case runs with.
     ``solver.viscous`` as given, or for ``auto``: implicit where it lengthens the step by more
     than `IMPLICIT_WHEN_VISCOUS_RULES_BY` (the implicit step being the elastic bound, no longer
     than `speed_limited_dt` allows) or where the explicit viscous bound does not exist; explicit
-    otherwise and always with velocity Verlet (the implicit treatment goes with symplectic Euler
-    only). Traits as for `bounds_for`."""
+    otherwise; and always explicit with velocity Verlet (the implicit treatment goes with
+    symplectic Euler only) and for a scene whose metrics are the contact forces
+    (`measures_contact_forces`: the implicit treatment filters each particle's summed force, so
+    a virial or a plate's force would no longer be the one that moves the particles). Traits as
+    for `bounds_for`."""
     asked = cfg["solver"].get("viscous", "auto")
     if asked != "auto":
         return asked
-    if cfg["solver"].get("integrator", "symplectic_euler") != "symplectic_euler":
+    if cfg["solver"].get("integrator", "symplectic_euler") != "symplectic_euler" or measures_contact_forces:
         return "explicit"
     mat, contacts = _step_materials(cfg, walls)
     if _without_explicit_bound(mat, contacts) is not None:
@@ -98,17 +102,18 @@ def viscous_treatment(cfg: dict, *, walls=(), spin: bool = True, aggregate_radiu
 
 
 def bounds_for(cfg: dict, *, walls=(), spin: bool = True, aggregate_radius: float | None = None,
-               drive_rate: float = 0.0, speed_limited_dt: float = math.inf) -> dict:
+               drive_rate: float = 0.0, speed_limited_dt: float = math.inf,
+               measures_contact_forces: bool = False) -> dict:
     """Stable-step bounds (s) for a validated case config (smallest particle, see
     `stable_dt_bounds`), with the viscous treatment it runs with (`viscous_treatment`).
     `walls`: the scene's walls as (padding m, material overrides) pairs,
     `aggregate_radius`: its smallest aggregate radius (default: the smallest
     ``material.aggregate_radius`` allows), `drive_rate`: the fastest strain rate its imposed
     speeds drive, 1/s, `speed_limited_dt`: the longest step the neighbour list follows its
-    imposed speeds at, s (all from `warpdfc.scenes.step_traits`; only `viscous_treatment` reads
-    the last)."""
+    imposed speeds at, s, `measures_contact_forces`: the scene's metrics are contact forces
+    (all from `warpdfc.scenes.step_traits`; only `viscous_treatment` reads the last two)."""
     traits = dict(walls=walls, spin=spin, aggregate_radius=aggregate_radius, drive_rate=drive_rate,
-                  speed_limited_dt=speed_limited_dt)
+                  speed_limited_dt=speed_limited_dt, measures_contact_forces=measures_contact_forces)
     implicit = viscous_treatment(cfg, **traits) == "implicit"
     mat, contacts = _step_materials(cfg, walls)
     unbounded = None if implicit else _without_explicit_bound(mat, contacts)

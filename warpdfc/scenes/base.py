@@ -147,12 +147,16 @@ class Scene:
             (`warpdfc.study.convergence`); None: the scene has none.
         summary_metrics: the metrics a sweep's summary table shows first, in order
             (`warpdfc.study.output.summary_table`).
+        measures_contact_forces: its metrics are the contact forces themselves (a virial, the
+            force on a plate), which the implicit viscous treatment filters per particle after
+            they are summed; ``solver.viscous: auto`` then stays explicit.
     """
 
     kind: ClassVar[str]
     schema: ClassVar[dict[str, Spec]] = {}
     convergence_metric: ClassVar[Optional[str]] = None
     summary_metrics: ClassVar[tuple[str, ...]] = ()
+    measures_contact_forces: ClassVar[bool] = False
 
     @classmethod
     def check_keys(cls, cfg: dict) -> None:

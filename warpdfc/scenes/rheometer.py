@@ -244,6 +244,7 @@ class RheometerScene(Scene):
         "jitter": num(0.05, "1", "random jitter of the start lattice, fraction of the spacing", ge=0, lt=0.5),
     }
     convergence_metric = "shear_stress"
+    measures_contact_forces = True  # the virial stress
     summary_metrics = ("shear_stress", "normal_stress", "apparent_viscosity", "coordination")
 
     @classmethod

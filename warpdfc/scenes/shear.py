@@ -427,6 +427,7 @@ class ShearScene(Scene):
                       ge=0, lt=0.5),
     }
     convergence_metric = "shear_stress"
+    measures_contact_forces = True  # the plates' traction
     summary_metrics = ("shear_stress", "apparent_viscosity")
 
     @classmethod
