@@ -30,7 +30,8 @@ ALLOWED = {
     # a study asks the scene classes for their metrics (convergence metric, summary order)
     "study": {"errors", "result", "config", "validation", "run", "physics", "scenes"},
     "export": {"errors", "config", "validation", "scenes", "walls", "study", "physics"},
-    "cli": {"errors", "validation", "study", "export"},
+    "draw": {"errors", "study", "export"},  # pictures of a case file, read as the export reads it
+    "cli": {"errors", "validation", "study", "export", "draw"},
     "__init__": {"run", "validation", "study", "result", "errors"},  # the public face, lazily
     "__main__": {"cli"},
 }

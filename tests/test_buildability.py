@@ -134,6 +134,73 @@ def test_fixed_window_rescoring():
     assert all(math.isnan(v) for v in rescored(times, laid, 0.0 * top, 0.0 * bottom, t, t_c, 0.2))
 
 
+class _Frozen:
+    """The one thing `Layers.classify` reads of a world: every centre now (m, (N, 3))."""
+
+    def __init__(self, x):
+        self.x = x
+
+    def positions(self):
+        return self.x
+
+
+def _synthetic_wall(layers=6):
+    """A BlockPrint of the narrow test wall with `layers` blocks stacked at their nominal
+    heights, all laid, the highest just now (no simulation): its record and the centres."""
+    cfg = block_config({"layers": layers}, duration=layers * WALL["cycle_time"])
+    scene = print_scene.build(cfg, np.random.default_rng(1)).scene
+    x = np.full((scene.n, 3), np.nan)
+    for k in range(layers):
+        sl = slice(scene.first_of[k], scene.first_of[k + 1])
+        x[sl] = scene.b.x_rel[sl] + np.array([0.0, 0.0, k * scene.g.t])
+        scene.layer[sl] = k
+        scene.followed[k] = np.flatnonzero((scene.layer == k) & scene.over_stations(x))
+        scene.z_laid[k] = float(np.mean(x[scene.followed[k], 2]))
+    scene.cycle_start = (layers - 1, x.copy())
+    return scene, x
+
+
+def test_failure_modes_of_synthetic_walls():
+    """Particle clouds of the test wall (6 layers of 8 mm, 24 mm wide), deformed by hand: squashed
+    (the two lowest layers lose 40 % of their height and spread sideways, symmetric, plus a
+    seeded 0.2 mm jitter) is a plastic collapse; turned over as a block by 3 degrees about the
+    edge of its base (the top moves 2.5 mm sideways and barely sinks) is tilting; bent as a
+    cantilever's first mode, 1 - cos(pi z / 2H) (the top 2.5 mm sideways, the layers' centres
+    lagging the straight line by up to 0.16 of it), is buckling. The sway ratio and bow are what `failure_mode`
+    reads; a wall the same in every layer shifted sideways (a slide on the bed) is no sway."""
+    scene, x0 = _synthetic_wall()
+    t, H = scene.g.t, 6 * scene.g.t
+    rng = np.random.default_rng(3)
+    z, y = x0[:, 2], x0[:, 1]
+
+    squashed = x0.copy()
+    low = z < 2 * t
+    squashed[:, 2] = np.where(low, 0.6 * z, z - 0.8 * t)
+    squashed[:, 1] = np.where(low, 1.5 * y, y)
+    squashed += rng.normal(0.0, 2e-4, squashed.shape)
+    mode, ratio, _ = scene.classify(_Frozen(squashed))
+    assert mode == "plastic_collapse" and ratio < 0.2 * buildability.SWAY_RATIO
+
+    theta = math.radians(3.0)
+    pivot = np.array([0.5 * scene.g.A_th / t, 0.0])  # the base's edge at +y, z = 0
+    tilted = x0.copy()
+    dy, dz = y - pivot[0], z - pivot[1]
+    tilted[:, 1] = pivot[0] + dy * math.cos(theta) + dz * math.sin(theta)
+    tilted[:, 2] = pivot[1] - dy * math.sin(theta) + dz * math.cos(theta)
+    mode, ratio, bow = scene.classify(_Frozen(tilted))
+    assert mode == "tilting" and ratio > 5 * buildability.SWAY_RATIO and bow < 0.1 * buildability.BOW
+
+    bent = x0.copy()
+    bent[:, 1] += H * math.sin(theta) * (1 - np.cos(0.5 * math.pi * z / H))
+    bent[:, 2] -= 0.05 * t * z / H  # and a little shortening
+    mode, ratio, bow = scene.classify(_Frozen(bent))
+    assert mode == "buckling" and ratio > buildability.SWAY_RATIO and bow > 2 * buildability.BOW
+
+    slid = x0 + np.array([0.0, 0.003, -0.25 * t])
+    assert scene.classify(_Frozen(slid))[0] == "plastic_collapse"
+    assert buildability.failure_mode([0.0, 0.008], [0.0, 0.001], -1e-4)[:2] == ("tilting", math.inf)
+
+
 @pytest.mark.parametrize("scene,key", [
     ({"deposition": "nozzle"}, "scene.cycle_time"),  # a nozzle's cycle time follows from its path
     ({"deposition": "brick"}, "scene.deposition"),

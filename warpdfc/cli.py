@@ -1,4 +1,4 @@
-"""Command line: ``warpdfc run | validate | bench | export`` (see CONTRACT.md).
+"""Command line: ``warpdfc run | validate | bench | export | draw`` (see CONTRACT.md).
 
 Exit status: 0 every case finished, 1 a case failed at run time, 2 invalid input (one ``error:``
 line on stderr naming the key, the value and what is allowed; nothing run, nothing written).
@@ -30,7 +30,8 @@ class Parser(argparse.ArgumentParser):
 
 def _parser() -> Parser:
     p = Parser(prog="warpdfc", description="GPU discrete-element simulator of fresh concrete on NVIDIA Warp")
-    sub = p.add_subparsers(dest="command", required=True, metavar="{run,validate,bench,export}", parser_class=Parser)
+    sub = p.add_subparsers(dest="command", required=True, metavar="{run,validate,bench,export,draw}",
+                           parser_class=Parser)
 
     run = sub.add_parser("run", help="run every case of a config's sweep")
     run.add_argument("config", metavar="CONFIG.yaml")
@@ -63,6 +64,13 @@ def _parser() -> Parser:
     export.add_argument("case", metavar="DIR/cases/ID.nc")
     export.add_argument("--vtk", required=True, metavar="OUTDIR",
                         help="write ID_NNNNNN.vtu (particles), ID_walls_NNNNNN.vtu and ID.pvd here")
+
+    draw = sub.add_parser("draw", help="a picture of a printed object from its case file (PNG), layers coloured")
+    draw.add_argument("case", metavar="DIR/cases/ID.nc")
+    draw.add_argument("--times", metavar="T1,T2,...", help="snapshots nearest to these times, s")
+    draw.add_argument("--frames", metavar="K1,K2,...", help="snapshot indices (negative: from the end)")
+    draw.add_argument("--out", metavar="FILE.png", help="the picture (default ID.png here)")
+    draw.add_argument("--view", default="iso", help="iso, side (x-z), front (y-z) or top (x-y); default iso")
     return p
 
 
@@ -144,7 +152,16 @@ def _export(args) -> int:
     return 0
 
 
-COMMANDS = {"run": _run, "validate": _validate, "bench": _bench, "export": _export}
+def _draw(args) -> int:
+    from warpdfc import draw
+
+    times = draw.parse_list(args.times, "--times", float) if args.times is not None else None
+    frames = draw.parse_list(args.frames, "--frames", int) if args.frames is not None else None
+    print(draw.draw_case(args.case, args.out, times=times, frames=frames, view=args.view))
+    return 0
+
+
+COMMANDS = {"run": _run, "validate": _validate, "bench": _bench, "export": _export, "draw": _draw}
 
 
 def main(argv=None) -> int:

@@ -41,6 +41,8 @@ class CaseResult:
             variables, e.g. ``strand_width``; a scene's bookkeeping residual is one of them:
             ``energy_residual``, ``mass_residual``, ...). Their error bars and the case's
             ``error`` come from companion runs the runner schedules (`warpdfc.study.errorbars`).
+        labels: final scalar results that are words, not numbers, each a Quantity holding a str
+            (the print scene's ``failure_mode``); sweep.nc columns of strings, no error bars.
         steps: time steps taken. dt: time step, seconds. n_particles: particles (inserted or not).
         wall_time: seconds of wall clock spent simulating (kernel compilation not included).
         device: the Warp device that ran it.
@@ -53,6 +55,7 @@ class CaseResult:
     series: dict = field(default_factory=dict)
     walls: dict = field(default_factory=dict)
     metrics: dict = field(default_factory=dict)
+    labels: dict = field(default_factory=dict)
     steps: int = 0
     dt: float = float("nan")
     n_particles: int = 0

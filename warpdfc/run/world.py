@@ -297,6 +297,9 @@ class World:
 
     def result(self, wall_time: float) -> CaseResult:
         metrics = dict(self.setup.finish(self)) if self.setup.finish is not None else {}
+        labels = {k: q for k, q in metrics.items() if isinstance(q.value, str)}  # words: no error bars
+        metrics = {k: q for k, q in metrics.items() if k not in labels}
+        scene_data = self.setup.particle_data(self) if self.setup.particle_data is not None else {}
         n_snap = len(next(iter(self.series.values()))[0])
         return CaseResult(
             times=np.arange(n_snap) * self.sim.interval,
@@ -307,10 +310,12 @@ class World:
                 "mortar_thickness": Quantity(self.setup.mortar_thickness.astype(np.float64), "m",
                                              "mortar layer thickness h"),
                 "mass": Quantity(self.masses().astype(np.float64), "kg", "particle mass"),
+                **scene_data,
             },
             series={k: Quantity(np.asarray(vals), u, ln) for k, (vals, u, ln) in self.series.items()},
             walls=self.walls_record(),
             metrics=metrics,
+            labels=labels,
             steps=self.sim.total_steps,
             dt=self.dt,
             n_particles=self.n_particles,

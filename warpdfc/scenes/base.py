@@ -84,7 +84,10 @@ class SceneSetup:
             change nothing but the scene's own records.
         finish: final metrics: ``finish(sim) -> dict of Quantity`` (a scene's bookkeeping
             residual is one of them, named for what it is: ``mass_residual``, ...); their error
-            bars come from the runner's companion runs (`warpdfc.study.errorbars`).
+            bars come from the runner's companion runs (`warpdfc.study.errorbars`). A Quantity
+            holding a str is a label (`CaseResult.labels`), not a metric.
+        particle_data: per-particle results at the end, ``particle_data(sim) -> {name: Quantity
+            of shape (N,)}`` (the print scene's ``layer``), written beside the radii (optional).
         max_neighbours: room in each particle's neighbour list; None lets the engine size it
             from the initial packing (a scene that inserts particles into an empty domain
             should say how dense it will get).
@@ -115,6 +118,7 @@ class SceneSetup:
     on_event: Optional[Callable] = None
     measure: Optional[Callable] = None
     finish: Optional[Callable] = None
+    particle_data: Optional[Callable] = None
     max_neighbours: Optional[int] = None
     measure_reads: tuple = ()
     event_queries: Optional[Callable] = None

@@ -23,7 +23,8 @@ name; `remove_stale_temporaries` clears what a killed run left behind. A case ru
     ``wall_open_top`` (0/1) (`WALL_DESCRIPTION`). Each
     `CaseResult` field is a variable (time, particle, xyz) (one of other than 3 components, a
     quaternion say, has dimension ``<name>_component`` last); per-particle constants are
-    (particle,); time series are (time,); final metrics and ``error`` are scalar variables.
+    (particle,) (the print scene's ``layer`` and ``deposit_time`` among them); time series are
+    (time,); final metrics, labels (strings) and ``error`` are scalar variables.
     Global attributes: ``config`` (the resolved case config as YAML), ``case_id``, ``status``,
     ``device``, ``seed``, ``steps``, ``dt``, ``wall_time``, ``n_particles``, the versions and
     ``git_commit``. A case that failed still gets a file (attributes and ``error`` = NaN only) whose
@@ -39,7 +40,8 @@ name; `remove_stale_temporaries` clears what a killed run left behind. A case ru
     with ``[c for c in ds.coords if ds[c].attrs.get("config_key") == "material.tau0"]``.
     Data variables: ``status`` (``ok``, ``pending`` or the failure reason), ``wall_time`` (s),
     ``steps``, ``dt`` (s), ``n_particles``, ``error`` and the union of all cases' metrics (NaN
-    where a case failed or has not run); a convergence study (a sweep over ``solver.dt`` or
+    where a case failed or has not run) and labels (strings such as the print scene's
+    ``failure_mode``; ``""`` where a case failed or has not run); a convergence study (a sweep over ``solver.dt`` or
     ``material.aggregate_radius`` of a scene with a convergence metric) also has
     ``error_vs_finest`` and ``observed_order`` (`warpdfc.study.convergence`, added by the runner).
     ``steps`` and ``n_particles`` are integers on disk with ``_FillValue`` -1, so xarray reads
@@ -268,6 +270,8 @@ def case_dataset(result: CaseResult, case_id: str, config: dict, meta: dict, bar
         add(name, ("time",), q.value, q.units, q.long_name)
     for name, q in result.metrics.items():
         add(name, (), float(q.value), q.units, q.long_name)
+    for name, q in result.labels.items():
+        add(name, (), np.array(str(q.value), dtype=object), q.units, q.long_name)
     walls = result.walls or {}
     if len(walls.get("kind") or ()):
         add("wall_origin", ("time", "wall", "xyz"), np.asarray(walls["origin"], np.float64), "m",
@@ -395,15 +399,22 @@ def _case_attrs(case_id, config, meta, *, status, steps, dt, wall_time, n_partic
 def case_summary(ds: xr.Dataset) -> dict:
     """The sweep row of a case dataset (in memory or read back from its file).
 
-    Returns ``{"status", "wall_time", "steps", "dt", "n_particles", "scalars"}`` where
-    ``scalars`` maps each scalar variable (``error`` and the metrics) to (value, units, long_name);
+    Returns ``{"status", "wall_time", "steps", "dt", "n_particles", "scalars", "labels"}`` where
+    ``scalars`` maps each numeric scalar variable (``error`` and the metrics) to (value, units,
+    long_name) and ``labels`` each string one (`CaseResult.labels`) to (text, units, long_name);
     ``traceback`` is that of an unexpected exception, else None.
     """
     a = ds.attrs
-    scalars = {name: (float(v.values), str(v.attrs.get("units", "1")), str(v.attrs.get("long_name", name)))
-               for name, v in ds.data_vars.items() if v.ndim == 0}
+
+    def described(name, v, value):
+        return value, str(v.attrs.get("units", "1")), str(v.attrs.get("long_name", name))
+
+    scalars = {name: described(name, v, float(v.values)) for name, v in ds.data_vars.items()
+               if v.ndim == 0 and v.dtype.kind in "fiub"}
+    labels = {name: described(name, v, str(v.values.item())) for name, v in ds.data_vars.items()
+              if v.ndim == 0 and v.dtype.kind not in "fiub"}
     return {"status": str(a["status"]), "wall_time": float(a["wall_time"]), "steps": int(a["steps"]),
-            "dt": float(a["dt"]), "n_particles": int(a["n_particles"]), "scalars": scalars,
+            "dt": float(a["dt"]), "n_particles": int(a["n_particles"]), "scalars": scalars, "labels": labels,
             "error_status": str(a.get("error_status", "unknown")),
             "error_wall_time": float(a.get("error_wall_time", math.nan)), "traceback": a.get("traceback")}
 
@@ -411,7 +422,7 @@ def case_summary(ds: xr.Dataset) -> dict:
 def pending_summary(status: str = "pending") -> dict:
     """The sweep row of a case that has not run (yet)."""
     return {"status": status, "wall_time": math.nan, "steps": INT_FILL, "dt": math.nan,
-            "n_particles": INT_FILL, "scalars": {}, "error_status": status, "error_wall_time": math.nan}
+            "n_particles": INT_FILL, "scalars": {}, "labels": {}, "error_status": status, "error_wall_time": math.nan}
 
 
 def read_case(path, case_id: str, config: dict | None = None):
@@ -504,6 +515,16 @@ def sweep_dataset(case_ids, params, summaries, param_meta, attrs) -> xr.Dataset:
         source = next((r for r in rows if r["status"] == "ok"), rows[0] if rows else None)
         _, units, long_name = source["scalars"][name] if source else (None, "1", "error estimate of the case")
         values = np.array([r["scalars"].get(name, (math.nan,))[0] for r in s], dtype=np.float64)
+        data[name] = xr.Variable("case", values, {"units": units, "long_name": long_name})
+
+    # labels (strings, `CaseResult.labels`): "" where a case has none (failed, pending)
+    label_names = {}
+    for r in s:
+        label_names.update(dict.fromkeys(r.get("labels", {})))
+    for name in label_names:
+        source = next(r for r in s if name in r.get("labels", {}))
+        _, units, long_name = source["labels"][name]
+        values = np.array([r.get("labels", {}).get(name, ("",))[0] for r in s], dtype=object)
         data[name] = xr.Variable("case", values, {"units": units, "long_name": long_name})
 
     names = param_names(list(params), reserved=set(data) | {"case"})

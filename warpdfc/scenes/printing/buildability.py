@@ -76,3 +76,47 @@ def linear_build_up(mat: MaterialParams) -> tuple[float, float]:
         A += tau0 / th.T
         tau0 *= 1.0 + th.lambda0
     return tau0, A
+
+
+#: What a failed wall did, as ``failure_mode`` (docs/buildability.md, "How a wall fails"): it
+#: stood (``none``); its top sank more than it swayed (``plastic_collapse``: the lower layers
+#: yield and squash, symmetric across the wall); it swayed with the lateral drift growing about
+#: linearly with height (``tilting``: the part above a yielding base turns over as a block); or
+#: with the drift lagging the straight line from base to top (``buckling``: the wall bends along
+#: its height).
+FAILURE_MODES = ("none", "plastic_collapse", "tilting", "buckling")
+
+
+#: A failing wall sways (tilting or buckling) when its top's lateral drift relative to its base,
+#: over the cycle it fails in, exceeds this multiple of its top's drop then; below, it collapses.
+SWAY_RATIO = 1.0
+
+
+#: A swaying wall buckles when some layer's lateral drift lags the straight line from the base's
+#: to the top's by more than this fraction of the top's; else it tilts. A cantilever's first
+#: mode, 1 - cos(pi z / 2H), sampled at the centres of 3 / 6 / many layers lags by 0.13 / 0.16 /
+#: 0.21, a turn as a block by 0: half the smallest (docs/buildability.md, "How a wall fails").
+BOW = 0.07
+
+
+def failure_mode(z: np.ndarray, lateral: np.ndarray, drop: float) -> tuple[str, float, float]:
+    """Tell a wall's failure modes apart from the motion of its layers over the cycle it failed in
+    (`FAILURE_MODES`). Args: `z` (k+1,), the mean heights of layers 0..k at the start of that
+    cycle, m; `lateral` (k+1,), each layer's mean displacement across the wall since then, m;
+    `drop`, the top layer's mean drop since then, m. Returns (mode, sway ratio, bow): the sway
+    ratio is the top's lateral drift relative to the base over its drop (inf for a top that did
+    not sink but moved); the bow is the largest lag of a layer's drift behind the line from the
+    base's to the top's, over the top's drift (0 with fewer than three layers)."""
+    z, lateral = np.asarray(z, float), np.asarray(lateral, float)
+    sway = float(lateral[-1] - lateral[0])
+    if drop > 0:
+        ratio = abs(sway) / drop
+    else:
+        ratio = math.inf if sway != 0 else 0.0
+    bow = 0.0
+    if len(z) > 2 and sway != 0 and z[-1] > z[0]:
+        chord = sway * (z - z[0]) / (z[-1] - z[0])
+        bow = max(0.0, float(np.max(-np.sign(sway) * (lateral - lateral[0] - chord))) / abs(sway))
+    if ratio <= SWAY_RATIO:
+        return "plastic_collapse", ratio, bow
+    return ("buckling" if bow > BOW else "tilting"), ratio, bow

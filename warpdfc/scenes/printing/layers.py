@@ -10,8 +10,9 @@ from warpdfc.physics.material import MaterialParams
 from warpdfc.result import Quantity
 from warpdfc.scenes.printing.plan import Geometry
 from warpdfc.scenes.printing.sections import STATION_REACH, path_sections, sections, station_frames
-from warpdfc.scenes.printing.buildability import (COLLAPSE_HEIGHT, COLLAPSE_WIDTH, FAIL_BOTTOM, FAIL_TOP, TORN_AREA,
-                                                  creep_rate, failed, linear_build_up, roussel_layers)
+from warpdfc.scenes.printing.buildability import (BOW, COLLAPSE_HEIGHT, COLLAPSE_WIDTH, FAIL_BOTTOM, FAIL_TOP,
+                                                  SWAY_RATIO, TORN_AREA, creep_rate, failed, failure_mode,
+                                                  linear_build_up, roussel_layers)
 
 
 def _active(sim) -> tuple[np.ndarray, np.ndarray]:
@@ -34,12 +35,15 @@ class Layers:
         self.R = r + g.h
         self.vol = volume
         self.layer = np.full(self.n, -1, int)  # layer that deposited each particle (-1: not yet)
+        self.deposit_time = np.full(self.n, np.nan)  # when it was (out of the bore, or its block placed), s
         self.tops_done = {}  # layer -> per-station tops of that layer when it was laid
         self.laid_at = {}  # layer -> time it was laid, s
         self.loss_t, self.loss = [], []  # bottom-layer height loss history (s, m)
         self.failure = None  # (time s, layers on the substrate) of the first failure
         self.followed = {}  # layer -> its particles within the stations' slabs when it was laid
         self.z_laid = {}  # layer -> their mean height then, m
+        self.cycle_start = None  # (highest layer laid, every centre (N, 3) m when it was): the failure's reference
+        self.mode = ("none", float("nan"), float("nan"))  # `failure_mode` at the first failure
         self._chunk_key, self._chunk = None, None  # `active`: (solver, version) -> (indices, centres)
         self._tagged_key = None  # the chunk whose particles `tag` has tagged
 
@@ -78,6 +82,7 @@ class Layers:
         idx = np.flatnonzero(sim.active_mask() & (self.layer == k) & self.over_stations(x))
         self.followed[k] = idx
         self.z_laid[k] = float(np.mean(x[idx, 2])) if len(idx) else float("nan")
+        self.cycle_start = (k, np.array(x, dtype=np.float64))
 
     def over_stations(self, x: np.ndarray) -> np.ndarray:
         """Mask of the centres `x` over the stations' slabs (give or take r + h/2): along a
@@ -183,7 +188,57 @@ class Layers:
             self.loss.append(bottom)
         if self.failure is None and failed(bottom, top, self.g.t):
             self.failure = (t, self.layers_on(t))
+            self.mode = self.classify(sim)
         return bottom, top
+
+    def wall_profiles(self, sim) -> list[tuple[np.ndarray, np.ndarray, float]]:
+        """The motion of the wall since its highest layer was laid (`cycle_start`), per station
+        group: (mean heights of layers 0..k then (m), their mean displacements across the wall
+        since (m), the top layer's mean drop since (m)), from the particles each layer had over
+        the stations' slabs when laid. A straight print is one group, across = +y; along a
+        toolpath each station is one, across its path (`station_frames`), so that a closed wall
+        swaying one way is not averaged to nothing over its opposite sides."""
+        k, x0 = self.cycle_start
+        u = sim.positions() - x0
+        g = self.g
+        if g.route is None:
+            groups = [(np.ones(len(x0), bool), np.array([0.0, 1.0]))]
+        else:
+            groups = []
+            for station in g.route.stations:
+                local = station_frames(x0, station)
+                near = (np.abs(local[:, 0]) < 0.5 * g.slab + self.Re) & (np.abs(local[:, 1]) < STATION_REACH * g.W_st)
+                groups.append((near, np.array([-station.tangent[1], station.tangent[0]])))
+        out = []
+        for near, across in groups:
+            rows = [self.followed[j][near[self.followed[j]]] for j in range(k + 1)]
+            if any(len(idx) == 0 for idx in rows):
+                continue
+            z = np.array([np.mean(x0[idx, 2]) for idx in rows])
+            lateral = np.array([np.mean(u[idx, :2] @ across) for idx in rows])
+            out.append((z, lateral, float(-np.mean(u[rows[-1], 2]))))
+        return out
+
+    def classify(self, sim) -> tuple[str, float, float]:
+        """`failure_mode` of the wall now, at the station group that moved most (the largest
+        displacement of its top relative to its base); (plastic_collapse, NaN, NaN) without a
+        profile (no layer laid over a station)."""
+        profiles = self.wall_profiles(sim) if self.cycle_start is not None else []
+        if not profiles:
+            return "plastic_collapse", float("nan"), float("nan")
+        z, lateral, drop = max(profiles, key=lambda p: math.hypot(p[1][-1] - p[1][0], p[2]))
+        return failure_mode(z, lateral, drop)
+
+    def particle_data(self, sim) -> dict:
+        """Per-particle results (`SceneSetup.particle_data`): the layer and the time of deposition."""
+        self.tag(sim)
+        return {
+            "layer": Quantity(self.layer.astype(np.int32), "1", "layer the particle was deposited in (0: the "
+                                                               "first, on the substrate; -1: never deposited)"),
+            "deposit_time": Quantity(self.deposit_time.copy(), "s", "time the particle was deposited (left the "
+                                                                   "nozzle's bore, or its block was placed); "
+                                                                   "NaN: never"),
+        }
 
     def layer_series(self, sim) -> dict:
         """The time series of both depositions (see `measure`)."""
@@ -256,6 +311,17 @@ class Layers:
             "bottom_layer_creep_rate": Quantity(rate, "m s-1", "rate of the bottom layer's height loss over the "
                                                                "last cycle time of the run (least squares over the "
                                                                "snapshots)"),
+            "failure_mode": Quantity(self.mode[0], "1", "how the wall failed: none (it stood), plastic_collapse (its "
+                                                       "top sank more than it swayed), tilting or buckling (it swayed: "
+                                                       "the lateral drift about linear in height, or lagging that "
+                                                       "line); docs/buildability.md"),
+            "failure_sway_ratio": Quantity(self.mode[1], "1", "at the failure: lateral drift of the wall's top "
+                                                              "relative to its base over the top's drop, since the "
+                                                              f"highest layer was laid (> {SWAY_RATIO:g}: it swayed; "
+                                                              "NaN: it stood)"),
+            "failure_bow": Quantity(self.mode[2], "1", "at the failure: the largest lag of a layer's lateral drift "
+                                                       "behind the line from the base's to the top's, over the top's "
+                                                       f"(> {BOW:g}: buckling; NaN: it stood)"),
             "roussel_layers": Quantity(n_max, "1", "Roussel's layers at failure n_max = sqrt(3) tau0 / (rho g t - "
                                                    "sqrt(3) A t_c) of the contact tau0 and A = A_thix (+ tau0 / T with "
                                                    "thixotropy of m = 0; NaN for m > 0) (inf: never fails)"),

@@ -300,6 +300,7 @@ class NozzlePrint(Layers):
             out = self.in_bore(x[new], idx[new], t) < 0.5
             _, _, seg = self.plan.at(t)
             self.layer[idx[new][out]] = seg.layer
+            self.deposit_time[idx[new][out]] = t
         self._tagged_key = key
 
     # -- hooks ----------------------------------------------------------------------------
@@ -471,7 +472,7 @@ class NozzlePrint(Layers):
             walls=walls, needs=Needs(spin=spins(cfg), orientation=spins(cfg) and "q" in cfg["output"]["fields"],
                                      hard_contacts=True, insertion=True),
             bounds=bounds, events=events, on_event=self.on_event, event_queries=self.event_queries,
-            measure=self.measure, finish=self.finish,
+            measure=self.measure, finish=self.finish, particle_data=self.particle_data,
             max_neighbours=NEIGHBOUR_CAPACITY,
         )
         setup.scene = self  # for tests and scripts
@@ -533,6 +534,7 @@ class BlockPrint(Layers):
         sim.activate(np.arange(sl.start, sl.stop), x, np.zeros((sl.stop - sl.start, 3)))
         self.dropped()
         self.layer[sl] = k
+        self.deposit_time[sl] = sim.time
         self.next_layer = k + 1
         now = sim.time
         sim.later(lambda world: self.record_tops(world, k, now))
@@ -565,7 +567,8 @@ class BlockPrint(Layers):
                         insertion=True),
             bounds=bounds, events=[k * g.T_cycle for k in range(g.layers)], on_event=self.on_event,
             event_queries=self.event_queries,
-            measure=self.measure, finish=self.finish, max_neighbours=NEIGHBOUR_CAPACITY,
+            measure=self.measure, finish=self.finish, particle_data=self.particle_data,
+            max_neighbours=NEIGHBOUR_CAPACITY,
         )
         setup.scene = self  # for tests and scripts
         return setup
