@@ -29,8 +29,9 @@ PLACE = {
     "validation": (-1.6, 4.8, "case, limits, sweep"),
     "run": (1.4, 4.8, "simulation, world, schedules,\nguard, writers, deferred"),
     "study": (0.0, 5.8, "runner, jobs, executors, dask,\noutput, convergence, bench"),
-    "export": (1.9, 6.7, "VTK"),
-    "cli": (0.0, 7.5, "warpdfc run | validate | bench | export"),
+    "export": (1.6, 6.3, "VTK"),
+    "draw": (2.7, 7.05, "pictures (matplotlib)"),
+    "cli": (0.0, 7.5, "warpdfc run | validate | bench\n| export | draw"),
 }
 WARP = {"physics", "walls", "engine", "run", "study"}
 

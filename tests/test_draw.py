@@ -104,7 +104,7 @@ def test_default_frames_include_the_failure():
 def test_cli_draw_and_bad_input(tmp_path, capsys):
     case = print_case_file(tmp_path, failure_time=math.nan)
     out = tmp_path / "a.png"
-    assert cli.main(["draw", str(case), "--out", str(out), "--view", "top", "--frames", "0,-1"]) == 0
+    assert cli.main(["draw", str(case), "--out", str(out), "--view", "top", "--frames", "0,-1", "--dpi", "40"]) == 0
     assert capsys.readouterr().out.strip() == str(out)
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and not list(tmp_path.glob(".*tmp*"))
     (tmp_path / "p").mkdir()
@@ -116,6 +116,7 @@ def test_cli_draw_and_bad_input(tmp_path, capsys):
         (["draw", str(case), "--frames", "1", "--times", "0.1"], ("--frames", "left out with --times")),
         (["draw", str(case), "--view", "bottom"], ("--view", "bottom", "iso, side, front, top")),
         (["draw", str(case), "--out", str(tmp_path / "b.jpg")], ("--out", "b.jpg", ".png")),
+        (["draw", str(case), "--dpi", "5"], ("--dpi", "5", "20 to 600")),
         (["draw", str(case), "--out", str(tmp_path / "no" / "b.png")], ("--out", "existing directory")),
         (["draw", str(run_case_file(tmp_path / "p"))], ("case file", "a print case", "'particles'")),
     ]

@@ -289,3 +289,44 @@ def test_width_falls_as_layer_height_rises():
     _, tall = run(layer_height=0.012)
     assert tall.metrics["strand_width"].value < base.metrics["strand_width"].value
     assert tall.metrics["strand_height"].value > base.metrics["strand_height"].value
+
+
+@pytest.mark.slow
+def test_the_case_file_holds_layers_and_the_failure_mode(tmp_path):
+    """The real print (the one-layer strand above, no extra run) written as `warpdfc run` writes
+    it: each particle's layer and deposit time with units, the first layer's height loss over
+    time, the failure mode (`none`: it stood) in the case file and in sweep.nc, the layer as point
+    data of the VTK export (read back with meshio) and in the picture (`warpdfc draw`)."""
+    meshio = pytest.importorskip("meshio")
+    import xarray as xr
+
+    from warpdfc import draw, export
+    from warpdfc.study import output
+
+    cfg, res = run()
+    cases = tmp_path / "cases"
+    cases.mkdir()
+    output.write_netcdf(output.case_dataset(res, "p0", cfg, {}), cases / "p0.nc")
+    with xr.open_dataset(cases / "p0.nc") as ds:
+        layer, deposited = ds["layer"].values, ds["deposit_time"].values
+        assert (ds["layer"].attrs["units"], ds["deposit_time"].attrs["units"]) == ("1", "s")
+        assert ds["bottom_layer_loss_t"].dims == ("time",) and ds["bottom_layer_loss_t"].attrs["units"] == "m"
+        assert str(ds["failure_mode"].values.item()) == "none" and "plastic_collapse" in ds["failure_mode"].long_name
+        summary = output.case_summary(ds)
+        x_end = ds["x"].values[-1]
+    out = x_end[:, 2] < 0.5 * SCENE["layer_height"] + 0.003  # on the substrate, under the lifted nozzle
+    assert set(np.unique(layer[out])) == {0} and np.isfinite(deposited[out]).all()
+    assert (layer[np.isnan(x_end[:, 0])] == -1).all()  # never inserted: never deposited
+    sweep = output.sweep_dataset(["p0", "p1"], {}, [summary, output.pending_summary()], {}, {})
+    assert list(sweep["failure_mode"].values) == ["none", ""] and sweep["failure_mode"].attrs["units"] == "1"
+
+    pvd = export.export_vtk(cases / "p0.nc", tmp_path / "vtk")
+    last = [p for p in export.read_pvd(pvd) if p[1] == 0][-1][2]
+    mesh = meshio.read(last)
+    np.testing.assert_array_equal(mesh.point_data["layer"], layer[np.isfinite(x_end[:, 0])])
+
+    fig, _ = draw.case_figure(cases / "p0.nc", frames=[-1], view="side")
+    faces = fig.axes[0].collections[0].get_facecolors()[:, :3]
+    grey = np.isclose(faces / faces.max(axis=1, keepdims=True), 1.0, atol=1e-6).all(axis=1)
+    in_bore = np.isfinite(x_end[:, 0]) & ~(deposited <= res.times[-1] + 1e-3 * cfg["output"]["interval"])
+    assert grey.sum() == in_bore.sum() and (~grey).sum() == np.sum(np.isfinite(x_end[:, 0]) & ~in_bore)

@@ -71,6 +71,7 @@ def _parser() -> Parser:
     draw.add_argument("--frames", metavar="K1,K2,...", help="snapshot indices (negative: from the end)")
     draw.add_argument("--out", metavar="FILE.png", help="the picture (default ID.png here)")
     draw.add_argument("--view", default="iso", help="iso, side (x-z), front (y-z) or top (x-y); default iso")
+    draw.add_argument("--dpi", type=int, default=120, metavar="N", help="resolution, dots per inch (default 120)")
     return p
 
 
@@ -157,7 +158,9 @@ def _draw(args) -> int:
 
     times = draw.parse_list(args.times, "--times", float) if args.times is not None else None
     frames = draw.parse_list(args.frames, "--frames", int) if args.frames is not None else None
-    print(draw.draw_case(args.case, args.out, times=times, frames=frames, view=args.view))
+    if not 20 <= args.dpi <= 600:
+        raise InputError("--dpi", args.dpi, "an integer from 20 to 600")
+    print(draw.draw_case(args.case, args.out, times=times, frames=frames, view=args.view, dpi=args.dpi))
     return 0
 
 

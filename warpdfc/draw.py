@@ -94,15 +94,19 @@ def _scalar(ds, name) -> float:
     return float(ds[name].values) if name in ds.variables and ds[name].ndim == 0 else math.nan
 
 
+def _slack(times) -> float:
+    """How far apart a time of the run's clock (a sum of steps) and a snapshot's (k * interval)
+    may be and still be the same moment: a thousandth of the interval."""
+    return 1e-3 * float(np.min(np.diff(times))) if len(times) > 1 else 1e-9
+
+
 def failure_frame(ds) -> int | None:
     """The first snapshot at or after the case's failure time (None: it stood)."""
     t_fail = _scalar(ds, "failure_time")
     if not math.isfinite(t_fail):
         return None
     times = np.asarray(ds["time"].values, dtype=np.float64)
-    # the failure's time is the run's clock (a sum of steps), the snapshots' k * interval: within
-    # a thousandth of the interval they are the same frame
-    slack = 1e-3 * float(np.min(np.diff(times))) if len(times) > 1 else 0.0
+    slack = _slack(times)
     later = np.flatnonzero(times >= t_fail - slack)
     return int(later[0]) if len(later) else len(times) - 1
 
@@ -160,7 +164,7 @@ def _figure(ds, cfg, x, layer, deposited_at, radius, t, chosen, fail, view):
     rows = math.ceil(len(chosen) / cols)
     # fixed margins: constrained layout took most of the drawing time
     fig = Figure(figsize=(4.2 * cols + 1.2, 3.9 * rows))
-    fig.subplots_adjust(left=0.06, right=0.9, bottom=0.1, top=0.84, wspace=0.35, hspace=0.45)
+    fig.subplots_adjust(left=0.06, right=0.9, bottom=0.15, top=0.84, wspace=0.35, hspace=0.45)
     name = cfg.get("name", "")
     mode = str(ds["failure_mode"].values.item()) if "failure_mode" in ds.variables else "unknown"
     n_fail, t_fail = _scalar(ds, "layers_at_failure"), _scalar(ds, "failure_time")
@@ -172,7 +176,7 @@ def _figure(ds, cfg, x, layer, deposited_at, radius, t, chosen, fail, view):
         ax = fig.add_subplot(rows, cols, i + 1, **({"projection": "3d"} if view == "iso" else {}))
         axes.append(ax)
         here = np.isfinite(x[k]).all(axis=1)
-        dep = here & (layer >= 0) & (deposited_at <= t[k] + 1e-9)
+        dep = here & (layer >= 0) & (deposited_at <= t[k] + _slack(t))
         color = np.where(dep[:, None], cmap(norm(np.clip(layer, 0, None) + 1)), _rgba(NOT_DEPOSITED))
         _particles(ax, view, x[k][here], radius[here], color[here], lo, hi)
         title = f"t = {t[k]:.3g} s"

@@ -8,7 +8,8 @@ Written into OUTDIR (created if needed), every file atomically:
     snapshot; the point array ``particle`` holds each point's index in the case file, so a
     particle keeps its identity across snapshots. Point arrays: ``radius`` (outer radius
     r + h, m: the scale array of ParaView's Point Gaussian representation), ``aggregate_radius``
-    (r, m), ``mortar_thickness`` (h, m), ``mass`` (kg) and every stored field other than ``x``
+    (r, m), ``mortar_thickness`` (h, m), ``mass`` (kg), every other per-particle variable (a
+    print's ``layer`` and ``deposit_time``: colour by ``layer``) and every stored field other than ``x``
     (``output.fields``): ``velocity`` (``v``, m/s), ``spin`` (``w``, 1/s), ``force`` (``f``, N),
     ``orientation`` (``q``, quaternion x, y, z, w), any other field under its own name.
 ``<id>_walls_<k>.vtu`` (``<id>_walls.vtu`` when no wall moves)
