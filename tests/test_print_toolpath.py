@@ -57,6 +57,43 @@ def two_layers(tmp_path_factory):
     return str(path)
 
 
+def test_the_failure_mode_of_a_closed_wall_is_read_per_station():
+    """Along a toolpath each station is read across its own path (`Layers.wall_profiles`): a
+    square wall of two layers (made-up centres at the stations, no simulation) leaning +x moves
+    the stations on the sides along y outwards on one side and inwards on the other (a mean over
+    the stations would cancel), and reads as tilting; the same wall sinking straight down reads
+    as a plastic collapse."""
+    side, z = 0.08, (0.008, 0.016)
+    corners = [[side, 0.0], [side, side], [0.0, side], [0.0, 0.0]]
+    path = [{"line": [0.0, 0.0, z[0]], "extrude": False}] + [{"line": [*c, z[0]]} for c in corners]
+    path += [{"line": [0.0, 0.0, z[1]], "extrude": False}] + [{"line": [*c, z[1]]} for c in corners]
+    scene = print_scene.build(config({"path": path, "stations": 8}), np.random.default_rng(1)).scene
+    stations = scene.g.route.stations
+    x0 = np.zeros((scene.n, 3))
+    offsets = np.array([[a, c] for a in (-0.002, 0.002) for c in (-0.004, 0.0, 0.004)])
+    rows = len(offsets)
+    for k, height in enumerate(z):
+        idx = np.arange(k * rows * len(stations), (k + 1) * rows * len(stations))
+        for s, st in enumerate(stations):
+            across = np.array([-st.tangent[1], st.tangent[0]])
+            xy = st.point + offsets[:, :1] * st.tangent + offsets[:, 1:] * across
+            x0[idx[s * rows:(s + 1) * rows]] = np.column_stack([xy, np.full(rows, height - 0.004)])
+        scene.followed[k] = idx
+    scene.cycle_start = (1, x0.copy())
+    leaning = x0.copy()
+    leaning[:, 0] += 0.1 * x0[:, 2]  # the top layer 0.8 mm further +x than the bottom one
+
+    class World:
+        def __init__(self, x):
+            self.positions = lambda: x
+
+    sways = [p[1][1] - p[1][0] for p in scene.wall_profiles(World(leaning))]
+    assert len(sways) == len(stations) and {round(v, 6) + 0.0 for v in sways} == {-0.0008, 0.0, 0.0008}
+    assert abs(np.mean(sways)) < 1e-12  # what a mean over the stations would have read
+    assert scene.classify(World(leaning))[0] == "tilting"
+    assert scene.classify(World(x0 - np.array([0.0, 0.0, 0.002])))[0] == "plastic_collapse"
+
+
 def batch_volume(scene) -> float:
     """The volume one batch stands for, m3: the insertion's granularity."""
     return math.pi * scene.g.D ** 2 / 4.0 * scene.b.s_z
