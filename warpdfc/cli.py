@@ -1,6 +1,7 @@
-"""Command line: ``warpdfc run | validate | bench | export`` (see CONTRACT.md).
+"""Command line: ``warpdfc run | validate | bench | export | calibrate`` (see CONTRACT.md).
 
-Exit status: 0 every case finished, 1 a case failed at run time, 2 invalid input (one ``error:``
+Exit status: 0 every case finished (a calibration converged), 1 a case failed at run time (a
+calibration did not converge), 2 invalid input (an unreachable calibration target too) (one ``error:``
 line on stderr naming the key, the value and what is allowed; nothing run, nothing written).
 """
 from __future__ import annotations
@@ -30,7 +31,7 @@ class Parser(argparse.ArgumentParser):
 
 def _parser() -> Parser:
     p = Parser(prog="warpdfc", description="GPU discrete-element simulator of fresh concrete on NVIDIA Warp")
-    sub = p.add_subparsers(dest="command", required=True, metavar="{run,validate,bench,export}", parser_class=Parser)
+    sub = p.add_subparsers(dest="command", required=True, metavar="{run,validate,bench,export,calibrate}", parser_class=Parser)
 
     run = sub.add_parser("run", help="run every case of a config's sweep")
     run.add_argument("config", metavar="CONFIG.yaml")
@@ -63,6 +64,13 @@ def _parser() -> Parser:
     export.add_argument("case", metavar="DIR/cases/ID.nc")
     export.add_argument("--vtk", required=True, metavar="OUTDIR",
                         help="write ID_NNNNNN.vtu (particles), ID_walls_NNNNNN.vtu and ID.pvd here")
+
+    calibrate = sub.add_parser("calibrate", help="fit the contact tau0 and eta_inf to a measured flow curve "
+                                                 "(docs/calibration.md)")
+    calibrate.add_argument("target", metavar="TARGET.yaml")
+    calibrate.add_argument("--out", metavar="DIR", help="results directory (default results/calibrate-<TARGET>)")
+    calibrate.add_argument("--device", default="auto", help=DEVICES_ALLOWED)
+    calibrate.add_argument("--quiet", action="store_true", help="no progress on stderr")
     return p
 
 
@@ -144,7 +152,23 @@ def _export(args) -> int:
     return 0
 
 
-COMMANDS = {"run": _run, "validate": _validate, "bench": _bench, "export": _export}
+def _calibrate(args) -> int:
+    from pathlib import Path
+
+    from warpdfc.study import calibrate
+
+    _check_device(args.device)
+    out = args.out if args.out is not None else f"results/calibrate-{Path(args.target).stem}"
+    try:
+        line = calibrate.calibrate(args.target, out, device=args.device, quiet=args.quiet)
+    except calibrate.CalibrationFailed as exc:
+        print("error: " + " ".join(str(exc).split()), file=sys.stderr)
+        return 1
+    print(line, flush=True)
+    return 0
+
+
+COMMANDS = {"run": _run, "validate": _validate, "bench": _bench, "export": _export, "calibrate": _calibrate}
 
 
 def main(argv=None) -> int:

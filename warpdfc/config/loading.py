@@ -113,6 +113,33 @@ def _rebase_paths(cfg: dict, base: str) -> None:
                         c[k] = fix(c[k])
 
 
+def read_mapping(path: str, what: str) -> dict:
+    """The YAML mapping in file `path` (YAML 1.2 floats, no duplicate keys), not yet validated;
+    raises `InputError` naming the file for one that cannot be read or is not a mapping.
+    `what`: what the file must hold, in words (for the error)."""
+    path = os.fspath(path)
+    try:
+        with open(path, encoding="utf-8") as fh:
+            raw = yaml.load(fh, Loader=_Loader)
+    except OSError as e:
+        raise make_error(path, None, "must be a readable YAML file",
+                         f"{path}: cannot read the file ({e.strerror or e}); "
+                         f"must be a readable YAML file of {what}") from None
+    except UnicodeDecodeError as e:
+        raise make_error(path, None, "must be UTF-8 text",
+                         f"{path}: not UTF-8 text ({e.reason}); must be a YAML file of {what}") \
+            from None
+    except yaml.YAMLError as e:
+        raise make_error(path, None, "must be valid YAML",
+                         f"{path}: invalid YAML ({_yaml_problem(e)}); must be a YAML mapping "
+                         f"of {what}") from None
+    if not isinstance(raw, dict):
+        got = "an empty file" if raw is None else f"a {type(raw).__name__}"
+        raise make_error(path, raw, f"must be a YAML mapping of {what}",
+                         f"{path}: got {got}; must be a YAML mapping of {what}")
+    return raw
+
+
 def read_config(path: str, overrides=(), *, scenes: Mapping[str, Mapping[str, Spec]]) -> dict:
     """Read YAML file `path` and apply ``--set`` `overrides` (``["material.tau0=200", ...]``):
     the raw config, its values not yet validated (`warpdfc.validation.load_config` does both).
@@ -121,29 +148,9 @@ def read_config(path: str, overrides=(), *, scenes: Mapping[str, Mapping[str, Sp
     Relative data-file paths (``scene.file``, ``scene.gcode``) are taken relative to the config file's
     directory and resolved to absolute paths.
     """
-    path = os.fspath(path)
-    try:
-        with open(path, encoding="utf-8") as fh:
-            raw = yaml.load(fh, Loader=_Loader)
-    except OSError as e:
-        raise make_error(path, None, "must be a readable YAML config file",
-                         f"{path}: cannot read config file ({e.strerror or e}); "
-                         f"must be a readable YAML config file") from None
-    except UnicodeDecodeError as e:
-        raise make_error(path, None, "must be UTF-8 text",
-                         f"{path}: not UTF-8 text ({e.reason}); must be a YAML config file") \
-            from None
-    except yaml.YAMLError as e:
-        raise make_error(path, None, "must be valid YAML",
-                         f"{path}: invalid YAML ({_yaml_problem(e)}); must be a YAML mapping "
-                         f"of config keys") from None
-    if not isinstance(raw, dict):
-        got = "an empty file" if raw is None else f"a {type(raw).__name__}"
-        raise make_error(path, raw, "must be a YAML mapping of config keys",
-                         f"{path}: got {got}; must be a YAML mapping of config keys "
-                         f"(name, device, seed, material, scene, solver, output, sweep)")
+    raw = read_mapping(path, "config keys (name, device, seed, material, scene, solver, output, sweep)")
     raw = apply_overrides(raw, overrides, scenes=scenes)
-    _rebase_paths(raw, os.path.dirname(os.path.abspath(path)))
+    _rebase_paths(raw, os.path.dirname(os.path.abspath(os.fspath(path))))
     return raw
 
 

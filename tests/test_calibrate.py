@@ -1,0 +1,199 @@
+"""``warpdfc calibrate`` (docs/calibration.md): the target and CSV checks (exit 2, one `error:`
+line, nothing written), the fitting step on a synthetic affine model, the cache (a repeated
+calibration runs nothing), an unreachable target, and one real calibration on a tiny cell."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import xarray as xr
+import yaml
+
+from warpdfc import cli
+from warpdfc.study import affine_fit, calibrate
+from warpdfc.validation.sweep import validate_config
+from warpdfc.validation.target import read_target
+
+PARTICLES = {"aggregate_radius": 0.002, "mortar_thickness": 0.0015, "sigma_t": 200}
+TINY_RHEOMETER = {"cell": [0.024, 0.024, 0.024], "steady_strain": 0.4}
+
+
+@pytest.fixture(autouse=True)
+def own_cache(monkeypatch, tmp_path):
+    monkeypatch.setenv("WARPDFC_CACHE_DIR", str(tmp_path / "cache"))
+    monkeypatch.chdir(tmp_path)
+
+
+def write_target(tmp_path, name="target.yaml", **sections):
+    doc = {"particles": dict(PARTICLES), "target": {"model": "bingham", "tau0": 100, "eta_pl": 10},
+           "rates": [10, 20], "rheometer": dict(TINY_RHEOMETER)}
+    doc.update(sections)
+    doc = {k: v for k, v in doc.items() if v is not None}
+    path = tmp_path / name
+    path.write_text(yaml.safe_dump(doc), encoding="utf-8")
+    return path
+
+
+def write_csv(tmp_path, text, name="curve.csv"):
+    (tmp_path / name).write_text(text, encoding="utf-8")
+    return name
+
+
+def one_error_line(err: str, *words):
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: "), err
+    for w in words:
+        assert w in lines[0], (w, lines[0])
+    return lines[0]
+
+
+def refuses(tmp_path, capsys, path, *words, options=()):
+    assert cli.main(["calibrate", str(path), "--out", str(tmp_path / "out"), "--device", "cpu", *options]) == 2
+    one_error_line(capsys.readouterr().err, *words)
+    assert not (tmp_path / "out").exists() and not (tmp_path / "cache").exists()
+
+
+# --- bad input ----------------------------------------------------------------------------------
+
+CSV_CASES = [
+    ("rate (1/s),stress (Pa)\n1,100\n2,120\n", ["curve.csv", "got 2 rates", "at least 3"]),
+    ("rate (1/s),stress (Pa)\n1,100\n-2,120\n4,150\n", ["curve.csv", "line 3", "'-2'", "> 0"]),
+    ("rate (1/s),stress (Pa)\n1,100\n2,120\n2,150\n", ["curve.csv", "line 4", "increase strictly"]),
+    ("rate (1/s),stress (Pa)\n1,100\n2,nan\n4,150\n", ["curve.csv", "line 3", "'nan'", "stress"]),
+    ("rate (rpm),stress (Pa)\n1,100\n2,120\n4,150\n", ["curve.csv", "line 1", "rate (rpm)", "1/s"]),
+    ("rate (1/s),stress (psi)\n1,100\n2,120\n4,150\n", ["curve.csv", "line 1", "stress (psi)", "Pa"]),
+    ("speed,stress\n1,100\n2,120\n4,150\n", ["curve.csv", "line 1", "'speed'", "rate and stress"]),
+    ("# lab export\nrate,stress\n1,100\n2\n4,150\n", ["curve.csv", "line 4", "2 columns"]),
+    ("", ["curve.csv", "no header row"]),
+]
+
+
+@pytest.mark.parametrize("text, words", CSV_CASES, ids=[w[1] for _, w in CSV_CASES])
+def test_bad_flow_curve_csv_exits_2_naming_file_line_and_value(tmp_path, capsys, text, words):
+    path = write_target(tmp_path, target={"flow_curve": write_csv(tmp_path, text)}, rates=None)
+    refuses(tmp_path, capsys, path, *words)
+
+
+TARGET_CASES = [
+    ({"target": {"model": "bingham", "tau0": -5, "eta_pl": 10}}, ["target.tau0", "-5", ">= 0"]),
+    ({"target": {"model": "bingham", "tau0": 100}}, ["target.eta_pl", "missing"]),
+    ({"target": {"model": "herschel_bulkley", "tau0": 100, "K": 10, "n": 0}}, ["target.n", "> 0"]),
+    ({"target": {"model": "casson", "tau0": 100}}, ["target.model", "bingham or herschel_bulkley"]),
+    ({"target": {"model": "bingham", "tau0": 1, "eta_pl": 1, "eta": 2}}, ["target.eta", "unknown key"]),
+    ({"rates": [10, 5]}, ["rates[1]", "strictly increasing"]),
+    ({"rates": [10]}, ["rates", "at least 2"]),
+    ({"particles": dict(PARTICLES, tau0=50)}, ["particles.tau0", "the calibration sets it"]),
+    ({"particles": dict(PARTICLES, E_Nm=-1)}, ["particles.E_Nm", ">"]),
+    ({"particles": dict(PARTICLES, density_kg=1)}, ["particles.density_kg", "unknown key"]),
+    ({"rheometer": {"rate": 5}}, ["rheometer.rate", "the calibration sets it"]),
+    ({"rheometer": {"cell": [0.01, 0.04, 0.04]}}, ["rheometer.cell", "each length must exceed", "1/s"]),
+    ({"rheometer": {"cells": [0.04, 0.04, 0.04]}}, ["rheometer.cells", "unknown key"]),
+    ({"calibration": {"strain": 0.3}}, ["calibration.strain", "steady_strain"]),
+    ({"calibration": {"tolerance": 2}}, ["calibration.tolerance", "< 1"]),
+    ({"target": {"flow_curve": "missing.csv"}, "rates": None}, ["missing.csv", "cannot read"]),
+    ({"colour": "red"}, ["colour", "unknown key"]),
+]
+
+
+@pytest.mark.parametrize("sections, words", TARGET_CASES, ids=[w[0] for _, w in TARGET_CASES])
+def test_bad_target_exits_2_with_one_error_line_before_any_run(tmp_path, capsys, monkeypatch, sections, words):
+    monkeypatch.setattr(calibrate, "run_sweep_points", _no_run)
+    refuses(tmp_path, capsys, write_target(tmp_path, **sections), *words)
+
+
+def test_rates_with_a_flow_curve_are_refused(tmp_path, capsys):
+    csv = write_csv(tmp_path, "rate,stress\n1,100\n2,120\n4,150\n")
+    refuses(tmp_path, capsys, write_target(tmp_path, target={"flow_curve": csv}, rates=[1, 2]), "rates:")
+
+
+def test_flow_curve_csv_units_and_comments_are_read(tmp_path):
+    csv = write_csv(tmp_path, "# from the lab\nstress [kPa], rate [s-1]\n0.1,1\n\n0.12,2\n0.15,4\n")
+    target = read_target(write_target(tmp_path, target={"flow_curve": csv}, rates=None))
+    assert target.rates.tolist() == [1.0, 2.0, 4.0] and np.allclose(target.stress, [100, 120, 150])
+    assert target.flow_curve_text.startswith("# from the lab")
+
+
+def test_default_rates_straddle_the_crossover_rate(tmp_path):
+    target = read_target(write_target(tmp_path, rates=None))  # tau0 100 Pa, eta_pl 10 Pa s: 10 1/s
+    assert np.allclose(target.rates, np.geomspace(2.5, 40, 5))
+    assert np.allclose(target.stress, 100 + 10 * target.rates)
+
+
+# --- the fitting step ---------------------------------------------------------------------------
+
+def test_solve_box_finds_the_exact_parameters_of_an_affine_model():
+    rng = np.random.default_rng(5)
+    offset, jac = rng.uniform(10, 50, 4), np.column_stack([rng.uniform(0.2, 1, 4), rng.uniform(5, 40, 4)])
+    truth = np.array([70.0, 3.0])
+    target = offset + jac @ truth
+    params = np.array([[100.0, 5.0], [50.0, 5.0], [100.0, 2.5], [20.0, 1.0]])
+    a, J, misfit = affine_fit.fit_affine(params, offset + params @ jac.T)
+    assert np.allclose(a, offset) and np.allclose(J, jac) and np.all(misfit < 1e-9 * target)
+    p, active = affine_fit.solve_box(a, J, target, [0.0, 0.1], [400.0, 20.0])
+    assert np.allclose(p, truth) and active == ()
+    # the same target out of reach below tau0 = 0: the bound holds and is reported
+    p, active = affine_fit.solve_box(a, J, offset * 0.5 + jac[:, 1] * 3.0, [0.0, 0.1], [400.0, 20.0])
+    assert p[0] == 0.0 and (0, "lower") in active
+
+
+def test_fit_converges_on_a_synthetic_affine_rheometer(tmp_path):
+    """The iterations, with the rheometer replaced by an affine model with noise (the noise
+    correlated between points as with one seed), reach the target within the tolerance."""
+    target = read_target(write_target(tmp_path, rates=[2.5, 5, 10, 20, 40]))
+    rng = np.random.default_rng(1)
+    offset = 0.3 * target.rates**1.5
+    jac = np.column_stack([np.full(5, 0.6), 4.0 * target.rates])
+    noise = 1 + 0.005 * rng.standard_normal(5)
+    calls = []
+
+    def measure(points, iteration):
+        calls.append(len(points))
+        return [calibrate.Point(t, e, (offset + jac @ [t, e]) * noise, 0.005 * (offset + jac @ [t, e]),
+                                np.zeros(5), iteration) for t, e in points]
+
+    outcome = calibrate.fit(target, "cpu", tmp_path, measure=measure)
+    assert calibrate.within(outcome.best, target) and calibrate.residual(outcome.best, target) < 0.05
+    assert calls[0] == 3 and all(c == 1 for c in calls[1:]) and outcome.iterations <= 4
+
+
+def test_unreachable_target_exits_2_naming_the_bound(tmp_path, capsys, monkeypatch):
+    """A packing whose own stress is above the target at tau0 = 0 and the smallest eta_inf."""
+    def measure(target, points, device, workdir, iteration):
+        floor = 2.0 * target.stress
+        return [calibrate.Point(t, e, floor + 0.5 * t + 3 * e * target.rates, 0.01 * floor, floor, iteration)
+                for t, e in points]
+
+    monkeypatch.setattr(calibrate, "run_sweep_points", measure)
+    refuses(tmp_path, capsys, write_target(tmp_path), "target", "unreachable", "contact tau0 >= 0",
+            "eta_inf >=", "packing_fraction", options=["--quiet"])
+
+
+def _no_run(*args, **kwargs):
+    raise AssertionError("a rheometer run was started")
+
+
+# --- a real calibration and its cache -----------------------------------------------------------
+
+def test_calibration_reaches_the_target_and_a_repeat_runs_nothing(tmp_path, capsys, monkeypatch):
+    path = write_target(tmp_path, target={"model": "bingham", "tau0": 100, "eta_pl": 10}, rates=[10, 20],
+                        calibration={"strain": 1.2, "samples": 8, "max_iterations": 6})
+    assert cli.main(["calibrate", str(path), "--out", "out", "--device", "cpu", "--quiet"]) == 0
+    captured = capsys.readouterr()
+    last = captured.out.strip().splitlines()[-1]
+    assert last.startswith("calibrated: tau0=") and " eta_inf=" in last and " n=1 " in last
+    with xr.open_dataset(tmp_path / "out" / "flow_curve.nc") as ds:
+        assert ds["rate"].attrs["units"] == "s-1"
+        assert all("units" in v.attrs and "long_name" in v.attrs for v in ds.data_vars.values())
+        dev = np.abs(ds["shear_stress"].values - ds["target_stress"].values) / ds["target_stress"].values
+        assert np.all(dev <= 0.05) and np.allclose(ds["target_stress"], [200, 300])
+        assert ds.attrs["fitted"] == "tau0, eta_inf" and "sigma_t" in ds.attrs["held"]
+    doc = yaml.safe_load((tmp_path / "out" / "material.yaml").read_text())
+    cfg = validate_config({"material": doc["material"], "scene": {"kind": "rheometer", "cell": [0.024] * 3},
+                           "solver": {"duration": 0.3, "gravity": [0, 0, 0]}, "output": {"interval": 0.05}})
+    assert cfg["material"]["tau0"] == pytest.approx(float(last.split("tau0=")[1].split()[0]), rel=1e-5)
+    assert doc["calibration"]["fitted"] == ["tau0", "eta_inf"] and "n" in doc["calibration"]["held"]
+
+    monkeypatch.setattr(calibrate, "run_sweep_points", _no_run)
+    assert cli.main(["calibrate", str(path), "--out", "again", "--device", "cpu"]) == 0
+    captured = capsys.readouterr()
+    assert captured.out.strip().splitlines()[-1] == last and "in the cache" in captured.err
+    assert (tmp_path / "again" / "material.yaml").read_text() == (tmp_path / "out" / "material.yaml").read_text()

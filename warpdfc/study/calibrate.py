@@ -1,0 +1,450 @@
+"""``warpdfc calibrate``: the contact parameters that make the rheometer reproduce a measured
+flow curve (docs/calibration.md).
+
+The contact ``tau0`` and ``eta_inf`` are fitted, at the target's flow index ``n`` (held, as
+every key of ``particles:``). Each iteration is one sweep of rheometer runs, all rates (and, in
+the first, three points per rate) through the ``batch`` executor; between sweeps an affine model
+of the stress in (tau0, eta_inf), fitted to every point measured so far (`affine_fit`), gives
+the next point. The calibration stops when every rate is within the tolerance, its standard
+error counted against it (``|s - T| + sem <= tol T``), or when no new point is left to try.
+
+Results: ``DIR/material.yaml`` (a ``material:`` block a config uses as it is, and a
+``calibration:`` block beside it: fitted, held, residual, ...) and ``DIR/flow_curve.nc``, both
+also kept in the cache (``$WARPDFC_CACHE_DIR/calibrations/<key>/``, else
+``~/.cache/warpdfc/calibrations/<key>/``), keyed by a hash of the inputs, so a repeated
+calibration runs nothing.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+import shutil
+import sys
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+import yaml
+
+from warpdfc.config.loading import dump_config
+from warpdfc.errors import InputError
+from warpdfc.physics.stability import choose_dt
+from warpdfc.scenes.registry import step_traits
+from warpdfc.study import affine_fit, output
+from warpdfc.study.executors import batch
+from warpdfc.study.jobs import Job, resolve_device, run_case
+from warpdfc.study.progress import Progress
+from warpdfc.validation.sweep import validate_config
+from warpdfc.validation.target import FITTED, Target, read_target
+
+#: The relative change of each parameter at the first sweep's two extra points.
+FIRST_STEP = 0.5
+#: A new point stays within this factor of the best point's eta_inf (and tau0, where > 0):
+#: the affine model is local.
+TRUST_FACTOR = 4.0
+#: The config keys of a rheometer run that TARGET.yaml's sections stand for, in errors.
+ERROR_KEYS = (("material.", "particles."), ("scene.", "rheometer."), ("solver.duration", "calibration.strain"),
+              ("output.interval", "calibration.samples"))
+MATERIAL_FILE, FLOW_CURVE_FILE = "material.yaml", "flow_curve.nc"
+
+
+class CalibrationFailed(RuntimeError):
+    """The calibration ran but did not reach the tolerance (exit 1): the message says why."""
+
+
+@dataclass
+class Point:
+    """One point of the calibration, measured at every rate."""
+
+    tau0: float  # contact yield stress, Pa
+    eta_inf: float  # contact plastic viscosity, Pa s^n
+    stress: np.ndarray  # shear stress at each rate, Pa, (R,)
+    sem: np.ndarray  # its standard error, Pa, (R,)
+    normal: np.ndarray  # normal stress at each rate, Pa, (R,)
+    iteration: int  # the sweep that measured it (1, 2, ...)
+
+
+@dataclass
+class Outcome:
+    """A finished calibration: the best point and the record of every sweep."""
+
+    best: Point
+    points: list = field(default_factory=list)
+    iterations: int = 0
+    wall_time: float = 0.0  # s
+    runs: int = 0
+
+
+# ---------------------------------------------------------------------------------------------
+# the rheometer runs
+
+
+def _rename_error(exc: InputError, rate: float) -> InputError:
+    """`exc` of a rheometer run's config with its key as TARGET.yaml names it."""
+    key, text = exc.key, str(exc)
+    for old, new in ERROR_KEYS:
+        if key.startswith(old):
+            new_key = new + key[len(old):]
+            text = new_key + text[len(key):] if text.startswith(key) else text
+            key = new_key
+            break
+    err = InputError(key, exc.value, exc.allowed)
+    err.args = (f"{text} (in the rheometer run at {rate:g} 1/s)",)
+    return err
+
+
+def rheometer_config(target: Target, rate: float, tau0: float, eta_inf: float, device: str, dt=None) -> dict:
+    """The validated config of the rheometer run at `rate` for contact `tau0`, `eta_inf`."""
+    cal = target.calibration
+    duration = cal["strain"] / rate
+    cfg = {"name": "calibrate", "device": device, "seed": cal["seed"],
+           "material": {**target.particles, "tau0": tau0, "eta_inf": eta_inf, "n": target.n},
+           "scene": {"kind": "rheometer", **target.rheometer, "rate": float(rate)},
+           "solver": {"duration": duration, "gravity": [0.0, 0.0, 0.0], "dt": "auto" if dt is None else dt},
+           "output": {"interval": duration / cal["samples"], "fields": []},
+           # the sampling error (shear_stress_sem) is the calibration's error bar; dt companions would double the cost
+           "error": {"estimates": []}}
+    try:
+        return validate_config(cfg)
+    except InputError as exc:
+        raise _rename_error(exc, rate) from None
+
+
+def sweep_configs(target: Target, points, device: str) -> list[list[dict]]:
+    """configs[k][i]: point k at rate i; the points of one rate share the smallest of their
+    steps, so that the batch executor runs them as one launch."""
+    configs = [[rheometer_config(target, rate, tau0, eta, device) for rate in target.rates] for tau0, eta in points]
+    for i, rate in enumerate(target.rates):
+        dt = min(choose_dt(row[i], **step_traits(row[i])) for row in configs)
+        for k, (tau0, eta) in enumerate(points):
+            configs[k][i] = rheometer_config(target, rate, tau0, eta, device, dt=dt)
+    return configs
+
+
+def run_sweep_points(target: Target, points, device: str, workdir: Path, iteration: int) -> list[Point]:
+    """Measure `points` [(tau0, eta_inf), ...] at every rate: one sweep through the batch
+    executor; raises CalibrationFailed if a run fails."""
+    configs = sweep_configs(target, points, device)
+    cases = workdir / f"iteration-{iteration}"
+    cases.mkdir(parents=True, exist_ok=True)
+    jobs = [Job(f"p{k}-r{i}", cfg, str(cases / f"p{k}-r{i}.nc"), device, {"device": device})
+            for k, row in enumerate(configs) for i, cfg in enumerate(row)]
+    progress = Progress(len(jobs), sum(j.duration for j in jobs), enabled=False)
+    rows = {job.case_id: summary for job, summary in batch(jobs, engine=run_case, workers=1, scheduler=None,
+                                                           progress=progress)}
+    measured = []
+    for k, (tau0, eta) in enumerate(points):
+        got = {name: np.full(len(target.rates), np.nan) for name in ("shear_stress", "shear_stress_sem",
+                                                                     "normal_stress")}
+        for i, rate in enumerate(target.rates):
+            row = rows[f"p{k}-r{i}"]
+            if row["status"] != "ok":
+                raise CalibrationFailed(f"the rheometer run at {rate:g} 1/s with contact tau0={tau0:.6g} Pa, "
+                                        f"eta_inf={eta:.6g} Pa s^n failed: {row['status']}")
+            for name in got:
+                got[name][i] = row["scalars"][name][0]
+        measured.append(Point(tau0, eta, got["shear_stress"], got["shear_stress_sem"], got["normal_stress"],
+                              iteration))
+    return measured
+
+
+# ---------------------------------------------------------------------------------------------
+# the iterations
+
+
+def deviation(point: Point, target: Target) -> np.ndarray:
+    """Relative deviation (s - T) / T at each rate."""
+    return (point.stress - target.stress) / target.stress
+
+
+def residual(point: Point, target: Target) -> float:
+    """The largest |s - T| / T over the rates."""
+    return float(np.max(np.abs(deviation(point, target))))
+
+
+def within(point: Point, target: Target) -> bool:
+    """Every rate within the tolerance with its standard error counted against it."""
+    sem = np.nan_to_num(point.sem, nan=np.inf)
+    return bool(np.all(np.abs(point.stress - target.stress) + sem <= target.calibration["tolerance"] * target.stress))
+
+
+def start_point(target: Target) -> tuple[float, float]:
+    """The first contact (tau0, eta_inf): the target's own values (a Bingham least-squares fit
+    of a measured flow curve)."""
+    p = target.model_params
+    if target.model == "bingham":
+        return p["tau0"], p["eta_pl"]
+    if target.model == "herschel_bulkley":
+        return p["tau0"], p["K"]
+    slope, intercept = np.polyfit(target.rates, target.stress, 1)
+    if slope <= 0:
+        slope = float(np.mean(target.stress / target.rates))
+    return max(float(intercept), 0.0), float(slope)
+
+
+def first_points(start: tuple[float, float], target: Target) -> list[tuple[float, float]]:
+    """The first sweep's points: the start, and each parameter changed by FIRST_STEP of it
+    (tau0 = 0 raised by a quarter of the smallest target stress)."""
+    tau0, eta = start
+    step = FIRST_STEP * tau0 if tau0 > 0 else -0.25 * float(np.min(target.stress))
+    return [(tau0, eta), (tau0 - step, eta), (tau0, eta * (1 - FIRST_STEP))]
+
+
+def bounds(best: Point, eta_min: float, tau_scale: float) -> tuple[np.ndarray, np.ndarray]:
+    """(lower, upper) of (tau0, eta_inf) for the next point: the parameters' bounds (tau0 >= 0,
+    eta_inf >= eta_min) and the trust region around the best point (tau0 free down to 0 once
+    it is below `tau_scale`, Pa)."""
+    lower = np.array([best.tau0 / TRUST_FACTOR if best.tau0 > tau_scale else 0.0,
+                      max(eta_min, best.eta_inf / TRUST_FACTOR)])
+    upper = np.array([max(best.tau0, tau_scale) * TRUST_FACTOR, best.eta_inf * TRUST_FACTOR])
+    return lower, upper
+
+
+def next_point(points: list[Point], target: Target, eta_min: float) -> tuple[tuple[float, float], tuple]:
+    """The point the affine model of every point so far puts closest to the target, and the
+    parameter bounds it rests on (``(("tau0" | "eta_inf", "lower" | "upper"), ...)``)."""
+    params = np.array([[p.tau0, p.eta_inf] for p in points])
+    stress = np.array([p.stress for p in points])
+    best = min(points, key=lambda p: residual(p, target))
+    tau_scale = 0.25 * float(np.min(target.stress))
+    weights = affine_fit.local_weights(params, (best.tau0, best.eta_inf), tau_scale)
+    offset, jacobian, _ = affine_fit.fit_affine(params, stress, weights)
+    lower, upper = bounds(best, eta_min, tau_scale)
+    p, active = affine_fit.solve_box(offset, jacobian, target.stress, lower, upper)
+    floor = np.array([0.0, eta_min])
+    resting = tuple((FITTED[i], side) for i, side in active if side == "lower" and lower[i] <= floor[i] * (1 + 1e-9))
+    return (float(p[0]), float(p[1])), resting
+
+
+def _same(a: tuple, b: tuple) -> bool:
+    return all(math.isclose(x, y, rel_tol=1e-6, abs_tol=1e-9) for x, y in zip(a, b))
+
+
+def _unreachable(best: Point, target: Target, resting: tuple, eta_min: float) -> InputError:
+    i = int(np.argmax(np.abs(deviation(best, target))))
+    rate, got, want = target.rates[i], best.stress[i], target.stress[i]
+    names = {"tau0": "contact tau0 >= 0 Pa", "eta_inf": f"contact eta_inf >= {eta_min:.4g} Pa s^n "
+                                                         "(calibration.eta_inf_min)"}
+    which = " and ".join(names[name] for name, _ in resting)
+    return InputError("target", f"{want:.4g} Pa at {rate:g} 1/s",
+                      f"unreachable: the bound {which} stops it: with contact tau0={best.tau0:.4g} Pa and "
+                      f"eta_inf={best.eta_inf:.4g} Pa s^n the rheometer gives {got:.4g} Pa there "
+                      f"({100 * (got - want) / want:+.1f} %), and lower contact values cannot lower it; "
+                      "a looser rheometer.packing_fraction lowers the packing's own stress")
+
+
+def fit(target: Target, device: str, workdir: Path, *, say=None, measure=None) -> Outcome:
+    """Iterate sweeps of the rheometer until the target is met; raises CalibrationFailed
+    (not met in calibration.max_iterations sweeps, or no better point left) or InputError (an
+    unreachable target, with the bound that stops it). `say`: a progress line's sink.
+    `measure`: ``measure(points, iteration) -> [Point]`` (default: `run_sweep_points`)."""
+    say = say or (lambda text: None)
+    measure = measure or (lambda pts, it: run_sweep_points(target, pts, device, workdir, it))
+    cal = target.calibration
+    start = start_point(target)
+    eta_min = cal["eta_inf_min"] if cal["eta_inf_min"] is not None else 0.01 * start[1]
+    started = time.perf_counter()
+    outcome = Outcome(best=None)
+    todo = first_points(start, target)
+    stop = f"calibration.max_iterations = {cal['max_iterations']} reached"
+    rates = ", ".join(f"{r:g}" for r in target.rates)
+    for iteration in range(1, cal["max_iterations"] + 1):
+        say(f"calibrate: iteration {iteration}: {len(todo)} point(s) x {len(target.rates)} rates ({rates} 1/s)")
+        new = measure(todo, iteration)
+        outcome.points += new
+        outcome.iterations, outcome.runs = iteration, outcome.runs + len(new) * len(target.rates)
+        outcome.best = min(outcome.points, key=lambda p: (not within(p, target), residual(p, target)))
+        for p in new:
+            dev = ", ".join(f"{100 * d:+.1f}" for d in deviation(p, target))
+            say(f"calibrate:   tau0={p.tau0:.5g} Pa eta_inf={p.eta_inf:.5g} Pa s^n: deviation ({dev}) %, "
+                f"residual {residual(p, target):.4g}")
+        outcome.wall_time = time.perf_counter() - started
+        if within(outcome.best, target):
+            return outcome
+        point, resting = next_point(outcome.points, target, eta_min)
+        if any(_same(point, (p.tau0, p.eta_inf)) for p in outcome.points):
+            if resting:
+                raise _unreachable(outcome.best, target, resting, eta_min)
+            stop = f"no new point after {iteration} iterations (the affine model's best is measured)"
+            break
+        todo = [point]
+    best = outcome.best
+    worst = int(np.argmax(np.abs(deviation(best, target)) + best.sem / target.stress))
+    raise CalibrationFailed(
+        f"calibration did not converge ({stop}): the best point, contact "
+        f"tau0={best.tau0:.6g} Pa eta_inf={best.eta_inf:.6g} Pa s^n, has residual {residual(best, target):.4g} "
+        f"(at {target.rates[worst]:g} 1/s: {best.stress[worst]:.4g} +- {best.sem[worst]:.2g} Pa against "
+        f"{target.stress[worst]:.4g} Pa; tolerance {cal['tolerance']:g} with the standard error counted); "
+        "raise calibration.max_iterations, or calibration.strain or rheometer.cell for a smaller standard error")
+
+
+# ---------------------------------------------------------------------------------------------
+# results
+
+
+def target_inputs(target: Target, device_kind: str) -> dict:
+    """The normalised inputs of a calibration: what its cache key hashes, and what its files
+    record."""
+    return output.plain({
+        "particles": target.particles, "model": target.model, "model_params": target.model_params,
+        "flow_curve_text": target.flow_curve_text, "rates": target.rates, "target_stress": target.stress,
+        "n": target.n, "rheometer": target.rheometer, "calibration": target.calibration,
+        "device_kind": device_kind})
+
+
+def cache_key(inputs: dict) -> str:
+    """SHA-256 of the inputs and of the code (warpdfc version, git commit where there is one)."""
+    from warpdfc.study.runner import git_commit, versions
+
+    body = dict(inputs, warpdfc=versions()["warpdfc"], git_commit=git_commit())
+    return hashlib.sha256(json.dumps(body, sort_keys=True, default=str).encode()).hexdigest()
+
+
+def cache_root() -> Path:
+    base = os.environ.get("WARPDFC_CACHE_DIR")
+    return Path(base) if base else Path.home() / ".cache" / "warpdfc"
+
+
+def cache_dir(key: str) -> Path:
+    return cache_root() / "calibrations" / key
+
+
+def held_keys(target: Target) -> list[str]:
+    return [k for k in target.particles] + ["n"]
+
+
+def material_text(target: Target, outcome: Outcome, inputs: dict) -> str:
+    """material.yaml: the ``material:`` block, and the ``calibration:`` record beside it."""
+    best = outcome.best
+    material = dict(target.particles, tau0=best.tau0, eta_inf=best.eta_inf, n=target.n)
+    record = {
+        "fitted": list(FITTED), "held": held_keys(target),
+        "target": {"model": target.model, **target.model_params,
+                   **({"flow_curve": target.flow_curve} if target.flow_curve else {})},
+        "rates": target.rates, "target_stress": target.stress, "shear_stress": best.stress,
+        "shear_stress_sem": best.sem, "residual": residual(best, target),
+        "tolerance": target.calibration["tolerance"], "iterations": outcome.iterations, "runs": outcome.runs,
+        "wall_time": round(outcome.wall_time, 3), "rheometer": target.rheometer,
+        "settings": target.calibration, "device_kind": inputs["device_kind"],
+    }
+    head = ("# warpdfc calibrate: contact parameters whose rheometer flow curve matches the target\n"
+            f"# fitted: {', '.join(FITTED)}; held: {', '.join(held_keys(target))} (n at the target's value)\n"
+            "# the material: block can be used in a config as it is; calibration: records how it was found\n")
+    return head + dump_config(output.plain({"material": material, "calibration": record}))
+
+
+def flow_curve_dataset(target: Target, outcome: Outcome, inputs: dict) -> xr.Dataset:
+    """flow_curve.nc: the achieved and the target flow curve along ``rate``, and every point."""
+    best = outcome.best
+    pts = outcome.points
+    rate = ("rate", target.rates, {"units": "s-1", "long_name": "imposed shear rate"})
+    ds = xr.Dataset(
+        {
+            "shear_stress": ("rate", best.stress, {"units": "Pa", "long_name": "shear stress of the rheometer "
+                                                   "with the calibrated contact parameters"}),
+            "shear_stress_sem": ("rate", best.sem, {"units": "Pa", "long_name": "standard error of the mean "
+                                                    "of shear_stress (steady snapshot intervals)"}),
+            "normal_stress": ("rate", best.normal, {"units": "Pa", "long_name": "normal stress on planes normal "
+                                                    "to the gradient, compression positive"}),
+            "target_stress": ("rate", target.stress, {"units": "Pa", "long_name": "target shear stress "
+                                                      f"({target.model})"}),
+            "relative_deviation": ("rate", deviation(best, target), {
+                "units": "1", "long_name": "(shear_stress - target_stress) / target_stress"}),
+            "point_tau0": ("point", [p.tau0 for p in pts], {"units": "Pa", "long_name": "contact tau0 of each "
+                                                            "point measured"}),
+            "point_eta_inf": ("point", [p.eta_inf for p in pts], {"units": "Pa s^n", "long_name": "contact "
+                                                                  "eta_inf of each point measured"}),
+            "point_iteration": ("point", np.array([p.iteration for p in pts], np.int32), {
+                "units": "1", "long_name": "iteration that measured the point"}),
+            "point_shear_stress": (("point", "rate"), np.array([p.stress for p in pts]), {
+                "units": "Pa", "long_name": "shear stress of each point measured"}),
+            "point_shear_stress_sem": (("point", "rate"), np.array([p.sem for p in pts]), {
+                "units": "Pa", "long_name": "standard error of point_shear_stress"}),
+        },
+        coords={"rate": rate},
+        attrs={"title": "warpdfc calibrate: flow curve", "inputs": json.dumps(inputs, sort_keys=True),
+               "fitted": ", ".join(FITTED), "held": ", ".join(held_keys(target)),
+               "contact_tau0": best.tau0, "contact_tau0_units": "Pa", "contact_eta_inf": best.eta_inf,
+               "contact_eta_inf_units": "Pa s^n", "contact_n": target.n, "iterations": outcome.iterations,
+               "runs": outcome.runs, "residual": residual(best, target),
+               "tolerance": target.calibration["tolerance"], "wall_time": outcome.wall_time},
+    )
+    return ds
+
+
+def _store(entry: Path, target: Target, outcome: Outcome, inputs: dict) -> None:
+    """Write the results into cache entry `entry`, whole or not at all (a temporary directory
+    renamed)."""
+    entry.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{entry.name}.tmp-", dir=entry.parent))
+    try:
+        (tmp / MATERIAL_FILE).write_text(material_text(target, outcome, inputs), encoding="utf-8")
+        flow_curve_dataset(target, outcome, inputs).to_netcdf(tmp / FLOW_CURVE_FILE, engine="netcdf4")
+        if entry.exists():  # another process stored the same calibration meanwhile
+            shutil.rmtree(tmp)
+        else:
+            os.replace(tmp, entry)
+    finally:
+        if tmp.exists():
+            shutil.rmtree(tmp, ignore_errors=True)
+
+
+def _copy_out(entry: Path, out: Path) -> None:
+    out.mkdir(parents=True, exist_ok=True)
+    for name in (MATERIAL_FILE, FLOW_CURVE_FILE):
+        with output.atomic_path(out / name) as tmp:
+            shutil.copyfile(entry / name, tmp)
+
+
+def summary_line(entry: Path) -> str:
+    """The last stdout line of ``warpdfc calibrate``, from a stored material.yaml."""
+    doc = yaml.safe_load((entry / MATERIAL_FILE).read_text(encoding="utf-8"))
+    m, c = doc["material"], doc["calibration"]
+    return f"calibrated: tau0={m['tau0']:.6g} eta_inf={m['eta_inf']:.6g} n={m['n']:.6g} residual={c['residual']:.4g}"
+
+
+def _cached(entry: Path) -> bool:
+    return (entry / MATERIAL_FILE).is_file() and (entry / FLOW_CURVE_FILE).is_file()
+
+
+def check_out(out) -> Path:
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise InputError("--out", str(out), "a directory (or a path that does not exist yet)")
+    return out
+
+
+def calibrate(target_path: str, out, *, device: str = "auto", quiet=False, stream=None) -> str:
+    """Calibrate TARGET.yaml at `target_path` on `device` (a name: auto, cpu, cuda:N) into directory `out`, or
+    copy the cached result; return the summary line. Raises InputError (bad input, before any
+    run; or an unreachable target) or CalibrationFailed."""
+    stream = stream if stream is not None else sys.stderr
+
+    def say(text):
+        if not quiet:
+            print(text, file=stream, flush=True)
+
+    target = read_target(target_path)
+    out = check_out(out)
+    device = resolve_device(device)
+    inputs = target_inputs(target, "cuda" if device.startswith("cuda") else "cpu")
+    entry = cache_dir(cache_key(inputs))
+    if _cached(entry):
+        say(f"calibrate: the same calibration is in the cache ({entry}): nothing to run")
+        _copy_out(entry, out)
+        return summary_line(entry)
+    start = start_point(target)
+    sweep_configs(target, first_points(start, target), device)  # every config of the first sweep checked
+    with tempfile.TemporaryDirectory(prefix="warpdfc-calibrate-") as workdir:
+        outcome = fit(target, device, Path(workdir), say=say)
+    say(f"calibrate: converged in {outcome.iterations} iterations ({outcome.runs} runs, "
+        f"{outcome.wall_time:.1f} s); stored in {entry}")
+    _store(entry, target, outcome, inputs)
+    _copy_out(entry, out)
+    return summary_line(entry)
+
