@@ -174,8 +174,12 @@ def _no_run(*args, **kwargs):
 # --- a real calibration and its cache -----------------------------------------------------------
 
 def test_calibration_reaches_the_target_and_a_repeat_runs_nothing(tmp_path, capsys, monkeypatch):
-    path = write_target(tmp_path, target={"model": "bingham", "tau0": 100, "eta_pl": 10}, rates=[10, 20],
-                        calibration={"strain": 1.2, "samples": 8, "max_iterations": 6})
+    """The smallest cell (108 particles) at 20 and 40 1/s, to a strain of 1.5: its standard
+    error is 3-10 % of the stress (docs/calibration.md), so the tolerance here is 25 %; the 5 %
+    of the default is shown at the converged cell in the docs."""
+    path = write_target(tmp_path, target={"model": "bingham", "tau0": 210, "eta_pl": 4.5}, rates=[20, 40],
+                        rheometer={"cell": [0.024, 0.024, 0.024], "steady_strain": 0.5},
+                        calibration={"strain": 1.5, "samples": 10, "tolerance": 0.25, "max_iterations": 4})
     assert cli.main(["calibrate", str(path), "--out", "out", "--device", "cpu", "--quiet"]) == 0
     captured = capsys.readouterr()
     last = captured.out.strip().splitlines()[-1]
@@ -183,9 +187,11 @@ def test_calibration_reaches_the_target_and_a_repeat_runs_nothing(tmp_path, caps
     with xr.open_dataset(tmp_path / "out" / "flow_curve.nc") as ds:
         assert ds["rate"].attrs["units"] == "s-1"
         assert all("units" in v.attrs and "long_name" in v.attrs for v in ds.data_vars.values())
-        dev = np.abs(ds["shear_stress"].values - ds["target_stress"].values) / ds["target_stress"].values
-        assert np.all(dev <= 0.05) and np.allclose(ds["target_stress"], [200, 300])
+        target = ds["target_stress"].values
+        assert np.allclose(target, [300, 390])
+        assert np.all(np.abs(ds["shear_stress"].values - target) + ds["shear_stress_sem"].values <= 0.25 * target)
         assert ds.attrs["fitted"] == "tau0, eta_inf" and "sigma_t" in ds.attrs["held"]
+        assert ds.attrs["residual"] == pytest.approx(float(last.split("residual=")[1]), rel=1e-3)
     doc = yaml.safe_load((tmp_path / "out" / "material.yaml").read_text())
     cfg = validate_config({"material": doc["material"], "scene": {"kind": "rheometer", "cell": [0.024] * 3},
                            "solver": {"duration": 0.3, "gravity": [0, 0, 0]}, "output": {"interval": 0.05}})
