@@ -31,7 +31,8 @@ class Parser(argparse.ArgumentParser):
 
 def _parser() -> Parser:
     p = Parser(prog="warpdfc", description="GPU discrete-element simulator of fresh concrete on NVIDIA Warp")
-    sub = p.add_subparsers(dest="command", required=True, metavar="{run,validate,bench,export,calibrate}", parser_class=Parser)
+    sub = p.add_subparsers(dest="command", required=True, metavar="{run,validate,bench,export,calibrate}",
+                           parser_class=Parser)
 
     run = sub.add_parser("run", help="run every case of a config's sweep")
     run.add_argument("config", metavar="CONFIG.yaml")

@@ -67,6 +67,7 @@ class Point:
     sem: np.ndarray  # its standard error, Pa, (R,)
     normal: np.ndarray  # normal stress at each rate, Pa, (R,)
     iteration: int  # the sweep that measured it (1, 2, ...)
+    predicted: np.ndarray = None  # the affine model's stress at this point before it was measured, Pa, (R,)
 
 
 @dataclass
@@ -205,9 +206,10 @@ def bounds(best: Point, eta_min: float, tau_scale: float) -> tuple[np.ndarray, n
     return lower, upper
 
 
-def next_point(points: list[Point], target: Target, eta_min: float) -> tuple[tuple[float, float], tuple]:
-    """The point the affine model of every point so far puts closest to the target, and the
-    parameter bounds it rests on (``(("tau0" | "eta_inf", "lower" | "upper"), ...)``)."""
+def next_point(points: list[Point], target: Target, eta_min: float) -> tuple[tuple[float, float], tuple, np.ndarray]:
+    """The point the affine model of every point so far puts closest to the target, the
+    parameter bounds it rests on (``(("tau0" | "eta_inf", "lower" | "upper"), ...)``) and the
+    model's stress there (Pa, (R,))."""
     params = np.array([[p.tau0, p.eta_inf] for p in points])
     stress = np.array([p.stress for p in points])
     best = min(points, key=lambda p: residual(p, target))
@@ -218,7 +220,7 @@ def next_point(points: list[Point], target: Target, eta_min: float) -> tuple[tup
     p, active = affine_fit.solve_box(offset, jacobian, target.stress, lower, upper)
     floor = np.array([0.0, eta_min])
     resting = tuple((FITTED[i], side) for i, side in active if side == "lower" and lower[i] <= floor[i] * (1 + 1e-9))
-    return (float(p[0]), float(p[1])), resting
+    return (float(p[0]), float(p[1])), resting, offset + jacobian @ p
 
 
 def _same(a: tuple, b: tuple) -> bool:
@@ -250,23 +252,26 @@ def fit(target: Target, device: str, workdir: Path, *, say=None, measure=None) -
     eta_min = cal["eta_inf_min"] if cal["eta_inf_min"] is not None else 0.01 * start[1]
     started = time.perf_counter()
     outcome = Outcome(best=None)
-    todo = first_points(start, target)
+    todo, predicted = first_points(start, target), None
     stop = f"calibration.max_iterations = {cal['max_iterations']} reached"
     rates = ", ".join(f"{r:g}" for r in target.rates)
     for iteration in range(1, cal["max_iterations"] + 1):
         say(f"calibrate: iteration {iteration}: {len(todo)} point(s) x {len(target.rates)} rates ({rates} 1/s)")
         new = measure(todo, iteration)
+        for p in new:
+            p.predicted = np.full(len(target.rates), np.nan) if predicted is None else predicted
         outcome.points += new
         outcome.iterations, outcome.runs = iteration, outcome.runs + len(new) * len(target.rates)
         outcome.best = min(outcome.points, key=lambda p: (not within(p, target), residual(p, target)))
         for p in new:
             dev = ", ".join(f"{100 * d:+.1f}" for d in deviation(p, target))
             say(f"calibrate:   tau0={p.tau0:.5g} Pa eta_inf={p.eta_inf:.5g} Pa s^n: deviation ({dev}) %, "
-                f"residual {residual(p, target):.4g}")
+                f"residual {residual(p, target):.4g}" + ("" if predicted is None else ", affine model's deviation ("
+                + ", ".join(f"{100 * d:+.1f}" for d in (predicted - target.stress) / target.stress) + ") %"))
         outcome.wall_time = time.perf_counter() - started
         if within(outcome.best, target):
             return outcome
-        point, resting = next_point(outcome.points, target, eta_min)
+        point, resting, predicted = next_point(outcome.points, target, eta_min)
         if any(_same(point, (p.tau0, p.eta_inf)) for p in outcome.points):
             if resting:
                 raise _unreachable(outcome.best, target, resting, eta_min)
@@ -365,6 +370,9 @@ def flow_curve_dataset(target: Target, outcome: Outcome, inputs: dict) -> xr.Dat
                 "units": "Pa", "long_name": "shear stress of each point measured"}),
             "point_shear_stress_sem": (("point", "rate"), np.array([p.sem for p in pts]), {
                 "units": "Pa", "long_name": "standard error of point_shear_stress"}),
+            "point_predicted_shear_stress": (("point", "rate"), np.array([p.predicted for p in pts]), {
+                "units": "Pa", "long_name": "shear stress the affine model of the earlier points predicted "
+                                            "(NaN: the first sweep)"}),
         },
         coords={"rate": rate},
         attrs={"title": "warpdfc calibrate: flow curve", "inputs": json.dumps(inputs, sort_keys=True),
