@@ -167,6 +167,40 @@ def test_unreachable_target_exits_2_naming_the_bound(tmp_path, capsys, monkeypat
             "eta_inf >=", "packing_fraction", options=["--quiet"])
 
 
+def _affine_rheometer(target, points, device, workdir, iteration):
+    """A stand-in for the rheometer runs: stress affine in the contact values, 1 % sem."""
+    stress = [0.5 * target.stress + 0.6 * t + 2.0 * e * target.rates**target.n for t, e in points]
+    return [calibrate.Point(t, e, s, 0.01 * s, s, iteration) for (t, e), s in zip(points, stress)]
+
+
+def test_herschel_bulkley_target_holds_its_n_and_a_flow_curve_target_is_matched(tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr(calibrate, "run_sweep_points", _affine_rheometer)
+    hb = write_target(tmp_path, "hb.yaml", target={"model": "herschel_bulkley", "tau0": 80, "K": 12, "n": 0.7})
+    assert cli.main(["calibrate", str(hb), "--out", "hb", "--quiet"]) == 0
+    assert capsys.readouterr().out.strip().splitlines()[-1].split()[3] == "n=0.7"
+    doc = yaml.safe_load((tmp_path / "hb" / "material.yaml").read_text())
+    assert doc["material"]["n"] == 0.7 and doc["calibration"]["residual"] <= 0.04
+    csv = write_csv(tmp_path, "rate (1/s),stress (Pa)\n2,130\n5,160\n12,215\n")
+    curve = write_target(tmp_path, "curve.yaml", target={"flow_curve": csv}, rates=None)
+    assert cli.main(["calibrate", str(curve), "--out", "curve", "--quiet"]) == 0
+    with xr.open_dataset(tmp_path / "curve" / "flow_curve.nc") as ds:
+        assert ds["rate"].values.tolist() == [2, 5, 12] and np.allclose(ds["target_stress"], [130, 160, 215])
+        assert np.all(np.abs(ds["relative_deviation"].values) + 0.01 <= 0.05)
+
+
+def test_a_calibration_that_does_not_converge_exits_1_and_writes_nothing(tmp_path, capsys, monkeypatch):
+    """A rheometer whose standard error (10 %) is above the tolerance can never pass."""
+    def noisy(target, points, device, workdir, iteration):
+        return [calibrate.Point(p.tau0, p.eta_inf, p.stress, 0.1 * p.stress, p.normal, iteration)
+                for p in _affine_rheometer(target, points, device, workdir, iteration)]
+
+    monkeypatch.setattr(calibrate, "run_sweep_points", noisy)
+    path = write_target(tmp_path, calibration={"max_iterations": 3})
+    assert cli.main(["calibrate", str(path), "--out", "out", "--quiet"]) == 1
+    one_error_line(capsys.readouterr().err, "did not converge", "residual", "standard error")
+    assert not (tmp_path / "out").exists() and not (tmp_path / "cache").exists()
+
+
 def _no_run(*args, **kwargs):
     raise AssertionError("a rheometer run was started")
 

@@ -227,15 +227,16 @@ def _same(a: tuple, b: tuple) -> bool:
     return all(math.isclose(x, y, rel_tol=1e-6, abs_tol=1e-9) for x, y in zip(a, b))
 
 
-def _unreachable(best: Point, target: Target, resting: tuple, eta_min: float) -> InputError:
-    i = int(np.argmax(np.abs(deviation(best, target))))
-    rate, got, want = target.rates[i], best.stress[i], target.stress[i]
+def _unreachable(bound: Point, target: Target, resting: tuple, eta_min: float) -> InputError:
+    """The error of a target whose best point, `bound`, rests on the lower bounds `resting`."""
+    i = int(np.argmax(deviation(bound, target)))
+    rate, got, want = target.rates[i], bound.stress[i], target.stress[i]
     names = {"tau0": "contact tau0 >= 0 Pa", "eta_inf": f"contact eta_inf >= {eta_min:.4g} Pa s^n "
                                                          "(calibration.eta_inf_min)"}
     which = " and ".join(names[name] for name, _ in resting)
     return InputError("target", f"{want:.4g} Pa at {rate:g} 1/s",
-                      f"unreachable: the bound {which} stops it: with contact tau0={best.tau0:.4g} Pa and "
-                      f"eta_inf={best.eta_inf:.4g} Pa s^n the rheometer gives {got:.4g} Pa there "
+                      f"unreachable: the bound {which} stops it: with contact tau0={bound.tau0:.4g} Pa and "
+                      f"eta_inf={bound.eta_inf:.4g} Pa s^n the rheometer gives {got:.4g} Pa there "
                       f"({100 * (got - want) / want:+.1f} %), and lower contact values cannot lower it; "
                       "a looser rheometer.packing_fraction lowers the packing's own stress")
 
@@ -272,9 +273,11 @@ def fit(target: Target, device: str, workdir: Path, *, say=None, measure=None) -
         if within(outcome.best, target):
             return outcome
         point, resting, predicted = next_point(outcome.points, target, eta_min)
-        if any(_same(point, (p.tau0, p.eta_inf)) for p in outcome.points):
-            if resting:
-                raise _unreachable(outcome.best, target, resting, eta_min)
+        again = [p for p in outcome.points if _same(point, (p.tau0, p.eta_inf))]
+        if again:
+            too_high = np.max(deviation(again[0], target)) > cal["tolerance"]
+            if resting and too_high:
+                raise _unreachable(again[0], target, resting, eta_min)
             stop = f"no new point after {iteration} iterations (the affine model's best is measured)"
             break
         todo = [point]
