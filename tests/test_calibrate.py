@@ -237,3 +237,49 @@ def test_calibration_reaches_the_target_and_a_repeat_runs_nothing(tmp_path, caps
     captured = capsys.readouterr()
     assert captured.out.strip().splitlines()[-1] == last and "in the cache" in captured.err
     assert (tmp_path / "again" / "material.yaml").read_text() == (tmp_path / "out" / "material.yaml").read_text()
+
+
+# --- rheology: in a run config (#19 item 4) -------------------------------------------------------
+
+def test_a_sweep_over_rheology_calibrates_first_and_records_the_contact_values(tmp_path, capsys, monkeypatch):
+    from test_runner import base_config, fake_run_case, write_config
+
+    from warpdfc.study import runner
+
+    monkeypatch.setattr(runner, "run_case", fake_run_case)
+    monkeypatch.setattr(calibrate, "run_sweep_points", _affine_rheometer)
+    write_config(tmp_path)  # the particle file
+    cfg = dict(base_config(str(tmp_path / "p.npz"), grid={"rheology.tau0": [100.0, 200.0]}),
+               rheology={"tau0": 100, "eta_pl": 10, "rates": [10, 20], "rheometer": dict(TINY_RHEOMETER)})
+    path = tmp_path / "r.yaml"
+    path.write_text(yaml.safe_dump(cfg))
+    assert cli.main(["run", str(path), "--out", "res", "--dry-run"]) == 0
+    err = capsys.readouterr().err
+    assert err.count("calibration missing for rheology bingham") == 2 and "6 rheometer runs" in err
+    assert not (tmp_path / "res").exists() and not (tmp_path / "cache").exists()
+
+    assert cli.main(["run", str(path), "--out", "res", "--quiet"]) == 0
+    with xr.open_dataset(tmp_path / "res" / "sweep.nc") as ds:
+        assert ds["tau0"].attrs["config_key"] == "rheology.tau0" and ds["tau0"].values.tolist() == [100, 200]
+        assert ds["contact_tau0"].attrs["units"] == "Pa" and ds["contact_eta_inf"].attrs["units"] == "Pa s^n"
+        contact = ds["contact_tau0"].values
+        assert contact[0] != contact[1] and np.all(ds["contact_n"].values == 1.0)
+        # the cases ran with the contact values (the fake engine's spread is 0.1 + 1e-4 tau0 + n)
+        assert np.allclose(ds["spread_diameter"].values, 0.1 + 1e-4 * contact + 1.0)
+    assert cli.main(["run", str(path), "--out", "res2", "--dry-run"]) == 0
+    assert "calibration missing" not in capsys.readouterr().err
+
+
+def test_a_bad_rheology_block_exits_2(tmp_path, capsys):
+    from test_runner import base_config, write_config
+
+    write_config(tmp_path)
+    for rheology, words in (({"tau0": 100}, ["rheology", "{tau0, eta_pl}"]),
+                            ({"tau0": 100, "eta_pl": 10, "K": 3, "n": 1}, ["rheology", "Herschel-Bulkley"]),
+                            ({"tau0": -1, "eta_pl": 10}, ["rheology.tau0", ">= 0"]),
+                            ({"tau0": 100, "eta_pl": 10, "rheometer": {"cell": [0.01, 0.04, 0.04]}},
+                             ["rheology.rheometer.cell", "each length must exceed"])):
+        path = tmp_path / "r.yaml"
+        path.write_text(yaml.safe_dump(dict(base_config(str(tmp_path / "p.npz")), rheology=rheology)))
+        assert cli.main(["run", str(path), "--out", "res", "--dry-run"]) == 2
+        one_error_line(capsys.readouterr().err, *words)

@@ -20,8 +20,8 @@ from __future__ import annotations
 from collections.abc import Mapping
 
 from warpdfc.errors import InputError
-from warpdfc.config.schema import (GroupSpec, REQUIRED, Spec, _is_number, _missing, _section, _unknown, choice,
-                                   custom, flag, group, integer, make_error, num, text, vec3)
+from warpdfc.config.schema import (OPTIONAL, GroupSpec, REQUIRED, Spec, _is_number, _missing, _section, _unknown,
+                                   choice, custom, flag, group, integer, make_error, num, text, vec3)
 
 # --- material -------------------------------------------------------------------------------
 
@@ -206,8 +206,55 @@ ERROR: dict[str, Spec] = {
                       doc="no nominal order exists; observed: from a second companion at size_ratio^2 r"),
 }
 
+_MAPPING_ALLOWED = "must be a mapping"
+_RATES_ALLOWED = "must be a list of at least 2 strictly increasing rates > 0 (1/s)"
+
+
+def _check_mapping(v, key):
+    if not isinstance(v, dict):
+        raise make_error(key, v, _MAPPING_ALLOWED)
+    return dict(v)
+
+
+def _check_rate_list(v, key):
+    if not isinstance(v, (list, tuple)) or len(v) < 2:
+        raise make_error(key, v, _RATES_ALLOWED)
+    rates = [num(None, "s-1", gt=0).check(r, f"{key}[{i}]") for i, r in enumerate(v)]
+    for i in range(1, len(rates)):
+        if rates[i] <= rates[i - 1]:
+            raise make_error(f"{key}[{i}]", v[i], _RATES_ALLOWED)
+    return rates
+
+
+#: ``rheology:``, the measured (macroscopic) rheology a run calibrates its contacts to
+#: (docs/calibration.md): Bingham {tau0, eta_pl} or Herschel-Bulkley {tau0, K, n}, and how.
+RHEOLOGY: dict[str, Spec] = {
+    "tau0": num(REQUIRED, "Pa", "measured yield stress", ge=0),
+    "eta_pl": num(OPTIONAL, "Pa s", "measured plastic viscosity (Bingham)", gt=0),
+    "K": num(OPTIONAL, "Pa s^n", "measured consistency (Herschel-Bulkley)", gt=0),
+    "n": num(OPTIONAL, "1", "measured flow index (Herschel-Bulkley)", gt=0, le=3),
+    "rates": custom(OPTIONAL, _check_rate_list, _RATES_ALLOWED, "s-1", "rates the calibration matches"),
+    "rheometer": custom(OPTIONAL, _check_mapping, _MAPPING_ALLOWED + " of rheometer scene keys", "",
+                        "rheometer keys of the calibration"),
+    "calibration": custom(OPTIONAL, _check_mapping, _MAPPING_ALLOWED + " of calibration settings", "",
+                          "calibration settings (strain, samples, tolerance, ...)"),
+}
+#: Material keys a ``rheology:`` block sets (through the calibration).
+RHEOLOGY_SET = ("tau0", "eta_inf", "n")
+
+
+def _rheology(v) -> dict:
+    """The ``rheology:`` section; its material keys (`RHEOLOGY_SET`) replace the material's when
+    the runner has calibrated (a resolved material always holds them, so they are not refused)."""
+    out = _section(v, "rheology", RHEOLOGY)
+    hb = [k for k in ("K", "n") if k in out]
+    if ("eta_pl" in out) == bool(hb) or (hb and len(hb) < 2):
+        raise make_error("rheology", v, "must give {tau0, eta_pl} (Bingham) or {tau0, K, n} (Herschel-Bulkley)")
+    return out
+
+
 SECTIONS: dict[str, dict[str, Spec]] = {"material": MATERIAL, "solver": SOLVER, "output": OUTPUT, "error": ERROR}
-TOP_KEYS = ("name", "device", "seed", "material", "scene", "solver", "output", "error", "sweep")
+TOP_KEYS = ("name", "device", "seed", "material", "scene", "solver", "output", "error", "rheology", "sweep")
 
 
 
@@ -245,6 +292,8 @@ def resolve(cfg, scenes: Mapping[str, Mapping[str, Spec]]) -> dict:
             out[k] = _section(cfg.get(k), k, SECTIONS[k])
         elif k == "scene":
             out[k] = _scene(cfg.get("scene"), scenes)
+        elif k == "rheology" and cfg.get(k) is not None:  # absent: no key, so other configs' ids stay
+            out[k] = _rheology(cfg[k])
     return out
 
 
@@ -271,8 +320,10 @@ def key_spec(cfg: dict | None, dotted: str, scenes: Mapping[str, Mapping[str, Sp
             return TOP[head]
         raise make_error(errkey, dotted, f"{head} has no sub-keys",
                          f"{errkey}: unknown key; {head} has no sub-keys")
-    if head in SECTIONS or head == "scene":
-        if head == "scene":
+    if head in SECTIONS or head in ("scene", "rheology"):
+        if head == "rheology":
+            specs, where = RHEOLOGY, head
+        elif head == "scene":
             kind = None
             if isinstance(cfg, dict) and isinstance(cfg.get("scene"), dict):
                 kind = cfg["scene"].get("kind")

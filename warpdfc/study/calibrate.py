@@ -40,7 +40,7 @@ from warpdfc.study.executors import batch
 from warpdfc.study.jobs import Job, resolve_device, run_case
 from warpdfc.study.progress import Progress
 from warpdfc.validation.sweep import validate_config
-from warpdfc.validation.target import FITTED, Target, read_target
+from warpdfc.validation.target import FITTED, Target, read_target, rename_key
 
 #: The relative change of each parameter at the first sweep's two extra points.
 FIRST_STEP = 0.5
@@ -85,20 +85,6 @@ class Outcome:
 # the rheometer runs
 
 
-def _rename_error(exc: InputError, rate: float) -> InputError:
-    """`exc` of a rheometer run's config with its key as TARGET.yaml names it."""
-    key, text = exc.key, str(exc)
-    for old, new in ERROR_KEYS:
-        if key.startswith(old):
-            new_key = new + key[len(old):]
-            text = new_key + text[len(key):] if text.startswith(key) else text
-            key = new_key
-            break
-    err = InputError(key, exc.value, exc.allowed)
-    err.args = (f"{text} (in the rheometer run at {rate:g} 1/s)",)
-    return err
-
-
 def rheometer_config(target: Target, rate: float, tau0: float, eta_inf: float, device: str, dt=None) -> dict:
     """The validated config of the rheometer run at `rate` for contact `tau0`, `eta_inf`."""
     cal = target.calibration
@@ -113,7 +99,7 @@ def rheometer_config(target: Target, rate: float, tau0: float, eta_inf: float, d
     try:
         return validate_config(cfg)
     except InputError as exc:
-        raise _rename_error(exc, rate) from None
+        raise rename_key(exc, ERROR_KEYS, f" (in the rheometer run at {rate:g} 1/s)") from None
 
 
 def sweep_configs(target: Target, points, device: str) -> list[list[dict]]:
@@ -307,7 +293,7 @@ def target_inputs(target: Target, device_kind: str) -> dict:
 
 def cache_key(inputs: dict) -> str:
     """SHA-256 of the inputs and of the code (warpdfc version, git commit where there is one)."""
-    from warpdfc.study.runner import git_commit, versions
+    from warpdfc.study.provenance import git_commit, versions
 
     body = dict(inputs, warpdfc=versions()["warpdfc"], git_commit=git_commit())
     return hashlib.sha256(json.dumps(body, sort_keys=True, default=str).encode()).hexdigest()
@@ -419,7 +405,8 @@ def summary_line(entry: Path) -> str:
     return f"calibrated: tau0={m['tau0']:.6g} eta_inf={m['eta_inf']:.6g} n={m['n']:.6g} residual={c['residual']:.4g}"
 
 
-def _cached(entry: Path) -> bool:
+def cached(entry: Path) -> bool:
+    """Whether cache entry `entry` holds a finished calibration."""
     return (entry / MATERIAL_FILE).is_file() and (entry / FLOW_CURVE_FILE).is_file()
 
 
@@ -428,6 +415,46 @@ def check_out(out) -> Path:
     if out.exists() and not out.is_dir():
         raise InputError("--out", str(out), "a directory (or a path that does not exist yet)")
     return out
+
+
+def entry_of(target: Target, device: str) -> Path:
+    """The cache entry of `target` calibrated on `device` (resolved), whether it exists or not."""
+    return cache_dir(cache_key(target_inputs(target, "cuda" if device.startswith("cuda") else "cpu")))
+
+
+def check_runs(target: Target, device: str) -> list[list[dict]]:
+    """The first sweep's rheometer configs, validated (raises InputError before any run)."""
+    return sweep_configs(target, first_points(start_point(target), target), device)
+
+
+def ensure(target: Target, device: str, say) -> Path:
+    """The cache entry of `target`: found, or calibrated (runs) and stored. Raises InputError
+    (an unreachable target) or CalibrationFailed."""
+    entry = entry_of(target, device)
+    if cached(entry):
+        say(f"calibrate: the same calibration is in the cache ({entry}): nothing to run")
+        return entry
+    with tempfile.TemporaryDirectory(prefix="warpdfc-calibrate-") as workdir:
+        outcome = fit(target, device, Path(workdir), say=say)
+    say(f"calibrate: converged in {outcome.iterations} iterations ({outcome.runs} runs, "
+        f"{outcome.wall_time:.1f} s); stored in {entry}")
+    _store(entry, target, outcome, target_inputs(target, "cuda" if device.startswith("cuda") else "cpu"))
+    return entry
+
+
+def first_sweep_cost(target: Target, device: str) -> tuple[int, float]:
+    """(runs, particle-steps) of the first sweep: what a missing calibration costs at least
+    (each later sweep runs one point per rate, at steps as large as its eta_inf allows)."""
+    from warpdfc.scenes.rheometer import lattice_cells
+
+    configs = [cfg for row in check_runs(target, device) for cfg in row]
+    work = sum(4 * int(np.prod(lattice_cells(c)[0])) * c["solver"]["duration"] / c["solver"]["dt"] for c in configs)
+    return len(configs), float(work)
+
+
+def contact_material(entry: Path) -> dict:
+    """The calibrated ``material:`` block of cache entry `entry`."""
+    return yaml.safe_load((entry / MATERIAL_FILE).read_text(encoding="utf-8"))["material"]
 
 
 def calibrate(target_path: str, out, *, device: str = "auto", quiet=False, stream=None) -> str:
@@ -443,19 +470,8 @@ def calibrate(target_path: str, out, *, device: str = "auto", quiet=False, strea
     target = read_target(target_path)
     out = check_out(out)
     device = resolve_device(device)
-    inputs = target_inputs(target, "cuda" if device.startswith("cuda") else "cpu")
-    entry = cache_dir(cache_key(inputs))
-    if _cached(entry):
-        say(f"calibrate: the same calibration is in the cache ({entry}): nothing to run")
-        _copy_out(entry, out)
-        return summary_line(entry)
-    start = start_point(target)
-    sweep_configs(target, first_points(start, target), device)  # every config of the first sweep checked
-    with tempfile.TemporaryDirectory(prefix="warpdfc-calibrate-") as workdir:
-        outcome = fit(target, device, Path(workdir), say=say)
-    say(f"calibrate: converged in {outcome.iterations} iterations ({outcome.runs} runs, "
-        f"{outcome.wall_time:.1f} s); stored in {entry}")
-    _store(entry, target, outcome, inputs)
+    if not cached(entry_of(target, device)):
+        check_runs(target, device)  # every config of the first sweep checked before any run
+    entry = ensure(target, device, say)
     _copy_out(entry, out)
     return summary_line(entry)
-

@@ -18,59 +18,25 @@ scheduler, and writes the results here as they come back (`warpdfc.study.dask`).
 from __future__ import annotations
 
 import datetime
-import importlib.metadata
-import importlib.util
-import platform
-import subprocess
+import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import numpy as np
 import xarray as xr
 import yaml
 
 from warpdfc.validation.keys import long_name_of, units_of
 from warpdfc.errors import InputError
-from warpdfc.study import convergence, output
+from warpdfc.study import calibrate, convergence, jobs, output
 from warpdfc.study.executors import EXECUTORS, check_executor
 from warpdfc.study.jobs import Job, run_case
 from warpdfc.study.progress import Progress
+from warpdfc.study.provenance import git_commit, versions
 from warpdfc.validation.sweep import param_keys
+from warpdfc.validation.target import CONFIG_KEYS, rename_key, rheology_target
 
 # ---------------------------------------------------------------------------------------------
 # run metadata
-
-
-def versions() -> dict:
-    def dist(name):
-        try:
-            return importlib.metadata.version(name)
-        except importlib.metadata.PackageNotFoundError:
-            return "unknown"
-
-    import netCDF4
-
-    return {"warpdfc": dist("warpdfc"), "warp": dist("warp-lang"), "numpy": np.__version__,
-            "xarray": xr.__version__, "netCDF4": netCDF4.__version__, "python": platform.python_version()}
-
-
-def git_commit() -> str | None:
-    """HEAD of the git tree holding this package's source, if it is one (else None)."""
-    here = Path(__file__).resolve().parent
-
-    def git(*args):
-        return subprocess.run(["git", "-C", str(here), *args], capture_output=True, text=True, timeout=10)
-
-    try:
-        # only a tree that tracks this very file: not some repository around a site-packages
-        if git("ls-files", "--error-unmatch", Path(__file__).name).returncode != 0:
-            return None
-        p = git("rev-parse", "HEAD")
-    except (OSError, subprocess.SubprocessError):
-        return None
-    if p.returncode != 0:
-        return None
-    return p.stdout.strip() or None
 
 
 def _now() -> str:
@@ -115,6 +81,8 @@ class Plan:
     created: str | None = None  # start of the first run, kept by --resume
     param_keys: list = field(default_factory=list)
     param_meta: dict = field(default_factory=dict)
+    # case id -> (its rheology's calibration Target, its cache entry) for a config with rheology:
+    calibrations: dict = field(default_factory=dict)
 
     def case_path(self, case_id: str) -> Path:
         return self.out / "cases" / f"{case_id}.nc"
@@ -139,6 +107,10 @@ def prepare(config: dict, cases: list, out, *, device: str, resume=False, execut
     plan = Plan(config=config, cases=list(cases), out=out, device=device, resume=resume, executor=executor,
                 workers=workers, scheduler=scheduler, param_keys=keys,
                 param_meta={k: (units_of(k), long_name_of(k)) for k in keys})
+    plan.calibrations = plan_calibrations(plan.cases, device)
+    for case in plan.cases:  # contact values known already: the cases run (and --resume compares) with them
+        if case.id in plan.calibrations and calibrate.cached(plan.calibrations[case.id][1]):
+            use_contacts(case, calibrate.contact_material(plan.calibrations[case.id][1]))
     if not resume:
         return plan
     manifest_path = out / "manifest.yaml"
@@ -160,9 +132,98 @@ def prepare(config: dict, cases: list, out, *, device: str, resume=False, execut
     return plan
 
 
+# ---------------------------------------------------------------------------------------------
+# rheology: calibrated contacts (docs/calibration.md)
+
+#: The material keys a calibration sets, with their units and names in sweep.nc (``contact_<key>``).
+CONTACT_KEYS = (("tau0", "Pa", "contact yield stress tau0 calibrated to the rheology"),
+                ("eta_inf", "Pa s^n", "contact plastic viscosity eta_inf calibrated to the rheology"),
+                ("n", "1", "contact flow index n (the rheology's)"))
+
+
+def plan_calibrations(cases: list, device: str) -> dict:
+    """case id -> (Target, cache entry) of every case with a ``rheology:`` block; the first
+    rheometer sweep of each calibration not cached is checked (InputError naming the config's
+    keys, before anything runs)."""
+    found, checked = {}, set()
+    for case in cases:
+        if "rheology" not in case.config:
+            continue
+        target = rheology_target(case.config)
+        kind = device if device.startswith(("cpu", "cuda")) else jobs.resolve_device(device)
+        entry = calibrate.entry_of(target, kind)
+        if entry not in checked and not calibrate.cached(entry):
+            try:
+                calibrate.check_runs(target, kind)
+            except InputError as exc:
+                raise rename_key(exc, CONFIG_KEYS) from None
+        checked.add(entry)
+        found[case.id] = (target, entry)
+    return found
+
+
+def use_contacts(case, material: dict) -> None:
+    """Give `case` the calibrated contact values of `material` (its config, not the sweep's)."""
+    case.config = dict(case.config, material=dict(case.config["material"],
+                                                  **{k: material[k] for k, _, _ in CONTACT_KEYS}))
+
+
+def contact_scalars(case) -> dict:
+    return {f"contact_{k}": (float(case.config["material"][k]), units, name) for k, units, name in CONTACT_KEYS}
+
+
+def missing_calibrations(plan: Plan) -> list:
+    """[(entry, Target, [case ids])] of the calibrations not in the cache."""
+    missing: dict = {}
+    for case_id, (target, entry) in plan.calibrations.items():
+        if not calibrate.cached(entry):
+            missing.setdefault(entry, (target, []))[1].append(case_id)
+    return [(entry, target, ids) for entry, (target, ids) in missing.items()]
+
+
+def describe_missing(plan: Plan) -> list[str]:
+    """One line per calibration not in the cache, with what its first sweep costs (--dry-run)."""
+    lines = []
+    for _, target, ids in missing_calibrations(plan):
+        runs, work = calibrate.first_sweep_cost(target, plan.device if plan.device.startswith(("cpu", "cuda"))
+                                                else jobs.resolve_device(plan.device))
+        params = ", ".join(f"{k}={v:g}" for k, v in target.model_params.items())
+        lines.append(f"calibration missing for rheology {target.model} {params} ({len(ids)} case(s)): its first "
+                     f"sweep is {runs} rheometer runs, {work:.3g} particle-steps, then {len(target.rates)} runs per "
+                     f"iteration, at most {target.calibration['max_iterations']} iterations (docs/calibration.md)")
+    return lines
+
+
+def calibrate_missing(plan: Plan, say) -> dict:
+    """Calibrate (or find in the cache) every rheology of the plan before a case runs, and give
+    the cases their contact values; returns case id -> the failure status of the cases whose
+    calibration did not converge (they are not run). InputError for an unreachable target."""
+    failed = {}
+    for entry, target, ids in missing_calibrations(plan):
+        say(f"calibrating rheology {target.model} {target.model_params} for {len(ids)} case(s)")
+        try:
+            calibrate.ensure(target, plan.device, say)
+        except calibrate.CalibrationFailed as exc:
+            failed.update(dict.fromkeys(ids, f"failed: calibration: {' '.join(str(exc).split())}"))
+            continue
+        except InputError as exc:
+            raise rename_key(exc, CONFIG_KEYS) from None
+        material = calibrate.contact_material(entry)
+        for case in plan.cases:
+            if case.id in ids:
+                use_contacts(case, material)
+    return failed
+
+
 def execute(plan: Plan, *, engine=None, quiet=False, stream=None) -> int:
     """Run the plan's cases that are not done; return 0 if all are ok, else 1."""
     engine = engine or run_case
+
+    def say(text):
+        if not quiet:
+            print(text, file=stream if stream is not None else sys.stderr, flush=True)
+
+    uncalibrated = calibrate_missing(plan, say)
     cases_dir = plan.out / "cases"
     cases_dir.mkdir(parents=True, exist_ok=True)
     for directory in (plan.out, cases_dir):
@@ -176,7 +237,8 @@ def execute(plan: Plan, *, engine=None, quiet=False, stream=None) -> int:
     meta = {"warpdfc_version": meta_versions["warpdfc"], "warp_version": meta_versions["warp"],
             "numpy_version": meta_versions["numpy"], "xarray_version": meta_versions["xarray"],
             "device": plan.device, "git_commit": commit}
-    summaries = {c.id: plan.done.get(c.id) or output.pending_summary() for c in plan.cases}
+    summaries = {c.id: plan.done.get(c.id) or output.pending_summary(uncalibrated.get(c.id, "pending"))
+                 for c in plan.cases}
     manifest = {"name": plan.config.get("name"), "created": plan.created or start, "start_time": start,
                 "end_time": None, "device": plan.device, "git_commit": commit, "versions": meta_versions,
                 "executor": plan.executor, "workers": plan.workers, "config": plan.config}
@@ -185,6 +247,9 @@ def execute(plan: Plan, *, engine=None, quiet=False, stream=None) -> int:
                        config=output.to_yaml(plan.config))
 
     def save():
+        for case in plan.cases:
+            if case.id in plan.calibrations and case.id not in uncalibrated:
+                summaries[case.id]["scalars"].update(contact_scalars(case))
         table = output.sweep_dataset([c.id for c in plan.cases], params, list(summaries.values()), plan.param_meta,
                                      sweep_attrs)
         convergence.annotate(table, plan.config)  # error_vs_finest, observed_order of a convergence study
@@ -194,7 +259,7 @@ def execute(plan: Plan, *, engine=None, quiet=False, stream=None) -> int:
         output.write_text(plan.out / "manifest.yaml", output.to_yaml(manifest))
 
     jobs = [Job(c.id, c.config, str(plan.case_path(c.id)), plan.device, meta)
-            for c in plan.cases if c.id not in plan.done]
+            for c in plan.cases if c.id not in plan.done and c.id not in uncalibrated]
     progress = Progress(len(jobs), sum(j.duration for j in jobs), stream=stream, enabled=not quiet)
     save()
     try:

@@ -254,6 +254,11 @@ def read_target(path: str) -> Target:
     The checks of the rheometer runs themselves (cell, packing, time step) are made by
     `warpdfc.study.calibrate` on the configs it builds, before the first run."""
     raw = read_mapping(path, "a calibration target: particles, target, rates, rheometer, calibration")
+    return target_from(raw, os.path.dirname(os.path.abspath(path)))
+
+
+def target_from(raw: dict, base_dir: str) -> Target:
+    """The checked `Target` of a TARGET.yaml mapping `raw` (paths relative to `base_dir`)."""
     for k in raw:
         if k not in TOP_KEYS:
             raise _unknown(str(k), "", TOP_KEYS)
@@ -261,7 +266,7 @@ def read_target(path: str) -> Target:
         raise _missing("target", "must be {model: bingham, tau0, eta_pl}, {model: herschel_bulkley, tau0, K, n} "
                                  "or {flow_curve: FILE.csv}")
     particles = _check_particles(raw.get("particles"))
-    model, params, csv_path = _check_target(raw["target"], os.path.dirname(os.path.abspath(path)))
+    model, params, csv_path = _check_target(raw["target"], base_dir)
     calibration = _section(raw.get("calibration"), "calibration", CALIBRATION)
     rheometer = _check_rheometer(raw.get("rheometer"))
     text = None
@@ -276,3 +281,38 @@ def read_target(path: str) -> Target:
     n = params["n"] if model == "herschel_bulkley" else 1.0
     return Target(particles=particles, model=model, model_params=params, rates=rates, stress=stress, n=n,
                   rheometer=rheometer, calibration=calibration, flow_curve=csv_path, flow_curve_text=text)
+
+
+#: TARGET.yaml's keys as a run config's ``rheology:`` names them (`rheology_target`).
+CONFIG_KEYS = (("particles.", "material."), ("target.", "rheology."), ("rates", "rheology.rates"),
+               ("rheometer.", "rheology.rheometer."), ("calibration.", "rheology.calibration."))
+
+
+def rheology_target(cfg: dict) -> Target:
+    """The `Target` of a resolved run config's ``rheology:`` block: its material (but the
+    rheology keys) held, the block's model, rates, rheometer keys and calibration settings;
+    errors name the config's keys (``rheology.rheometer.cell``)."""
+    rh = cfg["rheology"]
+    model = {"model": "bingham", "tau0": rh["tau0"], "eta_pl": rh["eta_pl"]} if "eta_pl" in rh else \
+        {"model": "herschel_bulkley", "tau0": rh["tau0"], "K": rh["K"], "n": rh["n"]}
+    raw = {"particles": {k: v for k, v in cfg["material"].items() if k not in RHEOLOGY}, "target": model,
+           "rates": rh.get("rates"), "rheometer": rh.get("rheometer"), "calibration": rh.get("calibration")}
+    try:
+        return target_from(raw, ".")
+    except InputError as exc:
+        raise rename_key(exc, CONFIG_KEYS) from None
+
+
+def rename_key(exc: InputError, renames, suffix: str = "") -> InputError:
+    """`exc` with its key (and the message's leading key) renamed by the first matching prefix
+    of `renames` ((old, new), ...), `suffix` added to the message."""
+    key, text = exc.key, str(exc)
+    for old, new in renames:
+        if key.startswith(old):
+            new_key = new + key[len(old):]
+            text = new_key + text[len(key):] if text.startswith(key) else text
+            key = new_key
+            break
+    err = InputError(key, exc.value, exc.allowed)
+    err.args = (text + suffix,)
+    return err
