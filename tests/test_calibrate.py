@@ -258,7 +258,7 @@ def test_a_sweep_over_rheology_calibrates_first_and_records_the_contact_values(t
     assert err.count("calibration missing for rheology bingham") == 2 and "6 rheometer runs" in err
     assert not (tmp_path / "res").exists() and not (tmp_path / "cache").exists()
 
-    assert cli.main(["run", str(path), "--out", "res", "--quiet"]) == 0
+    assert cli.main(["run", str(path), "--out", "res", "--quiet", "--workers", "1"]) == 0
     with xr.open_dataset(tmp_path / "res" / "sweep.nc") as ds:
         assert ds["tau0"].attrs["config_key"] == "rheology.tau0" and ds["tau0"].values.tolist() == [100, 200]
         assert ds["contact_tau0"].attrs["units"] == "Pa" and ds["contact_eta_inf"].attrs["units"] == "Pa s^n"
