@@ -1,6 +1,7 @@
-"""Command line: ``warpdfc run | validate | bench | export | draw`` (see CONTRACT.md).
+"""Command line: ``warpdfc run | validate | bench | export | draw | calibrate`` (see CONTRACT.md).
 
-Exit status: 0 every case finished, 1 a case failed at run time, 2 invalid input (one ``error:``
+Exit status: 0 every case finished (a calibration converged), 1 a case failed at run time (a
+calibration did not converge), 2 invalid input (an unreachable calibration target too) (one ``error:``
 line on stderr naming the key, the value and what is allowed; nothing run, nothing written).
 """
 from __future__ import annotations
@@ -30,7 +31,7 @@ class Parser(argparse.ArgumentParser):
 
 def _parser() -> Parser:
     p = Parser(prog="warpdfc", description="GPU discrete-element simulator of fresh concrete on NVIDIA Warp")
-    sub = p.add_subparsers(dest="command", required=True, metavar="{run,validate,bench,export,draw}",
+    sub = p.add_subparsers(dest="command", required=True, metavar="{run,validate,bench,export,draw,calibrate}",
                            parser_class=Parser)
 
     run = sub.add_parser("run", help="run every case of a config's sweep")
@@ -72,6 +73,12 @@ def _parser() -> Parser:
     draw.add_argument("--out", metavar="FILE.png", help="the picture (default ID.png here)")
     draw.add_argument("--view", default="iso", help="iso, side (x-z), front (y-z) or top (x-y); default iso")
     draw.add_argument("--dpi", type=int, default=120, metavar="N", help="resolution, dots per inch (default 120)")
+    calibrate = sub.add_parser("calibrate", help="fit the contact tau0 and eta_inf to a measured flow curve "
+                                                 "(docs/calibration.md)")
+    calibrate.add_argument("target", metavar="TARGET.yaml")
+    calibrate.add_argument("--out", metavar="DIR", help="results directory (default results/calibrate-<TARGET>)")
+    calibrate.add_argument("--device", default="auto", help=DEVICES_ALLOWED)
+    calibrate.add_argument("--quiet", action="store_true", help="no progress on stderr")
     return p
 
 
@@ -110,6 +117,8 @@ def _run(args) -> int:
         plan = runner.prepare(cfg, cases, out, device=str(cfg.get("device")), resume=args.resume,
                               executor=args.executor, workers=workers, scheduler=args.scheduler)
         print(case_table(cases))
+        for line in runner.describe_missing(plan):
+            print(line, file=sys.stderr)
         if plan.done:
             print(f"{len(plan.done)} of {len(cases)} cases are done in {out} and would be kept", file=sys.stderr)
         return 0
@@ -164,7 +173,24 @@ def _draw(args) -> int:
     return 0
 
 
-COMMANDS = {"run": _run, "validate": _validate, "bench": _bench, "export": _export, "draw": _draw}
+def _calibrate(args) -> int:
+    from pathlib import Path
+
+    from warpdfc.study import calibrate
+
+    _check_device(args.device)
+    out = args.out if args.out is not None else f"results/calibrate-{Path(args.target).stem}"
+    try:
+        line = calibrate.calibrate(args.target, out, device=args.device, quiet=args.quiet)
+    except calibrate.CalibrationFailed as exc:
+        print("error: " + " ".join(str(exc).split()), file=sys.stderr)
+        return 1
+    print(line, flush=True)
+    return 0
+
+
+COMMANDS = {"run": _run, "validate": _validate, "bench": _bench, "export": _export, "draw": _draw,
+            "calibrate": _calibrate}
 
 
 def main(argv=None) -> int:
