@@ -40,6 +40,13 @@ Extensions of issue 8 (not on the model page; as documented in docs/buildability
   tensile strength by (1 + lambda), before A_thix adds to them. After the step lambda is advanced
   by dlambda/dt = 1/(T lambda^m) - beta_f gdot lambda, split exactly: first
   lambda^(m+1) += (m+1) dt / T, then lambda *= exp(-beta_f gdot dt).
+- yield bridge {G} (docs/contact-extensions.md): every contact (any regime) stores a bridge
+  strain b (as seen from i). Each step b is turned into the tangent plane keeping its length, plus
+  de_T dt; its stress G b is scaled down to the contact's current yield stress (tau0 (1 + lam) +
+  A_thix t_rest) where it exceeds it (the bridge slides). The viscous stress becomes
+  eta beta deps_N e_N + eta_p de_T with eta_p = eta_inf max(gdot, gdot0)^(n-1) (gdot0 the current
+  tau0 / eta0); the total adds G b. The contact flows (for t_rest) when the bridge slid and gdot
+  exceeds rest_rate (0 when not given), instead of gdot > max(gdot0, rest_rate).
 """
 
 from __future__ import annotations
@@ -89,6 +96,7 @@ class Material:
     static_friction: Optional[dict] = None  # {"mu": ..., "k_t": [Pa]} or None
     rolling: Optional[dict] = None  # {"k": [N m/rad], "damping_ratio": ..., "mu": ...} or None
     thixotropy: Optional[dict] = None  # {"T": [s], "m": ..., "beta_f": ..., "lambda0": ...} or None
+    yield_bridge: Optional[dict] = None  # {"G": [Pa]} or None
 
     def __hash__(self):
         return id(self)
@@ -141,12 +149,16 @@ def strengths(mat: Material, t_rest: float, lam: float = 0.0) -> tuple[float, Op
 
 
 def next_rest_state(mat: Material, t_rest: float, flowed: float, gdot: float, dt: float,
-                    lam: float = 0.0) -> tuple[float, float]:
+                    lam: float = 0.0, slid: bool = False) -> tuple[float, float]:
     """(t_rest, flow strain) after one step of a contact at rest for `t_rest` (s) that has
-    flowed through the strain `flowed` since t_rest was last 0."""
+    flowed through the strain `flowed` since t_rest was last 0 (`slid`: its yield bridge slid)."""
     tau0, _ = strengths(mat, t_rest, lam)
     threshold = max(tau0 / (mat.kappa0 * mat.eta_inf), mat.rest_rate or 0.0)
-    if gdot <= threshold:  # at rest
+    if mat.yield_bridge is not None:
+        at_rest = not (slid and gdot > (mat.rest_rate or 0.0))
+    else:
+        at_rest = gdot <= threshold
+    if at_rest:
         return float(t_rest) + dt, float(flowed)
     flowed = float(flowed) + gdot * dt
     if flowed > mat.rest_strain:
@@ -259,20 +271,40 @@ def _rates(du, L: float, e_N, beta: float):
     return de, deps_N, de_T, gdot
 
 
+def _viscous_and_bridge(mat: Material, bridge, e_N, deps_N: float, de_T, gdot: float, tau0: float, dt: float):
+    """(s_v, eta, s_B, bridge_new, slid, trial) of a contact of current yield stress `tau0`: the
+    published viscous stress without a bridge; with one, the tangential part on eta_p and the
+    bridge's stress (see the module docstring); trial: |G b| before the cap, Pa."""
+    eta = viscosity(mat, gdot, tau0)
+    if mat.yield_bridge is None:
+        return eta * (mat.beta * deps_N * e_N + de_T), eta, np.zeros(3), np.zeros(3), False, 0.0
+    gdot0 = tau0 / (mat.kappa0 * mat.eta_inf)
+    eta_p = mat.eta_inf * max(gdot, gdot0) ** (mat.n - 1.0)
+    s_v = eta * mat.beta * deps_N * e_N + eta_p * de_T
+    G = float(mat.yield_bridge["G"])
+    b = _turn_into_plane(bridge, e_N) + de_T * dt
+    size = G * np.linalg.norm(b)
+    slid = size > tau0
+    if slid:
+        b = b * (tau0 / size)
+    return s_v, eta, G * b, b, slid, size
+
+
 # ---------------------------------------------------------------------------------------------
 # pair contact
 # ---------------------------------------------------------------------------------------------
 def pair(xi, xj, vi, vj, wi, wj, ri, rj, hi, hj, mat: Material, eps_T, dt: float, *, t_rest: float = 0.0,
          roll_spring=(0.0, 0.0, 0.0), ji: float = 1.0, jj: float = 1.0, lam: float = 0.0,
-         flowed: float = 0.0) -> dict:
+         flowed: float = 0.0, bridge=(0.0, 0.0, 0.0)) -> dict:
     """DFC force between particles i and j (model page: pair geometry, kinematics, stresses).
 
     eps_T is the stored tangential strain of the pair as seen from i (a 3-vector; zeros when
     none); t_rest its time at rest (s), flowed the strain it has flowed through since t_rest was
     last 0, roll_spring its rolling spring moment (N m, as seen from
-    i), ji, jj the rotational inertias (kg m^2; only rolling damping uses them), lam its
+    i), bridge its yield-bridge strain (as seen from i), ji, jj the rotational inertias (kg m^2; only rolling damping uses them), lam its
     structural parameter. Returns a dict
-    with F_i, F_j, M_i, M_j, eps_T_new, t_rest_new, flowed_new, roll_new, lam_new, M_roll, regime and the
+    with F_i, F_j, M_i, M_j, eps_T_new, t_rest_new, flowed_new, roll_new, lam_new, bridge_new, s_B, M_roll,
+    regime and the
     intermediates (L, L0, eps_N, eps_a, A, a_i, a_j, H2, e_N, du, de, deps_N, de_T, gdot, eta,
     s_N, s_T, s_v, s, c).
     """
@@ -298,7 +330,7 @@ def pair(xi, xj, vi, vj, wi, wj, ri, rj, hi, hj, mat: Material, eps_T, dt: float
             eps_T_new=zero.copy(), A=0.0, H2=0.0, a_i=0.0, a_j=0.0, du=zero.copy(),
             de=zero.copy(), deps_N=0.0, de_T=zero.copy(), gdot=0.0, eta=0.0, s_N=0.0,
             s_T=zero.copy(), s_v=zero.copy(), s=zero.copy(), c=xi + 0.5 * d, t_rest_new=0.0, flowed_new=0.0,
-            roll_new=zero.copy(), M_roll=zero.copy(), lam_new=None,
+            roll_new=zero.copy(), M_roll=zero.copy(), lam_new=None, bridge_new=zero.copy(), s_B=zero.copy(),
         )
         return out
 
@@ -315,24 +347,23 @@ def pair(xi, xj, vi, vj, wi, wj, ri, rj, hi, hj, mat: Material, eps_T, dt: float
     du = u_j - u_i
     de, deps_N, de_T, gdot = _rates(du, L, e_N, mat.beta)
     tau0, sigma_t = strengths(mat, t_rest, lam)
-    eta = viscosity(mat, gdot, tau0)
-    s_v = eta * (mat.beta * deps_N * e_N + de_T)
+    s_v, eta, s_B, bridge_new, slid, trial = _viscous_and_bridge(mat, bridge, e_N, deps_N, de_T, gdot, tau0, dt)
 
     regime = _regime(eps_N, eps_a)
     s_N = normal_stress(mat, eps_N, eps_a, regime, sigma_t)
     eps_T_new, s_T = _tangential(mat, regime, eps_T, e_N, de_T, dt, s_N)
 
-    s = s_N * e_N + s_T + s_v
+    s = s_N * e_N + s_T + s_B + s_v
     F_i = A * s
     F_j = -F_i
     M_roll, roll_new = _rolling(mat, roll_spring, wi - wj, e_N, -A * s_N, a_i * a_j / L,
                                 ji * jj / (ji + jj), dt)
     M_i = np.cross(a_i * e_N, F_i) + M_roll
     M_j = np.cross(a_j * e_N, F_i) - M_roll
-    t_rest_new, flowed_new = next_rest_state(mat, t_rest, flowed, gdot, dt, lam)
+    t_rest_new, flowed_new = next_rest_state(mat, t_rest, flowed, gdot, dt, lam, slid)
     out.update(
         t_rest_new=t_rest_new, flowed_new=flowed_new, roll_new=roll_new, M_roll=M_roll,
-        lam_new=next_structure(mat, lam, gdot, dt),
+        lam_new=next_structure(mat, lam, gdot, dt), bridge_new=bridge_new, s_B=s_B, slid=slid, bridge_trial=trial,
         regime=regime, F_i=F_i, F_j=F_j, M_i=M_i, M_j=M_j, eps_T_new=eps_T_new, A=A, H2=H2,
         a_i=a_i, a_j=a_j, du=du, de=de, deps_N=deps_N, de_T=de_T, gdot=gdot, eta=eta,
         s_N=s_N, s_T=s_T, s_v=s_v, s=s, c=c, u_i=u_i, u_j=u_j,
@@ -354,13 +385,14 @@ def plane_distance(x, point, normal):
 
 def wall(x, v, w, r, h, mat: Material, L: float, e_N, u_wall, p: float, eps_T, dt: float, *,
          t_rest: float = 0.0, roll_spring=(0.0, 0.0, 0.0), j: float = 1.0, lam: float = 0.0,
-         flowed: float = 0.0) -> dict:
+         flowed: float = 0.0, bridge=(0.0, 0.0, 0.0)) -> dict:
     """DFC force of a padded wall on one particle (model page: Walls).
 
     L: distance from the particle centre to the wall's core surface; e_N: unit vector from the
     particle to the wall; u_wall: wall velocity at the contact; p: padding thickness; eps_T: the
-    stored tangential strain of this particle-wall contact; t_rest, flowed, roll_spring, j as for
-    `pair` (j the particle's inertia). Returns F, M, eps_T_new, t_rest_new, flowed_new, roll_new, regime and
+    stored tangential strain of this particle-wall contact; t_rest, flowed, roll_spring, bridge, j as
+    for `pair` (j the particle's inertia). Returns F, M, eps_T_new, t_rest_new, flowed_new, roll_new,
+    bridge_new, s_B, regime and
     intermediates (L0, eps_N, eps_a, a, A, du, deps_N, de_T, gdot, eta,
     s_N, s_T, s_v, s, c).
     """
@@ -380,7 +412,8 @@ def wall(x, v, w, r, h, mat: Material, L: float, e_N, u_wall, p: float, eps_T, d
             regime="none", F=zero.copy(), M=zero.copy(), eps_T_new=zero.copy(), a=L - p, A=0.0,
             du=zero.copy(), de=zero.copy(), deps_N=0.0, de_T=zero.copy(), gdot=0.0, eta=0.0,
             s_N=0.0, s_T=zero.copy(), s_v=zero.copy(), s=zero.copy(), c=x + (L - p) * e_N,
-            t_rest_new=0.0, flowed_new=0.0, roll_new=zero.copy(), lam_new=None,
+            t_rest_new=0.0, flowed_new=0.0, roll_new=zero.copy(), lam_new=None, bridge_new=zero.copy(),
+            s_B=zero.copy(),
         )
         return out
 
@@ -394,19 +427,19 @@ def wall(x, v, w, r, h, mat: Material, L: float, e_N, u_wall, p: float, eps_T, d
     du = u_wall - u_particle
     de, deps_N, de_T, gdot = _rates(du, L, e_N, mat.beta)
     tau0, sigma_t = strengths(mat, t_rest, lam)
-    eta = viscosity(mat, gdot, tau0)
-    s_v = eta * (mat.beta * deps_N * e_N + de_T)
+    s_v, eta, s_B, bridge_new, slid, trial = _viscous_and_bridge(mat, bridge, e_N, deps_N, de_T, gdot, tau0, dt)
 
     regime = "hard" if L < r else ("tension" if eps_N >= 0.0 else "soft")
     s_N = normal_stress(mat, eps_N, eps_a, regime, sigma_t)
     eps_T_new, s_T = _tangential(mat, regime, eps_T, e_N, de_T, dt, s_N)
-    s = s_N * e_N + s_T + s_v
+    s = s_N * e_N + s_T + s_B + s_v
     F = A * s
     M_roll, roll_new = _rolling(mat, roll_spring, w, e_N, -A * s_N, a, float(j), dt)
     M = np.cross(a * e_N, F) + M_roll
-    t_rest_new, flowed_new = next_rest_state(mat, t_rest, flowed, gdot, dt, lam)
+    t_rest_new, flowed_new = next_rest_state(mat, t_rest, flowed, gdot, dt, lam, slid)
     out.update(t_rest_new=t_rest_new, flowed_new=flowed_new, roll_new=roll_new, M_roll=M_roll,
-               lam_new=next_structure(mat, lam, gdot, dt))
+               lam_new=next_structure(mat, lam, gdot, dt), bridge_new=bridge_new, s_B=s_B, slid=slid,
+               bridge_trial=trial)
     out.update(
         regime=regime, F=F, M=M, eps_T_new=eps_T_new, a=a, A=A, du=du, de=de, deps_N=deps_N,
         de_T=de_T, gdot=gdot, eta=eta, s_N=s_N, s_T=s_T, s_v=s_v, s=s, c=c,

@@ -1,7 +1,7 @@
-"""Structural build-up, static friction and rolling resistance (issue 8) in the Warp pair and
-wall kernels, against the float64 oracle (`tests/reference_dfc.py`), for random contacts with
-random stored history (tangential strain, time at rest and the strain flowed since, rolling
-spring)."""
+"""Structural build-up, static friction, rolling resistance (issue 8) and the yield bridge
+(issue 20) in the Warp pair and wall kernels, against the float64 oracle
+(`tests/reference_dfc.py`), for random contacts with random stored history (tangential strain,
+time at rest and the strain flowed since, rolling spring, bridge strain)."""
 from __future__ import annotations
 
 
@@ -26,6 +26,12 @@ EXTENDED = {
     "all": dict(BASE, A_thix=3.0, rest_strain=2e-6, static_friction={"mu": 0.3, "k_t": 5e5},
                 rolling={"k": 1e-4, "damping_ratio": 0.5, "mu": 0.1},
                 thixotropy={"T": 5.0, "m": 0.0, "beta_f": 2.0, "lambda0": 0.0}),
+    "bridge": dict(BASE, yield_bridge={"G": 3e4}),
+    # shear-thinning (the tangential viscosity held at the regularisation rate below it), with
+    # build-up and structure in the bridge's cap and a critical flow strain counting its slides
+    "bridge-all": dict(BASE, n=0.6, A_thix=3.0, rest_strain=2e-6, yield_bridge={"G": 1e5},
+                       static_friction={"mu": 0.3, "k_t": 5e5},
+                       thixotropy={"T": 5.0, "m": 0.0, "beta_f": 2.0, "lambda0": 0.0}),
 }
 REGIMES = ("tension", "soft", "hard")
 DENSITY = 2300.0
@@ -48,7 +54,8 @@ def _sim(setup, material, device="cpu"):
 def _random_history(rng, res, mat):
     """Stored history of a contact 'from the last step': a tangential strain of about the size
     its cap allows (some beyond it), a time at rest, the strain flowed since (below the
-    critical one) and a rolling spring likewise."""
+    critical one), a rolling spring and a bridge strain likewise (the bridge's cap: the contact's
+    current yield stress)."""
     s_N = res["s_N"]
     eps = rng.normal(size=3)
     eps *= rng.uniform(0.2, 2.0) * 1e-3 / np.linalg.norm(eps)
@@ -65,13 +72,20 @@ def _random_history(rng, res, mat):
     # structure: stored (>= 0) or, for a new contact (None), inherited from the particles
     lam = None if (mat.thixotropy is not None and rng.uniform() < 0.3) else (
         rng.uniform(0.0, 3.0) if mat.thixotropy is not None else 0.0)
-    return eps, t_rest, flowed, spring, lam
+    bridge = np.zeros(3)
+    if mat.yield_bridge is not None:
+        bridge = rng.normal(size=3)
+        cap, _ = ref.strengths(mat, t_rest, lam or 0.0)
+        bridge *= rng.uniform(0.3, 2.0) * cap / mat.yield_bridge["G"] / np.linalg.norm(bridge)
+    return eps, t_rest, flowed, spring, lam, bridge
 
 
 def _near_threshold(res, mat, t_rest, lam=0.0, flowed=0.0):
     """True where float32 could flip a branch: the rate at the yield rate, a cap just reached,
-    the flowed strain at the critical one."""
+    the flowed strain at the critical one, the bridge at its yield stress."""
     tau0, _ = ref.strengths(mat, t_rest, lam)
+    if mat.yield_bridge is not None and abs(res["bridge_trial"] - tau0) < 1e-4 * tau0:
+        return True
     gdot0 = tau0 / (mat.kappa0 * mat.eta_inf)
     near = [abs(res["gdot"] - g) < 0.02 * g for g in (gdot0, mat.rest_rate) if g]
     step = res["gdot"] * DT
@@ -115,17 +129,18 @@ def test_pair_extensions_match_numpy_reference(name, device):
         wi, wj = rng.normal(size=(2, 3)) * scale / 3e-3
         ji, jj = _inertia(ri, hi), _inertia(rj, hj)
         probe = ref.pair(xi, xj, vi, vj, wi, wj, ri, rj, hi, hj, mat, np.zeros(3), DT, ji=ji, jj=jj)
-        eps, t_rest, flowed, spring, lam = _random_history(rng, probe, mat)
+        eps, t_rest, flowed, spring, lam, bridge = _random_history(rng, probe, mat)
         means = rng.uniform(0.0, 2.0, 2)  # the particles' mean structure, inherited when new
         new = lam is None
         if new:  # a new contact: nothing stored, the structure is the particles' mean
             eps, t_rest, flowed, spring, lam = np.zeros(3), 0.0, 0.0, np.zeros(3), 0.5 * (means[0] + means[1])
+            bridge = np.zeros(3)
         res = ref.pair(xi, xj, vi, vj, wi, wj, ri, rj, hi, hj, mat, eps, DT, t_rest=t_rest, roll_spring=spring,
-                       ji=ji, jj=jj, lam=lam, flowed=flowed)
+                       ji=ji, jj=jj, lam=lam, flowed=flowed, bridge=bridge)
         if res["regime"] != regime or _near_threshold(res, mat, t_rest, lam, flowed):
             continue
         pairs.append(dict(x=(xi, xj), r=(ri, rj), h=(hi, hj), v=(vi, vj), w=(wi, wj), eps=eps, t_rest=t_rest,
-                          flowed=flowed, spring=spring, lam=lam, new=new, means=means, res=res))
+                          flowed=flowed, spring=spring, lam=lam, bridge=bridge, new=new, means=means, res=res))
     x = np.array([p["x"][k] for p in pairs for k in (0, 1)])
     cols = {key: np.array([p[key][k] for p in pairs for k in (0, 1)]) for key in ("r", "h", "v", "w")}
     sim = _sim(make_setup(x, cols["r"], cols["h"], v=cols["v"], w=cols["w"]), material, device)
@@ -134,10 +149,12 @@ def test_pair_extensions_match_numpy_reference(name, device):
     assert f.build_up == (mat.A_thix > 0) and f.rolling == (mat.rolling is not None)
     assert f.thixotropy == (mat.thixotropy is not None) and f.rest_strain == (mat.rest_strain > 0)
     assert (state.hist_strain.size > 0) == f.rest_strain
+    assert f.yield_bridge == (mat.yield_bridge is not None) and (state.hist_bridge.size > 0) == f.yield_bridge
     now = NOW
     state.step.assign(np.array([now], np.int32))
     tables = {k: getattr(state, k).numpy()
-              for k in ("hist_id", "hist_eps", "hist_stamp", "hist_rest", "hist_strain", "hist_roll", "hist_lambda")}
+              for k in ("hist_id", "hist_eps", "hist_stamp", "hist_rest", "hist_strain", "hist_roll", "hist_lambda",
+                        "hist_bridge")}
     if f.thixotropy:
         state.structure_mean.assign(np.array([pr["means"][k] for pr in pairs for k in (0, 1)], np.float32))
     # the lower index owns the pair with a half list (the CPU's); a gather (CUDA's) evaluates it
@@ -160,6 +177,8 @@ def test_pair_extensions_match_numpy_reference(name, device):
                 tables["hist_roll"][0, i] = sign * np.asarray(pair["spring"])
             if f.thixotropy:
                 tables["hist_lambda"][0, i] = pair["lam"]
+            if f.yield_bridge:
+                tables["hist_bridge"][0, i] = sign * np.asarray(pair["bridge"])
     for k, table in tables.items():
         if table.size:
             getattr(state, k).assign(table)
@@ -168,9 +187,10 @@ def test_pair_extensions_match_numpy_reference(name, device):
     F = state.force.numpy().astype(np.float64)
     M = state.torque.numpy().astype(np.float64)
     hid = state.hist_id.numpy()
-    new = {k: getattr(state, k).numpy() for k in ("hist_eps", "hist_rest", "hist_strain", "hist_roll", "hist_lambda")}
+    new = {k: getattr(state, k).numpy()
+           for k in ("hist_eps", "hist_rest", "hist_strain", "hist_roll", "hist_lambda", "hist_bridge")}
     sums = (state.structure_sum.numpy(), state.structure_count.numpy()) if f.thixotropy else None
-    counts = {"capped": 0, "rolling": 0, "reset": 0, "aged": 0, "flowed": 0, "new": 0}
+    counts = {"capped": 0, "rolling": 0, "reset": 0, "aged": 0, "flowed": 0, "new": 0, "slid": 0, "held": 0}
     for p, pair in enumerate(pairs):
         i, j = 2 * p, 2 * p + 1
         exp = pair["res"]
@@ -205,6 +225,8 @@ def test_pair_extensions_match_numpy_reference(name, device):
         if mat.static_friction is not None and exp["regime"] == "soft":
             cap = mat.static_friction["mu"] * abs(exp["s_N"])
             counts["capped"] += bool(np.isclose(np.linalg.norm(exp["s_T"]), cap, rtol=1e-9))
+        if f.yield_bridge:
+            _check_bridge(new["hist_bridge"][slot, i], exp, counts, ctx)
     # the random history reaches every branch it is meant to
     if mat.A_thix > 0:
         assert counts["reset"] > 0 and counts["aged"] > 0, counts
@@ -216,6 +238,15 @@ def test_pair_extensions_match_numpy_reference(name, device):
         assert counts["capped"] > 0, counts
     if mat.thixotropy is not None:
         assert 5 < counts["new"] < 55, counts
+    if mat.yield_bridge is not None:
+        assert counts["slid"] > 5 and counts["held"] > 5, counts
+
+
+def _check_bridge(stored, exp, counts, ctx):
+    """The bridge strain a kernel stored against the oracle's; tally slid and held bridges."""
+    np.testing.assert_allclose(stored, exp["bridge_new"], rtol=0, atol=1e-4 * np.linalg.norm(exp["bridge_new"]) + 1e-12,
+                               err_msg=ctx)
+    counts["slid" if exp["slid"] else "held"] += 1
 
 
 @pytest.mark.parametrize("name", list(EXTENDED))
@@ -246,17 +277,17 @@ def test_wall_extensions_match_numpy_reference(name, device):
         j = _inertia(r, h)
         probe = ref.wall(x, v, w, r, h, mat, L, -axis, spec.velocity, p, np.zeros(3), DT, j=j)
         probe = dict(probe, a_i=probe["a"], a_j=1.0, L=1.0)  # rolling radius a_i a_j / L = a
-        eps, t_rest, flowed, spring, lam = _random_history(rng, probe, mat)
+        eps, t_rest, flowed, spring, lam, bridge = _random_history(rng, probe, mat)
         mean = rng.uniform(0.0, 2.0)
         new = lam is None
         if new:
-            eps, t_rest, flowed, spring, lam = np.zeros(3), 0.0, 0.0, np.zeros(3), mean
+            eps, t_rest, flowed, spring, lam, bridge = np.zeros(3), 0.0, 0.0, np.zeros(3), mean, np.zeros(3)
         res = ref.wall(x, v, w, r, h, mat, L, -axis, spec.velocity, p, eps, DT, t_rest=t_rest,
-                       roll_spring=spring, j=j, lam=lam, flowed=flowed)
+                       roll_spring=spring, j=j, lam=lam, flowed=flowed, bridge=bridge)
         if res["regime"] != regime or _near_threshold(res, mat, t_rest, lam, flowed):
             continue
         rows.append(dict(x=x, r=r, h=h, v=v, w=w, eps=eps, t_rest=t_rest, flowed=flowed, spring=spring, lam=lam,
-                         new=new, mean=mean, res=res))
+                         bridge=bridge, new=new, mean=mean, res=res))
     col = {k: np.array([row[k] for row in rows]) for k in ("x", "r", "h", "v", "w")}
     sim = _sim(make_setup(col["x"], col["r"], col["h"], v=col["v"], w=col["w"], walls=[spec]), material, device)
     state, f = sim.state, sim.model.features
@@ -272,11 +303,14 @@ def test_wall_extensions_match_numpy_reference(name, device):
     if f.thixotropy:
         state.wall_lambda.assign(np.array([-1.0 if row["new"] else row["lam"] for row in rows], np.float64)[None])
         state.structure_mean.assign(np.array([row["mean"] for row in rows], np.float32))
+    assert (state.wall_bridge.size > 0) == f.yield_bridge
+    if f.yield_bridge:
+        state.wall_bridge.assign(np.array([row["bridge"] for row in rows], np.float64)[None])
     sim.solver._build_neighbours()
     state.neighbour_count.zero_()  # the wall alone
     sim.solver._forces()
     F, M = state.force.numpy().astype(np.float64), state.torque.numpy().astype(np.float64)
-    counts = {"reset": 0, "aged": 0, "flowed": 0}
+    counts = {"reset": 0, "aged": 0, "flowed": 0, "slid": 0, "held": 0}
     for k, row in enumerate(rows):
         exp = row["res"]
         ctx = f"particle {k} ({exp['regime']})"
@@ -298,6 +332,10 @@ def test_wall_extensions_match_numpy_reference(name, device):
                                        atol=2e-4 * np.linalg.norm(exp["roll_new"]) + 1e-18, err_msg=ctx)
         if f.thixotropy:
             assert state.wall_lambda.numpy()[0, k] == pytest.approx(exp["lam_new"], rel=1e-6), ctx
+        if f.yield_bridge:
+            _check_bridge(state.wall_bridge.numpy()[0, k], exp, counts, ctx)
+    if mat.yield_bridge is not None:
+        assert counts["slid"] > 5 and counts["held"] > 5, counts
     if mat.rest_strain > 0:  # the moving wall makes every contact flow: some keep their time at rest
         assert counts["flowed"] > 0 and counts["reset"] > 0, counts
 

@@ -95,6 +95,12 @@ MATERIAL: dict[str, Spec] = {
     }, "rolling resistance", off="none",
         doc="rotational spring-damper-slider (seed paper Eq. 6): moment -k theta - d w, "
             "d = 2 damping_ratio sqrt(j* k), capped at mu R_roll N"),
+    "yield_bridge": group({
+        "G": num(REQUIRED, "Pa", "shear modulus of the mortar bridge", gt=0),
+    }, "elastic-plastic mortar bridge", off="none: the published law",
+        doc="every contact stores a tangential strain; stress G * strain, capped at the contact's "
+            "yield stress (with build-up), carries static shear without creep and takes the yield "
+            "part of the tangential viscous stress, which keeps eta_inf gdot^(n-1)"),
     "thixotropy": group({
         "T": num(REQUIRED, "s", "flocculation time", gt=0),
         "m": num(0.0, "1", "flocculation exponent", ge=0),

@@ -18,7 +18,8 @@ from typing import NamedTuple
 import warp as wp
 
 from warpdfc.engine.state import ContactHistory, ContactMemory, PairHistory
-from warpdfc.physics.law import Material, dfc_stress, rest_since, rest_since_strained, rolling_moment, structure_step
+from warpdfc.physics.law import (Material, dfc_stress, dfc_stress_bridged, rest_since, rest_since_strained,
+                                 rolling_moment, structure_step, viscous_tensors, viscous_tensors_bridged)
 
 
 @dataclass(frozen=True)
@@ -34,6 +35,7 @@ class ContactFlags:
         rolling: slots carry the rolling-resistance spring (needs `spin`).
         thixotropy: slots carry the structural parameter; particles sum theirs for the next
             step's mean (`structure_sum`, `structure_count`).
+        yield_bridge: slots carry the yield bridge's strain, and the law is `dfc_stress_bridged`.
         spin: moments and spins. insertion: inactive particles are skipped.
         track_energy: per-particle energy bookkeeping.
         implicit: each particle sums the linearised viscous resistance of its contacts.
@@ -47,6 +49,7 @@ class ContactFlags:
     rest_strain: bool = False
     rolling: bool = False
     thixotropy: bool = False
+    yield_bridge: bool = False
     spin: bool = False
     insertion: bool = False
     track_energy: bool = False
@@ -59,7 +62,8 @@ class ContactFlags:
         """The flags of a run's `Features` (`warpdfc.engine.model.Features`)."""
         return ContactFlags(history=features.history, all_contacts=features.all_contacts, build_up=features.build_up,
                             rest_strain=features.rest_strain, rolling=features.rolling,
-                            thixotropy=features.thixotropy, spin=features.spin, insertion=features.insertion,
+                            thixotropy=features.thixotropy, yield_bridge=features.yield_bridge,
+                            spin=features.spin, insertion=features.insertion,
                             track_energy=features.energy, implicit=features.implicit_viscous,
                             box_faces=features.box_faces, series_log=bool(series_log))
 
@@ -76,6 +80,7 @@ class ContactFuncs(NamedTuple):
     store_wall_memory: object
     forget_wall_contact: object
     contact_law: object
+    contact_tensors: object
 
 
 @functools.cache
@@ -98,6 +103,8 @@ def contact_funcs(flags: ContactFlags) -> ContactFuncs:
             memory.rolling_spring = tables.rolling_spring[slot, i]
         if wp.static(flags.thixotropy):
             memory.structure = tables.structure[slot, i]
+        if wp.static(flags.yield_bridge):
+            memory.bridge_strain = tables.bridge_strain[slot, i]
         return memory
 
     @wp.func
@@ -113,6 +120,8 @@ def contact_funcs(flags: ContactFlags) -> ContactFuncs:
             tables_out.rolling_spring[slot, i] = memory.rolling_spring
         if wp.static(flags.thixotropy):
             tables_out.structure[slot, i] = memory.structure
+        if wp.static(flags.yield_bridge):
+            tables_out.bridge_strain[slot, i] = memory.bridge_strain
 
     @wp.func
     def forget_wall_contact(tables_out: ContactHistory, slot: wp.int32, i: wp.int32):
@@ -133,6 +142,9 @@ def contact_funcs(flags: ContactFlags) -> ContactFuncs:
         if wp.static(flags.thixotropy):
             if tables_out.structure[slot, i] >= wp.float64(0.0):
                 tables_out.structure[slot, i] = wp.float64(-1.0)
+        if wp.static(flags.yield_bridge):
+            if wp.length_sq(tables_out.bridge_strain[slot, i]) != wp.float64(0.0):
+                tables_out.bridge_strain[slot, i] = wp.vec3d(0.0)
 
     # -- pair contacts: a slot found or claimed among the owner's K slots
 
@@ -202,14 +214,24 @@ def contact_funcs(flags: ContactFlags) -> ContactFuncs:
         (`rolling_moment`, with the relative spin `w_rel` (1/s), rolling radius (m) and inertia
         (kg m^2) of the contact, and its area (m^2) for the normal force).
 
-        Returns (stress Pa, dissipation density Pa/s, viscosity Pa s, rolling moment on the
-        owner N m, rolling damper power W, memory)."""
+        With the yield bridge the law is `dfc_stress_bridged` and the memory carries its strain.
+
+        Returns (stress Pa, dissipation density Pa/s, viscosity Pa s, tangential viscosity Pa s
+        (the viscosity but with the yield bridge), rolling moment on the owner N m, rolling
+        damper power W, memory)."""
         build = float(0.0)
         if wp.static(flags.build_up):
             build = mat.A_thix * float(now - memory.rest_since) * dt
-        s_tot, eps_T_new, diss, eta, flowing, s_N, gdot = dfc_stress(
-            mat, eps_N, eps_a, e_N, de, memory.tangential_strain, dt, build, float(memory.structure))
         after = memory
+        if wp.static(flags.yield_bridge):
+            s_tot, eps_T_new, bridge_new, diss, eta, eta_t, flowing, s_N, gdot = dfc_stress_bridged(
+                mat, eps_N, eps_a, e_N, de, memory.tangential_strain, memory.bridge_strain, dt, build,
+                float(memory.structure))
+            after.bridge_strain = bridge_new
+        else:
+            s_tot, eps_T_new, diss, eta, flowing, s_N, gdot = dfc_stress(
+                mat, eps_N, eps_a, e_N, de, memory.tangential_strain, dt, build, float(memory.structure))
+            eta_t = eta
         after.tangential_strain = eps_T_new
         if wp.static(flags.thixotropy):
             if mat.T_floc > 0.0:
@@ -229,10 +251,19 @@ def contact_funcs(flags: ContactFlags) -> ContactFuncs:
             M_roll, spring, roll_damped = rolling_moment(mat, memory.rolling_spring, w_rel, e_N, -area * s_N,
                                                          rolling_radius, rolling_inertia, dt)
             after.rolling_spring = spring
-        return s_tot, diss, eta, M_roll, roll_damped, after
+        return s_tot, diss, eta, eta_t, M_roll, roll_damped, after
+
+    @wp.func
+    def contact_tensors(mat: Material, eta: wp.float32, eta_t: wp.float32, area: wp.float32, L: wp.float32,
+                        e_N: wp.vec3f):
+        """The linearised viscous resistance of a contact (`viscous_tensors`), with the tangential
+        viscosity `eta_t` that `contact_law` returned where the yield bridge makes it differ."""
+        if wp.static(flags.yield_bridge):
+            return viscous_tensors_bridged(mat, eta, eta_t, area, L, e_N)
+        return viscous_tensors(mat, eta, area, L, e_N)
 
     return ContactFuncs(load_memory=load_memory, store_memory=store_memory,
                         new_pair_memory=new_pair_memory, find_pair_slot=find_pair_slot,
                         store_pair_contact=store_pair_contact, load_wall_memory=load_wall_memory,
                         store_wall_memory=store_wall_memory, forget_wall_contact=forget_wall_contact,
-                        contact_law=contact_law)
+                        contact_law=contact_law, contact_tensors=contact_tensors)

@@ -39,6 +39,8 @@ class Features:
             material): slots also carry the strain accumulated while flowing.
         rolling: rolling resistance (``material.rolling``): slots carry the rolling spring.
         thixotropy: structural parameter per contact (``material.thixotropy``).
+        yield_bridge: the elastic-plastic mortar bridge (``material.yield_bridge``): slots carry
+            its strain.
         insertion: inactive particles are skipped. walls: there is at least one wall.
         box_faces: the most contacts a single wall gives (6 for an inside box, else 1).
         grouped: more than one world (grouped neighbour grid).
@@ -68,6 +70,7 @@ class Features:
     rest_strain: bool = False
     rolling: bool = False
     thixotropy: bool = False
+    yield_bridge: bool = False
     periodic: int = 0
     lees_edwards: bool = False
     virial: bool = False
@@ -83,7 +86,8 @@ class Features:
         friction = any(m.static_friction is not None for m in every)
         rolling = needs.spin and any(m.rolling is not None for m in every)
         thixotropy = any(m.thixotropy is not None for m in every)
-        all_contacts = build_up or friction or rolling or thixotropy
+        yield_bridge = any(m.yield_bridge is not None for m in every)
+        all_contacts = build_up or friction or rolling or thixotropy or yield_bridge
         walls = setups[0].walls
         periodic = periodic_mask(setups[0].periodic)
         lees_edwards = setups[0].shear_rate is not None
@@ -101,6 +105,7 @@ class Features:
             rest_strain=rest_strain,
             rolling=rolling,
             thixotropy=thixotropy,
+            yield_bridge=yield_bridge,
             insertion=needs.insertion,
             walls=len(walls) > 0,
             box_faces=max([w.n_contacts for w in walls], default=1),

@@ -25,6 +25,7 @@ class ContactHistory:
         flow_strain: strain flowed since the time at rest last restarted, 1 (critical flow strain)        (K, N) float64
         rolling_spring: rolling-resistance spring moment on the owning particle, N m                        (K, N) vec3d
         structure: thixotropic structural parameter lambda, 1; wall slots: -1 no contact                  (K, N) float64
+        bridge_strain: tangential strain of the yield bridge, 1 (float64, like tangential_strain)          (K, N) vec3d
     """
 
     tangential_strain: wp.array2d(dtype=wp.vec3d)
@@ -32,6 +33,7 @@ class ContactHistory:
     flow_strain: wp.array2d(dtype=wp.float64)
     rolling_spring: wp.array2d(dtype=wp.vec3d)
     structure: wp.array2d(dtype=wp.float64)
+    bridge_strain: wp.array2d(dtype=wp.vec3d)
 
 
 #: The tables of `ContactHistory`: field -> (dtype, fill of a pair slot, fill of a wall slot,
@@ -42,6 +44,7 @@ CONTACT_TABLES = {
     "flow_strain": (wp.float64, 0.0, 0.0, "rest_strain"),
     "rolling_spring": (wp.vec3d, wp.vec3d(0.0), wp.vec3d(0.0), "rolling"),
     "structure": (wp.float64, 0.0, -1.0, "thixotropy"),
+    "bridge_strain": (wp.vec3d, wp.vec3d(0.0), wp.vec3d(0.0), "yield_bridge"),
 }
 
 
@@ -56,6 +59,7 @@ class ContactMemory:
         flow_strain: strain flowed since the time at rest last restarted, 1                                      float64
         rolling_spring: rolling-resistance spring moment on the owning particle, N m                               vec3d
         structure: thixotropic structural parameter lambda, 1                                                    float64
+        bridge_strain: tangential strain of the yield bridge, 1                                                    vec3d
     """
 
     tangential_strain: wp.vec3d
@@ -63,6 +67,7 @@ class ContactMemory:
     flow_strain: wp.float64
     rolling_spring: wp.vec3d
     structure: wp.float64
+    bridge_strain: wp.vec3d
 
 
 @wp.struct
@@ -165,8 +170,9 @@ class State:
             (N,) float64 (summed over the particles: twice the contacts' total time).
 
     The history tables are also offered under their flat names (``hist_id``, ``hist_eps``,
-    ``hist_stamp``, ``hist_rest``, ``hist_strain``, ``hist_roll``, ``hist_lambda``; ``wall_hist``,
-    ``wall_rest``, ``wall_strain``, ``wall_roll``, ``wall_lambda``), for host code and tests.
+    ``hist_stamp``, ``hist_rest``, ``hist_strain``, ``hist_roll``, ``hist_lambda``, ``hist_bridge``; ``wall_hist``,
+    ``wall_rest``, ``wall_strain``, ``wall_roll``, ``wall_lambda``, ``wall_bridge``), for host code
+    and tests.
     """
 
     x: wp.array
@@ -228,6 +234,10 @@ class State:
         return self.pair_history.memory.structure
 
     @property
+    def hist_bridge(self) -> wp.array:
+        return self.pair_history.memory.bridge_strain
+
+    @property
     def wall_hist(self) -> wp.array:
         return self.wall_history.tangential_strain
 
@@ -246,6 +256,10 @@ class State:
     @property
     def wall_lambda(self) -> wp.array:
         return self.wall_history.structure
+
+    @property
+    def wall_bridge(self) -> wp.array:
+        return self.wall_history.bridge_strain
 
 
 def resize_history(model, state: State, slots: int) -> None:

@@ -47,6 +47,8 @@ class Material:
             thixotropy). m_floc: its exponent, 1. beta_f: its destructuration coefficient, 1.
             lambda0: lambda of a fresh contact with no neighbourhood to inherit from, 1. A contact
             of structure lambda has yield stress and tensile strength scaled by ``1 + lambda``.
+        G_bridge: shear modulus of the yield bridge, Pa (0: none, the published law):
+            `dfc_stress_bridged`.
     """
 
     E_Nm: wp.float32
@@ -72,6 +74,7 @@ class Material:
     m_floc: wp.float32
     beta_f: wp.float32
     lambda0: wp.float32
+    G_bridge: wp.float32
 
 
 def make_material(params: MaterialParams) -> Material:
@@ -100,6 +103,7 @@ def make_material(params: MaterialParams) -> Material:
     m.xi_roll = 0.0 if rolling is None else rolling.damping_ratio
     m.mu_roll = 0.0 if rolling is None else rolling.mu
     m.T_floc, m.m_floc, m.beta_f, m.lambda0 = thixotropy_parameters(params)
+    m.G_bridge = 0.0 if params.yield_bridge is None else params.yield_bridge.G
     if not m.sigma_t > 0.0:  # dfc_stress relies on it (the config refuses it too)
         raise ValueError(f"sigma_t must be > 0 Pa or None, got {params.sigma_t!r}")
     return m
@@ -172,7 +176,8 @@ def rotate_into_plane(stored: wp.vec3d, e_N: wp.vec3f) -> wp.vec3d:
 def tangential_spring(eps_T: wp.vec3d, e_N: wp.vec3f, de_T: wp.vec3f, dt: wp.float32, modulus: wp.float32,
                       cap: wp.float32):
     """Elastic tangential stress ``modulus * eps_T`` (Pa) after one step of tangential strain
-    rate `de_T`, slid back to the Coulomb `cap` (Pa) where it exceeds it; and the strain to store.
+    rate `de_T`, slid back to the `cap` (Pa) where it exceeds it; the strain to store; and whether
+    it slid.
 
     The stored strain accumulates in float64: a step adds ``de_T dt``, which in slow creep is
     below float32 resolution of the strain itself, and a float32 sum would stop growing (a
@@ -180,11 +185,58 @@ def tangential_spring(eps_T: wp.vec3d, e_N: wp.vec3f, de_T: wp.vec3f, dt: wp.flo
     eps_new = rotate_into_plane(eps_T, e_N) + wp.vec3d(de_T * dt)
     s_T = modulus * wp.vec3f(eps_new)
     ls = wp.length(s_T)
-    if ls > cap:
+    slid = ls > cap
+    if slid:
         scale = cap / ls
         s_T = s_T * scale
         eps_new = eps_new * wp.float64(scale)
-    return s_T, eps_new
+    return s_T, eps_new, slid
+
+
+@wp.func
+def strain_rates(mat: Material, e_N: wp.vec3f, de: wp.vec3f):
+    """(normal strain rate, tangential strain-rate vector, equivalent rate ``gdot``), 1/s, of
+    the strain-rate vector `de` at a contact of normal `e_N`."""
+    deps_N = wp.dot(de, e_N)
+    de_T = de - deps_N * e_N
+    gdot = wp.sqrt(mat.beta * deps_N * deps_N + wp.dot(de_T, de_T))
+    return deps_N, de_T, gdot
+
+
+@wp.func
+def current_strengths(mat: Material, build_up: wp.float32, structure: wp.float32):
+    """(yield stress Pa, regularisation rate 1/s, tensile strength Pa) of a contact with
+    `build_up` (``A_thix t_rest``, Pa) and structural parameter `structure` (see `dfc_stress`)."""
+    tau0 = mat.tau0
+    gdot0 = mat.gdot0
+    sigma_t = mat.sigma_t
+    if build_up > 0.0 or structure > 0.0:
+        tau0 = mat.tau0 * (1.0 + structure) + build_up
+        gdot0 = tau0 / mat.eta0
+        sigma_t = mat.sigma_t * (1.0 + structure) + build_up
+    return tau0, gdot0, sigma_t
+
+
+@wp.func
+def elastic_stress(mat: Material, eps_N: wp.float32, eps_a: wp.float32, e_N: wp.vec3f, de_T: wp.vec3f,
+                   eps_T: wp.vec3d, dt: wp.float32, sigma_t: wp.float32):
+    """(s_N Pa, s_T Pa, tangential strain to store) of the published law's elastic stresses:
+    the normal stress in its three regimes, the hard-contact shear spring, and static friction
+    in soft compression where the material has it."""
+    # tension (capped at sigma_t) and soft compression in one expression, as sigma_t > 0 (see
+    # `make_material`), not a branch: which of the two a contact is in is unpredictable, and the
+    # mispredicted branch was dearer (docs/performance.md, "Engine choices"); hard contact (rare)
+    # overrides it
+    s_N = wp.min(mat.E_Nm * eps_N, sigma_t)
+    s_T = wp.vec3f(0.0)
+    eps_T_new = wp.vec3d(0.0)
+    if eps_N < eps_a:
+        s_N = mat.E_Nm * eps_a + mat.E_Na * (eps_N - eps_a)
+        s_T, eps_T_new, slid_hard = tangential_spring(eps_T, e_N, de_T, dt, mat.alpha_a * mat.E_Na,
+                                                      mat.mu_a * wp.abs(s_N))
+    elif mat.k_t > 0.0 and eps_N < 0.0:  # static friction: a tangential spring in soft compression
+        s_T, eps_T_new, slid_soft = tangential_spring(eps_T, e_N, de_T, dt, mat.k_t, mat.mu_s * wp.abs(s_N))
+    return s_N, s_T, eps_T_new
 
 
 @wp.func
@@ -222,33 +274,64 @@ def dfc_stress(
         and above ``rest_rate`` (this resets the time at rest), the elastic normal stress s_N, Pa (negative in
         compression), and the equivalent strain rate, 1/s.
     """
-    deps_N = wp.dot(de, e_N)
-    de_T = de - deps_N * e_N
-    gdot = wp.sqrt(mat.beta * deps_N * deps_N + wp.dot(de_T, de_T))
-    tau0 = mat.tau0
-    gdot0 = mat.gdot0
-    sigma_t = mat.sigma_t
-    if build_up > 0.0 or structure > 0.0:
-        tau0 = mat.tau0 * (1.0 + structure) + build_up
-        gdot0 = tau0 / mat.eta0
-        sigma_t = mat.sigma_t * (1.0 + structure) + build_up
+    deps_N, de_T, gdot = strain_rates(mat, e_N, de)
+    tau0, gdot0, sigma_t = current_strengths(mat, build_up, structure)
     eta = viscosity(mat, tau0, gdot0, gdot)
     s_v = eta * (mat.beta * deps_N * e_N + de_T)
-
-    # tension (capped at sigma_t) and soft compression in one expression, as sigma_t > 0 (see
-    # `make_material`), not a branch: which of the two a contact is in is unpredictable, and the
-    # mispredicted branch was dearer (docs/performance.md, "Engine choices"); hard contact (rare)
-    # overrides it
-    s_N = wp.min(mat.E_Nm * eps_N, sigma_t)
-    s_T = wp.vec3f(0.0)
-    eps_T_new = wp.vec3d(0.0)
-    if eps_N < eps_a:
-        s_N = mat.E_Nm * eps_a + mat.E_Na * (eps_N - eps_a)
-        s_T, eps_T_new = tangential_spring(eps_T, e_N, de_T, dt, mat.alpha_a * mat.E_Na, mat.mu_a * wp.abs(s_N))
-    elif mat.k_t > 0.0 and eps_N < 0.0:  # static friction: a tangential spring in soft compression
-        s_T, eps_T_new = tangential_spring(eps_T, e_N, de_T, dt, mat.k_t, mat.mu_s * wp.abs(s_N))
+    s_N, s_T, eps_T_new = elastic_stress(mat, eps_N, eps_a, e_N, de_T, eps_T, dt, sigma_t)
     dissipation = wp.dot(s_v, de)
     return s_N * e_N + s_T + s_v, eps_T_new, dissipation, eta, gdot > wp.max(gdot0, mat.rest_rate), s_N, gdot
+
+
+@wp.func
+def plastic_viscosity(mat: Material, gdot0: wp.float32, gdot: wp.float32) -> wp.float32:
+    """The Herschel-Bulkley viscosity without its yield part, ``eta_inf gdot^(n-1)`` (Pa s),
+    the rate held at the regularisation rate `gdot0` below it (finite for ``n < 1``)."""
+    if mat.n == 1.0:
+        return mat.eta_inf
+    return mat.eta_inf * wp.pow(wp.max(gdot, gdot0), mat.n - 1.0)
+
+
+@wp.func
+def dfc_stress_bridged(
+    mat: Material,
+    eps_N: wp.float32,
+    eps_a: wp.float32,
+    e_N: wp.vec3f,
+    de: wp.vec3f,
+    eps_T: wp.vec3d,
+    bridge: wp.vec3d,
+    dt: wp.float32,
+    build_up: wp.float32,
+    structure: wp.float32,
+):
+    """`dfc_stress` with the yield bridge (``material.yield_bridge``, docs/contact-extensions.md).
+
+    Below its regularisation rate a published contact is a fluid of viscosity eta0: its
+    tangential stress ``eta0 de_T`` carries a load only while it shears, so a static shear load
+    creeps (the normal one is held by the elastic ``s_N``). Here the mortar bridge carries the
+    yield part of the tangential stress elastically: a stored tangential strain `bridge`
+    (turned into the tangent plane, plus ``de_T dt``) of stress ``G_bridge * bridge``, slid back
+    to the contact's current yield stress ``tau0 (1 + lambda) + build_up``; the tangential
+    viscous stress keeps only ``eta_p de_T``, ``eta_p = eta_inf max(gdot, gdot0)^(n-1)``
+    (`plastic_viscosity`). The normal viscous stress is the published one. In steady simple
+    shear (no normal rate) the bridge slides at the yield stress and the stress is the
+    published ``tau0 + eta_inf gdot^n``. A contact flows when its bridge slides (and its rate
+    exceeds ``rest_rate``), not when its rate passes ``gdot0``, which depends on kappa0.
+
+    Returns `dfc_stress`'s (stress, eps_T_new, dissipation, eta, flowing, s_N, gdot) with the
+    bridge strain to store after eps_T_new and the tangential viscosity ``eta_p`` after eta.
+    """
+    deps_N, de_T, gdot = strain_rates(mat, e_N, de)
+    tau0, gdot0, sigma_t = current_strengths(mat, build_up, structure)
+    eta = viscosity(mat, tau0, gdot0, gdot)
+    eta_p = plastic_viscosity(mat, gdot0, gdot)
+    s_v = (eta * mat.beta * deps_N) * e_N + eta_p * de_T
+    s_N, s_T, eps_T_new = elastic_stress(mat, eps_N, eps_a, e_N, de_T, eps_T, dt, sigma_t)
+    s_B, bridge_new, slid = tangential_spring(bridge, e_N, de_T, dt, mat.G_bridge, tau0)
+    dissipation = wp.dot(s_v, de)
+    flowing = slid and gdot > mat.rest_rate
+    return s_N * e_N + s_T + s_B + s_v, eps_T_new, bridge_new, dissipation, eta, eta_p, flowing, s_N, gdot
 
 
 @wp.func
@@ -325,3 +408,15 @@ def viscous_tensors(mat: Material, eta: wp.float32, area: wp.float32, L: wp.floa
     ee = wp.outer(e_N, e_N)
     eye = wp.identity(n=3, dtype=wp.float32)
     return k * (eye - (1.0 - mat.beta) * ee), k * (eye - ee)
+
+
+@wp.func
+def viscous_tensors_bridged(mat: Material, eta: wp.float32, eta_t: wp.float32, area: wp.float32, L: wp.float32,
+                            e_N: wp.vec3f):
+    """`viscous_tensors` of a contact whose tangential viscosity `eta_t` differs from its normal
+    one `eta` (the yield bridge, `dfc_stress_bridged`): ``D = (A / L) (eta_t (I - e e^T) +
+    beta eta e e^T)``, ``T = (A eta_t / L) (I - e e^T)``."""
+    ee = wp.outer(e_N, e_N)
+    tangent = wp.identity(n=3, dtype=wp.float32) - ee
+    k_t = area * eta_t / L
+    return k_t * tangent + (area * mat.beta * eta / L) * ee, k_t * tangent

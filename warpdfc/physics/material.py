@@ -19,7 +19,7 @@ from warpdfc.physics.sizes import AggregateSizes
 #: Material keys a wall may set for its own contacts (``scene.walls[i].material``), on top of
 #: the mortar's.
 WALL_MATERIAL_KEYS = ("E_Nm", "E_Na", "alpha_a", "sigma_t", "tau0", "eta_inf", "n", "A_thix", "rest_rate",
-                      "rest_strain", "static_friction", "rolling", "thixotropy")
+                      "rest_strain", "static_friction", "rolling", "thixotropy", "yield_bridge")
 
 
 class _Group:
@@ -44,6 +44,15 @@ class StaticFriction(_Group):
 
     mu: float
     k_t: float
+
+
+@dataclass(frozen=True)
+class YieldBridge(_Group):
+    """Elastic-plastic mortar bridge of every contact: a stored tangential strain of shear
+    modulus `G` (Pa per unit strain), its stress capped at the contact's current yield stress;
+    it takes the yield part of the tangential viscous stress (docs/contact-extensions.md)."""
+
+    G: float
 
 
 @dataclass(frozen=True)
@@ -87,7 +96,7 @@ class MaterialParams:
         A_thix: structural build-up rate, Pa s-1. rest_rate: strain rate that resets a contact's
             time at rest, s-1 (None: its regularisation rate). rest_strain: flow strain that
             resets it, 1.
-        static_friction, rolling, thixotropy: the law's extensions, None when off.
+        static_friction, rolling, thixotropy, yield_bridge: the law's extensions, None when off.
     """
 
     density: float = 2300.0
@@ -109,6 +118,7 @@ class MaterialParams:
     static_friction: Optional[StaticFriction] = None
     rolling: Optional[Rolling] = None
     thixotropy: Optional[Thixotropy] = None
+    yield_bridge: Optional[YieldBridge] = None
 
     @staticmethod
     def from_config(section: dict) -> "MaterialParams":
@@ -177,7 +187,8 @@ def particle_mass(density, R):
 
 
 #: The optional groups of the law's extensions, by key.
-_GROUPS = {"static_friction": StaticFriction, "rolling": Rolling, "thixotropy": Thixotropy}
+_GROUPS = {"static_friction": StaticFriction, "rolling": Rolling, "thixotropy": Thixotropy,
+           "yield_bridge": YieldBridge}
 
 
 def thixotropy_parameters(material: MaterialParams) -> tuple[float, float, float, float]:
