@@ -149,6 +149,44 @@ def test_shear_thinning_viscosity_just_above_the_regularisation_rate():
     assert final_speed(0.9 * new) < 0.1 * v0
 
 
+def test_a_stiff_yield_bridge():
+    """The yield bridge's tangential spring ``G A / L`` (issue #20 item 3), G = 1e10 Pa, a yield
+    stress it never reaches: a particle resting in soft contact and pushed sideways oscillates
+    on the bridge. At the bound without the bridge (0.98 of it) the oscillation grows without
+    limit; at the bound with it, it keeps its amplitude."""
+    h = 0.75 * R_AGG
+    mortar = dict(UNDAMPED, tau0=1e9)
+    bridged = dict(mortar, yield_bridge={"G": 1e10})
+    L_eq = 1.02 * R_AGG
+    g = -_wall_force(L_eq, mortar, h, h) / _mass(h)
+    old = _new_bounds(mortar, h, h)["elastic"]
+    new = _new_bounds(bridged, h, h)["elastic"]
+    k = 1e10 * _wall_area(L_eq, h, h) / L_eq  # the bridge's stiffness at rest, N/m
+    critical = 2.0 * math.sqrt(_mass(h) / k)
+    assert 0.98 * old > critical > 0.98 * new
+    v0 = 1e-4
+    amplitude = v0 / math.sqrt(k / _mass(h))
+
+    def reach(dt):
+        xs, _ = _run(bridged, h, h, dt, z0=L_eq, v0=(v0, 0.0, 0.0), gravity=g, steps=2000)
+        return math.inf if np.any(~np.isfinite(xs)) else float(np.max(np.abs(xs[:, 0])))
+
+    def scheme_reach(dt):
+        """The largest |x| of the linear contact under the engine's update: the bridge strain
+        takes ``v dt / L``, then the velocity its force, then the position the new velocity."""
+        strain, v, x, largest = 0.0, v0, 0.0, 0.0
+        for _ in range(2000):
+            strain += v * dt / L_eq
+            v -= dt * k * L_eq * strain / _mass(h)
+            x += dt * v
+            largest = max(largest, abs(x))
+        return largest
+
+    assert reach(0.98 * old) > 100 * amplitude
+    # bounded, on the scheme's ellipse (4.3 amplitudes this near the critical step)
+    assert reach(0.98 * new) == pytest.approx(scheme_reach(0.98 * new), rel=0.02)
+
+
 @pytest.mark.parametrize("n, tau0, drive", [(0.3, 5.0, 0.0), (1.0, 100.0, 0.0), (2.0, 100.0, 300.0), (2.0, 100.0, 1.0)])
 def test_peak_viscosity_is_the_largest_over_the_rates_reached(n, tau0, drive):
     """`peak_viscosity` against a brute-force maximum of the law over rates up to the drive."""

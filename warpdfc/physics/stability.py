@@ -148,7 +148,9 @@ def stable_dt_bounds(
     normal one for equal particles and so often rules. The viscous bound takes each material's
     `peak_viscosity` (up to `drive_rate`, 1/s) on the contact at the hard-contact threshold.
 
-    Static friction adds a tangential spring ``k_t A / L``; rolling resistance a rotational
+    Static friction adds a tangential spring ``k_t A / L``, the yield bridge one of ``G A / L``
+    (on every contact, so both at the hard-contact depth, where the area is largest and the
+    length shortest; where both act at once the springs add); rolling resistance a rotational
     spring ``k`` and damper ``d = 2 xi sqrt(j* k)`` on the pair inertia ``j* = j/2`` (``j`` at a
     wall), which count in the elastic bound (the implicit viscous treatment does not cover them).
 
@@ -190,8 +192,13 @@ def stable_dt_bounds(
         elastic = min(elastic, 2.0 * math.sqrt(m_n / k_n))
         if mat.alpha_a > 0:
             elastic = min(elastic, 2.0 * math.sqrt(m_t / (Z * mat.alpha_a * mat.E_Na * A / L_deep)))
-        if mat.static_friction is not None:
-            elastic = min(elastic, 2.0 * math.sqrt(m_t / (Z * mat.static_friction.k_t * A / L_deep)))
+        friction_modulus = 0.0 if mat.static_friction is None else mat.static_friction.k_t
+        if friction_modulus > 0:
+            elastic = min(elastic, 2.0 * math.sqrt(m_t / (Z * friction_modulus * A / L_deep)))
+        if mat.yield_bridge is not None:
+            # beside the hard-contact spring (or static friction, in soft compression): moduli add
+            modulus = mat.yield_bridge.G + max(mat.alpha_a * mat.E_Na, friction_modulus)
+            elastic = min(elastic, 2.0 * math.sqrt(m_t / (Z * modulus * A / L_deep)))
         eta = peak_viscosity(mat, drive_rate)
         c_n = Z * mat.beta * eta * A_v / L_hard
         c_t = Z * eta * A_v / L_hard
