@@ -300,12 +300,11 @@ def pair(xi, xj, vi, vj, wi, wj, ri, rj, hi, hj, mat: Material, eps_T, dt: float
 
     eps_T is the stored tangential strain of the pair as seen from i (a 3-vector; zeros when
     none); t_rest its time at rest (s), flowed the strain it has flowed through since t_rest was
-    last 0, roll_spring its rolling spring moment (N m, as seen from
-    i), bridge its yield-bridge strain (as seen from i), ji, jj the rotational inertias (kg m^2; only rolling damping uses them), lam its
-    structural parameter. Returns a dict
-    with F_i, F_j, M_i, M_j, eps_T_new, t_rest_new, flowed_new, roll_new, lam_new, bridge_new, s_B, M_roll,
-    regime and the
-    intermediates (L, L0, eps_N, eps_a, A, a_i, a_j, H2, e_N, du, de, deps_N, de_T, gdot, eta,
+    last 0, roll_spring its rolling spring moment (N m, as seen from i), bridge its yield-bridge
+    strain (as seen from i), ji, jj the rotational inertias (kg m^2; only rolling damping uses
+    them), lam its structural parameter. Returns a dict with F_i, F_j, M_i, M_j, eps_T_new,
+    t_rest_new, flowed_new, roll_new, lam_new, bridge_new, s_B, slid, bridge_trial, M_roll,
+    regime and the intermediates (L, L0, eps_N, eps_a, A, a_i, a_j, H2, e_N, du, de, deps_N, de_T, gdot, eta,
     s_N, s_T, s_v, s, c).
     """
     xi, xj, vi, vj, wi, wj = (_vec(a) for a in (xi, xj, vi, vj, wi, wj))
