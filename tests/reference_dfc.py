@@ -44,7 +44,7 @@ Extensions of issue 8 (not on the model page; as documented in docs/buildability
   strain b (as seen from i). Each step b is turned into the tangent plane keeping its length, plus
   de_T dt; its stress G b is scaled down to the contact's current yield stress (tau0 (1 + lam) +
   A_thix t_rest) where it exceeds it (the bridge slides). The viscous stress becomes
-  eta beta deps_N e_N + eta_p de_T with eta_p = eta_inf max(gdot, gdot0)^(n-1) (gdot0 the current
+  eta_p (beta deps_N e_N + de_T) with eta_p = eta_inf max(gdot, gdot0)^(n-1) (gdot0 the current
   tau0 / eta0); the total adds G b. The contact flows (for t_rest) when the bridge slid and gdot
   exceeds rest_rate (0 when not given), instead of gdot > max(gdot0, rest_rate).
 """
@@ -273,21 +273,21 @@ def _rates(du, L: float, e_N, beta: float):
 
 def _viscous_and_bridge(mat: Material, bridge, e_N, deps_N: float, de_T, gdot: float, tau0: float, dt: float):
     """(s_v, eta, s_B, bridge_new, slid, trial) of a contact of current yield stress `tau0`: the
-    published viscous stress without a bridge; with one, the tangential part on eta_p and the
-    bridge's stress (see the module docstring); trial: |G b| before the cap, Pa."""
+    published viscous stress without a bridge; with one, the viscous stress on eta_p (returned as
+    eta) and the bridge's stress (see the module docstring); trial: |G b| before the cap, Pa."""
     eta = viscosity(mat, gdot, tau0)
     if mat.yield_bridge is None:
         return eta * (mat.beta * deps_N * e_N + de_T), eta, np.zeros(3), np.zeros(3), False, 0.0
     gdot0 = tau0 / (mat.kappa0 * mat.eta_inf)
     eta_p = mat.eta_inf * max(gdot, gdot0) ** (mat.n - 1.0)
-    s_v = eta * mat.beta * deps_N * e_N + eta_p * de_T
+    s_v = eta_p * (mat.beta * deps_N * e_N + de_T)
     G = float(mat.yield_bridge["G"])
     b = _turn_into_plane(bridge, e_N) + de_T * dt
     size = G * np.linalg.norm(b)
     slid = size > tau0
     if slid:
         b = b * (tau0 / size)
-    return s_v, eta, G * b, b, slid, size
+    return s_v, eta_p, G * b, b, slid, size
 
 
 # ---------------------------------------------------------------------------------------------

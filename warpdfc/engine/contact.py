@@ -19,7 +19,7 @@ import warp as wp
 
 from warpdfc.engine.state import ContactHistory, ContactMemory, PairHistory
 from warpdfc.physics.law import (Material, dfc_stress, dfc_stress_bridged, rest_since, rest_since_strained,
-                                 rolling_moment, structure_step, viscous_tensors, viscous_tensors_bridged)
+                                 rolling_moment, structure_step)
 
 
 @dataclass(frozen=True)
@@ -80,7 +80,6 @@ class ContactFuncs(NamedTuple):
     store_wall_memory: object
     forget_wall_contact: object
     contact_law: object
-    contact_tensors: object
 
 
 @functools.cache
@@ -214,24 +213,23 @@ def contact_funcs(flags: ContactFlags) -> ContactFuncs:
         (`rolling_moment`, with the relative spin `w_rel` (1/s), rolling radius (m) and inertia
         (kg m^2) of the contact, and its area (m^2) for the normal force).
 
-        With the yield bridge the law is `dfc_stress_bridged` and the memory carries its strain.
+        With the yield bridge the law is `dfc_stress_bridged` (the viscosity it returns is the
+        plastic one) and the memory carries its strain.
 
-        Returns (stress Pa, dissipation density Pa/s, viscosity Pa s, tangential viscosity Pa s
-        (the viscosity but with the yield bridge), rolling moment on the owner N m, rolling
-        damper power W, memory)."""
+        Returns (stress Pa, dissipation density Pa/s, viscosity Pa s, rolling moment on the
+        owner N m, rolling damper power W, memory)."""
         build = float(0.0)
         if wp.static(flags.build_up):
             build = mat.A_thix * float(now - memory.rest_since) * dt
         after = memory
         if wp.static(flags.yield_bridge):
-            s_tot, eps_T_new, bridge_new, diss, eta, eta_t, flowing, s_N, gdot = dfc_stress_bridged(
+            s_tot, eps_T_new, bridge_new, diss, eta, flowing, s_N, gdot = dfc_stress_bridged(
                 mat, eps_N, eps_a, e_N, de, memory.tangential_strain, memory.bridge_strain, dt, build,
                 float(memory.structure))
             after.bridge_strain = bridge_new
         else:
             s_tot, eps_T_new, diss, eta, flowing, s_N, gdot = dfc_stress(
                 mat, eps_N, eps_a, e_N, de, memory.tangential_strain, dt, build, float(memory.structure))
-            eta_t = eta
         after.tangential_strain = eps_T_new
         if wp.static(flags.thixotropy):
             if mat.T_floc > 0.0:
@@ -251,19 +249,10 @@ def contact_funcs(flags: ContactFlags) -> ContactFuncs:
             M_roll, spring, roll_damped = rolling_moment(mat, memory.rolling_spring, w_rel, e_N, -area * s_N,
                                                          rolling_radius, rolling_inertia, dt)
             after.rolling_spring = spring
-        return s_tot, diss, eta, eta_t, M_roll, roll_damped, after
-
-    @wp.func
-    def contact_tensors(mat: Material, eta: wp.float32, eta_t: wp.float32, area: wp.float32, L: wp.float32,
-                        e_N: wp.vec3f):
-        """The linearised viscous resistance of a contact (`viscous_tensors`), with the tangential
-        viscosity `eta_t` that `contact_law` returned where the yield bridge makes it differ."""
-        if wp.static(flags.yield_bridge):
-            return viscous_tensors_bridged(mat, eta, eta_t, area, L, e_N)
-        return viscous_tensors(mat, eta, area, L, e_N)
+        return s_tot, diss, eta, M_roll, roll_damped, after
 
     return ContactFuncs(load_memory=load_memory, store_memory=store_memory,
                         new_pair_memory=new_pair_memory, find_pair_slot=find_pair_slot,
                         store_pair_contact=store_pair_contact, load_wall_memory=load_wall_memory,
                         store_wall_memory=store_wall_memory, forget_wall_contact=forget_wall_contact,
-                        contact_law=contact_law, contact_tensors=contact_tensors)
+                        contact_law=contact_law)

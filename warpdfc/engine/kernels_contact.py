@@ -26,7 +26,7 @@ from warpdfc.engine.contact import ContactFlags, contact_funcs
 from warpdfc.engine.kernels_neighbours import MASK_BITS
 from warpdfc.engine.periodic import PeriodicBox, periodic_funcs
 from warpdfc.engine.state import PairHistory, WallHistory
-from warpdfc.physics.law import Material, half_log_ratio, log_ratio
+from warpdfc.physics.law import Material, half_log_ratio, log_ratio, viscous_tensors
 from warpdfc.walls.device import BOX, Wall, wall_contact
 
 PI = wp.constant(3.14159265358979)
@@ -84,7 +84,7 @@ def pair_kernel(flags: ContactFlags, *, half: bool, walls_in_pair: bool = False,
     history, spin, insertion, implicit = flags.history, flags.spin, flags.insertion, flags.implicit
     fn = contact_funcs(flags)
     new_pair_memory, find_pair_slot, load_memory = fn.new_pair_memory, fn.find_pair_slot, fn.load_memory
-    store_pair_contact, contact_law, contact_tensors = fn.store_pair_contact, fn.contact_law, fn.contact_tensors
+    store_pair_contact, contact_law = fn.store_pair_contact, fn.contact_law
     if walls_in_pair:
         wall_contacts = wall_contacts_func(flags, out_of_line=True)
     if periodic:
@@ -248,7 +248,7 @@ def pair_kernel(flags: ContactFlags, *, half: bool, walls_in_pair: bool = False,
                 j_i = inertia[i]
                 j_j = inertia[j]
                 roll_inertia = j_i * j_j / (j_i + j_j)
-            s_tot, diss, eta, eta_t, M_roll, roll_damped, memory = contact_law(
+            s_tot, diss, eta, M_roll, roll_damped, memory = contact_law(
                 mat, memory, eps_N, eps_a, e_N, de, dt, now, area, w_rel, roll_radius, roll_inertia)
             if wp.static(flags.thixotropy):
                 lam = float(memory.structure)
@@ -258,7 +258,7 @@ def pair_kernel(flags: ContactFlags, *, half: bool, walls_in_pair: bool = False,
                     wp.atomic_add(structure_sum_out, j, lam)
                     wp.atomic_add(structure_count_out, j, 1)
             if wp.static(implicit):
-                D_ij, T_ij = contact_tensors(mat, eta, eta_t, area, L, e_N)
+                D_ij, T_ij = viscous_tensors(mat, eta, area, L, e_N)
                 D = D + D_ij
                 if wp.static(spin):
                     K = K + (a_i * a_i) * T_ij
@@ -417,7 +417,7 @@ def wall_contacts_func(flags: ContactFlags, *, out_of_line: bool):
     fn = contact_funcs(flags)
     load_wall_memory, store_wall_memory, forget_wall_contact = (fn.load_wall_memory, fn.store_wall_memory,
                                                                  fn.forget_wall_contact)
-    contact_law, contact_tensors = fn.contact_law, fn.contact_tensors
+    contact_law = fn.contact_law
 
     @wp.func(inline=False if out_of_line else None)
     def wall_contacts(
@@ -492,7 +492,7 @@ def wall_contacts_func(flags: ContactFlags, *, out_of_line: bool):
                     if wp.static(flags.rolling):
                         roll_radius = wp.max(a, 0.0)
                         roll_inertia = inertia[i]
-                    s_tot, diss, eta, eta_t, M_roll, roll_damped, memory = contact_law(
+                    s_tot, diss, eta, M_roll, roll_damped, memory = contact_law(
                         mat, memory, eps_N, eps_a, e_N, de, dt, now, area, wi, roll_radius, roll_inertia)
                     store_wall_memory(wall_history_out, hs, i, memory)
                     if wp.static(flags.thixotropy):
@@ -500,7 +500,7 @@ def wall_contacts_func(flags: ContactFlags, *, out_of_line: bool):
                         wp.atomic_add(structure_sum_out, i, float(memory.structure))
                         wp.atomic_add(structure_count_out, i, 1)
                     if wp.static(flags.implicit):
-                        D_w, T_w = contact_tensors(mat, eta, eta_t, area, L, e_N)
+                        D_w, T_w = viscous_tensors(mat, eta, area, L, e_N)
                         D = D + D_w
                         K = K + (a * a) * T_w
                     F = area * s_tot

@@ -308,30 +308,31 @@ def dfc_stress_bridged(
     """`dfc_stress` with the yield bridge (``material.yield_bridge``, docs/contact-extensions.md).
 
     Below its regularisation rate a published contact is a fluid of viscosity eta0: its
-    tangential stress ``eta0 de_T`` carries a load only while it shears, so a static shear load
-    creeps (the normal one is held by the elastic ``s_N``). Here the mortar bridge carries the
-    yield part of the tangential stress elastically: a stored tangential strain `bridge`
-    (turned into the tangent plane, plus ``de_T dt``) of stress ``G_bridge * bridge``, slid back
-    to the contact's current yield stress ``tau0 (1 + lambda) + build_up``; the tangential
-    viscous stress keeps only ``eta_p de_T``, ``eta_p = eta_inf max(gdot, gdot0)^(n-1)``
-    (`plastic_viscosity`). The normal viscous stress is the published one. In steady simple
-    shear (no normal rate) the bridge slides at the yield stress and the stress is the
-    published ``tau0 + eta_inf gdot^n``. A contact flows when its bridge slides (and its rate
-    exceeds ``rest_rate``), not when its rate passes ``gdot0``, which depends on kappa0.
+    tangential stress ``eta0 de_T`` carries a shear load only while it shears, so a static shear
+    creeps, and its normal stress relaxes to the elastic ``s_N`` only over ``beta eta0 / E_Nm``
+    (50 s at kappa0 1e7 in the buildability walls), so a packing cannot rearrange within a
+    cycle. Here the mortar bridge carries the yield stress elastically: a stored tangential
+    strain `bridge` (turned into the tangent plane, plus ``de_T dt``) of stress
+    ``G_bridge * bridge``, slid back to the contact's current yield stress ``tau0 (1 + lambda) +
+    build_up``; the viscous stress keeps only the plastic viscosity,
+    ``eta_p (beta deps_N e_N + de_T)``, ``eta_p = eta_inf max(gdot, gdot0)^(n-1)``
+    (`plastic_viscosity`), so kappa0 enters only through gdot0 for ``n != 1``. In steady simple
+    shear (no normal rate) the bridge slides at the yield stress and the stress is the published
+    ``tau0 + eta_inf gdot^n``. A contact flows when its bridge slides (and its rate exceeds
+    ``rest_rate``), not when its rate passes ``gdot0``.
 
-    Returns `dfc_stress`'s (stress, eps_T_new, dissipation, eta, flowing, s_N, gdot) with the
-    bridge strain to store after eps_T_new and the tangential viscosity ``eta_p`` after eta.
+    Returns `dfc_stress`'s (stress, eps_T_new, dissipation, eta_p, flowing, s_N, gdot) with the
+    bridge strain to store after eps_T_new.
     """
     deps_N, de_T, gdot = strain_rates(mat, e_N, de)
     tau0, gdot0, sigma_t = current_strengths(mat, build_up, structure)
-    eta = viscosity(mat, tau0, gdot0, gdot)
     eta_p = plastic_viscosity(mat, gdot0, gdot)
-    s_v = (eta * mat.beta * deps_N) * e_N + eta_p * de_T
+    s_v = eta_p * (mat.beta * deps_N * e_N + de_T)
     s_N, s_T, eps_T_new = elastic_stress(mat, eps_N, eps_a, e_N, de_T, eps_T, dt, sigma_t)
     s_B, bridge_new, slid = tangential_spring(bridge, e_N, de_T, dt, mat.G_bridge, tau0)
     dissipation = wp.dot(s_v, de)
     flowing = slid and gdot > mat.rest_rate
-    return s_N * e_N + s_T + s_B + s_v, eps_T_new, bridge_new, dissipation, eta, eta_p, flowing, s_N, gdot
+    return s_N * e_N + s_T + s_B + s_v, eps_T_new, bridge_new, dissipation, eta_p, flowing, s_N, gdot
 
 
 @wp.func
@@ -409,14 +410,3 @@ def viscous_tensors(mat: Material, eta: wp.float32, area: wp.float32, L: wp.floa
     eye = wp.identity(n=3, dtype=wp.float32)
     return k * (eye - (1.0 - mat.beta) * ee), k * (eye - ee)
 
-
-@wp.func
-def viscous_tensors_bridged(mat: Material, eta: wp.float32, eta_t: wp.float32, area: wp.float32, L: wp.float32,
-                            e_N: wp.vec3f):
-    """`viscous_tensors` of a contact whose tangential viscosity `eta_t` differs from its normal
-    one `eta` (the yield bridge, `dfc_stress_bridged`): ``D = (A / L) (eta_t (I - e e^T) +
-    beta eta e e^T)``, ``T = (A eta_t / L) (I - e e^T)``."""
-    ee = wp.outer(e_N, e_N)
-    tangent = wp.identity(n=3, dtype=wp.float32) - ee
-    k_t = area * eta_t / L
-    return k_t * tangent + (area * mat.beta * eta / L) * ee, k_t * tangent
