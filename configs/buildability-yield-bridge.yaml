@@ -1,12 +1,14 @@
-# The yield bridge (material.yield_bridge, docs/contact-extensions.md) in the map's wall: contact
-# tau0 600 Pa, 8 mm layers laid as blocks every 0.2 s, no build-up, 12 layers, over kappa0
-# 1e5 / 1e6 / 1e7 and two time steps (solver.safety 0.5 and 0.25: dt auto and half of it).
-# Without the bridge the same wall failed at layer 6 / 9 / 13 over those kappa0
-# (docs/buildability.md, "The regularisation"); with it, issue 20 item 3 asks for at most one
-# layer between them and between the two steps. G = 2e5 Pa: a yield strain tau0 / G of 0.3 %.
-# CPU: 6 cases, 0.75-1.5e6 steps each (docs/buildability.md, "Yield without creep", has the
+# The yield bridge (material.yield_bridge, docs/contact-extensions.md) in the map's wall
+# (configs/buildability-map.yaml: contact tau0 600 Pa, 8 mm layers laid as blocks, 10 layers,
+# kappa0 1e5 implicit, rest_strain 0.02), G = 2e5 Pa (a yield strain tau0 / G of 0.3 %): without
+# build-up at two time steps (solver.safety 0.5, dt auto, and 0.25, half of it), and with
+# A_thix 200 Pa/s at t_c 0.2 and 0.45 s. Without the bridge the wall failed at layer 6 / 9 / 13 at
+# kappa0 1e5 / 1e6 / 1e7 (t_c 0.2 s, docs/buildability.md, "The regularisation"); with it the law
+# has no kappa0 for n = 1 (tests/test_yield_bridge.py). The default error block adds a dt
+# companion to every case.
+# CPU: 4 cases, 0.6-1.4e6 steps each (docs/buildability.md, "Yield without creep", has the
 # measured times).
-#   warpdfc run configs/buildability-yield-bridge.yaml --workers 1
+#   warpdfc run configs/buildability-yield-bridge.yaml --workers 2
 #   (layers_at_failure, failure_time in results/buildability-yield-bridge/sweep.nc)
 name: buildability-yield-bridge
 seed: 1
@@ -29,14 +31,18 @@ scene:
   nozzle_speed: 0.1
   extrusion_speed: 0.1
   layer_height: 0.008
-  layers: 12
+  layers: 10
   path_length: 0.04
   stations: 2
 solver:
   viscous: implicit
-  duration: 2.4
+  duration: 2.0
 output:
   interval: 0.05
   fields: [x]
 sweep:
-  grid: {material.kappa0: [1.0e5, 1.0e6, 1.0e7], solver.safety: [0.5, 0.25]}
+  cases:
+    - {solver.safety: 0.5}
+    - {solver.safety: 0.25}
+    - {material.A_thix: 200}
+    - {material.A_thix: 200, scene.cycle_time: 0.45, solver.duration: 4.5}

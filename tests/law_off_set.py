@@ -69,9 +69,13 @@ def contact_set():
 def outputs(case: str, device: str) -> dict:
     """Positions, velocities, spins, forces, torques and stored tangential strains after `STEPS`
     steps of `case` on `device` (a `conftest.device` name)."""
+    return outputs_of(*CASES[case], device)
+
+
+def outputs_of(material: dict, viscous: str, device: str = "cpu") -> dict:
+    """`outputs` of the contact set for `material` and ``solver.viscous``."""
     from warpdfc.run.simulation import Simulation
 
-    material, viscous = CASES[case]
     x, r, h, v, w, spec = contact_set()
     cfg = engine_config(material=material, solver={"dt": DT, "check_dt": False, "viscous": viscous,
                                                    "gravity": [0.0, 0.0, -9.81]})

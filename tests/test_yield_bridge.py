@@ -1,5 +1,6 @@
 """The yield bridge (``material.yield_bridge``, docs/contact-extensions.md, issue 20 item 3):
-off, every kernel output is bit-identical to the law before it; on, a particle on a padded plane
+off, every kernel output is bit-identical to the law before it; on, a Bingham mortar's contacts
+do not depend on kappa0, and a particle on a padded plane
 under a constant tangential load below the contact's yield stress holds at the analytic elastic
 offset ``L s / G`` whatever kappa0 (where the published law creeps at ``L s / eta0``), and above
 it slides at the published law's terminal speed ``L (s - tau0) / eta_inf``. The law itself is
@@ -34,6 +35,16 @@ def test_off_is_bit_identical_to_the_law_before_it(device):
         for name, value in law_off_set.outputs(case, device).items():
             expected = golden[f"{case}/{device}/{name}"]
             assert value.dtype == expected.dtype and np.array_equal(value, expected), (case, name)
+
+
+def test_the_bridged_law_has_no_kappa0_for_n_1():
+    """With the bridge a Bingham mortar (n = 1) has no regularisation left: the contact set
+    steps bit-identically at kappa0 100 and 1e7; without it, it does not (at kappa0 100 some of
+    its contacts are below the regularisation rate, 0.05 1/s)."""
+    for bridge, same in (({"G": 2e5}, True), (None, False)):
+        a, b = (law_off_set.outputs_of(dict(law_off_set.BASE, kappa0=kappa0, yield_bridge=bridge), "implicit")
+                for kappa0 in (1e2, 1e7))
+        assert all(np.array_equal(a[k], b[k]) for k in ("x", "v", "force")) == same, bridge
 
 
 def _on_plane(load_ratio, *, kappa0, bridge=True, duration=0.06):
