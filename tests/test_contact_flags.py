@@ -10,7 +10,7 @@ import pytest
 
 #: One value of every flag that differs from the defaults (all off, one wall contact).
 FLIPPED = {"history": True, "all_contacts": True, "build_up": True, "rest_strain": True, "rolling": True,
-           "thixotropy": True, "spin": True, "insertion": True, "track_energy": True, "implicit": True,
+           "thixotropy": True, "yield_bridge": True, "spin": True, "insertion": True, "track_energy": True, "implicit": True,
            "box_faces": 6, "series_log": False}
 
 
