@@ -10,8 +10,8 @@ import pytest
 
 #: One value of every flag that differs from the defaults (all off, one wall contact).
 FLIPPED = {"history": True, "all_contacts": True, "build_up": True, "rest_strain": True, "rolling": True,
-           "thixotropy": True, "yield_bridge": True, "spin": True, "insertion": True, "track_energy": True, "implicit": True,
-           "box_faces": 6, "series_log": False}
+           "thixotropy": True, "yield_bridge": True, "spin": True, "insertion": True, "track_energy": True,
+           "implicit": True, "box_faces": 6, "series_log": False}
 
 
 def test_every_flag_is_covered():
