@@ -6,8 +6,8 @@
 # kappa0 1e5 / 1e6 / 1e7 (t_c 0.2 s, docs/buildability.md, "The regularisation"); with it the law
 # has no kappa0 for n = 1 (tests/test_yield_bridge.py). The default error block adds a dt
 # companion to every case.
-# CPU: 4 cases, 0.6-1.4e6 steps each (docs/buildability.md, "Yield without creep", has the
-# measured times).
+# CPU: 4 cases, 0.7-1.5e6 steps each, 12-23 minutes a case with its companion on a host loaded
+# 5-7 times over (docs/buildability.md, "Yield without creep", has the measured table).
 #   warpdfc run configs/buildability-yield-bridge.yaml --workers 2
 #   (layers_at_failure, failure_time in results/buildability-yield-bridge/sweep.nc)
 name: buildability-yield-bridge
