@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Session 10's device runs (one GPU; Warp and netCDF4 brought in by the caller, see
-# docs/performance.md). Usage: run.sh seeds|accuracy OUT
+# docs/performance.md). Usage: run.sh cuda|calibrate|roussel|seeds|accuracy OUT
 set -u
 what=$1; out=$2
 mkdir -p "$out" /tmp/r
@@ -12,6 +12,15 @@ run() { local name=$1; shift; local t0=$SECONDS resume=""
   echo "$name rc=$? wall=$((SECONDS - t0)) s" | tee -a "$out/timings.txt"
   cp -r /tmp/r/$name "$out/" 2>/dev/null; rm -rf "$out/$name/cases"; }
 case $what in
+cuda)
+  python -m pytest -q -m cuda -p no:cacheprovider tests > "$out/cuda_suite.txt" 2>&1; echo "cuda suite rc=$?" | tee -a "$out/timings.txt"
+  tail -15 "$out/cuda_suite.txt" ;;
+calibrate)
+  t0=$SECONDS; python benchmarks/calibrate_speed.py --device cuda > "$out/calibrate_speed.txt" 2> "$out/calibrate_speed.stderr"
+  echo "calibrate_speed rc=$? wall=$((SECONDS - t0)) s" | tee -a "$out/timings.txt"; cat "$out/calibrate_speed.txt"; tail -5 "$out/calibrate_speed.stderr" ;;
+roussel)
+  run roussel configs/roussel-calibrated.yaml
+  tail -12 "$out/roussel.stderr" ;;
 seeds)
   run seeds configs/convergence-print-size-seeds-gpu.yaml --executor batch --quiet ;;
 accuracy)
@@ -26,7 +35,8 @@ import sys, glob, xarray as xr
 for f in sorted(glob.glob(sys.argv[1] + "/*/sweep.nc")):
     ds = xr.open_dataset(f)
     keep = [v for v in ("status", "viscous_treatment", "dt", "steps", "wall_time", "error_wall_time", "strand_width",
-                        "strand_width_error", "strand_height", "strand_height_error", "area_ratio", "area_ratio_error")
+                        "strand_width_error", "strand_height", "strand_height_error", "area_ratio", "area_ratio_error", "contact_tau0",
+                        "contact_eta_inf", "collapsed", "height_loss", "bottom_layer_loss", "failure_time")
             if v in ds]
     print(f); print(ds[keep].to_dataframe().to_string())
 PY
