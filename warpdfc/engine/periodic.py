@@ -35,11 +35,16 @@ class PeriodicBox:
         lower: lower corner, m                                                      vec3d
         length: edge lengths, m                                                     vec3d
         shear_rate: Lees-Edwards shear rate d v_x / d z, 1/s (0 without)            float64
+        offset_time: when the Lees-Edwards offset was last re-based, s (0: never)   float64
+        offset_at: the offset's x shift then, m (0 at t = 0); a barostat that
+            changes length_z re-bases it, so that the shift stays continuous          float64
     """
 
     lower: wp.vec3d
     length: wp.vec3d
     shear_rate: wp.float64
+    offset_time: wp.float64
+    offset_at: wp.float64
 
 
 def periodic_mask(axes) -> int:
@@ -48,24 +53,37 @@ def periodic_mask(axes) -> int:
 
 
 def box_rows(boxes: list, device) -> wp.array:
-    """A (W,) `PeriodicBox` array from (lower, length, shear_rate) per world (None: a box that is
-    never read, for a world of a model without periodic axes)."""
+    """A (W,) `PeriodicBox` array from (lower, length, shear_rate[, offset_time, offset_at]) per
+    world (None: a box that is never read, for a world of a model without periodic axes)."""
     rows = []
     for entry in boxes:
         box = PeriodicBox()
-        lower, length, rate = entry if entry is not None else (np.zeros(3), np.ones(3), 0.0)
+        lower, length, rate, *rebase = entry if entry is not None else (np.zeros(3), np.ones(3), 0.0)
+        offset_time, offset_at = rebase if rebase else (0.0, 0.0)
         box.lower = wp.vec3d(*np.asarray(lower, np.float64))
         box.length = wp.vec3d(*np.asarray(length, np.float64))
         box.shear_rate = wp.float64(rate)
+        box.offset_time = wp.float64(offset_time)
+        box.offset_at = wp.float64(offset_at)
         rows.append(box)
     return wp.array(rows, dtype=PeriodicBox, device=device)
 
 
 @wp.func
 def shear_offset(box: PeriodicBox, t: wp.float64) -> wp.float64:
-    """The x shift of the image across the upper z face at time `t`, m, in [0, length_x)."""
-    s = box.shear_rate * box.length[2] * t
+    """The x shift of the image across the upper z face at time `t`, m, in [0, length_x): the
+    integral of ``shear_rate length_z`` over time, with length_z constant since `offset_time`
+    (never re-based: exactly ``shear_rate length_z t``, as `shear_offset_np`)."""
+    s = box.shear_rate * box.length[2] * (t - box.offset_time) + box.offset_at
     return s - box.length[0] * wp.floor(s / box.length[0])
+
+
+def shear_offset_np(lower, length, shear_rate: float, t: float, offset_time: float = 0.0,
+                    offset_at: float = 0.0) -> float:
+    """NumPy float64 twin of `shear_offset`, m."""
+    del lower  # the offset does not depend on where the box is
+    s = shear_rate * float(length[2]) * (t - offset_time) + offset_at
+    return s - float(length[0]) * np.floor(s / float(length[0]))
 
 
 @functools.cache
@@ -222,7 +240,8 @@ def eval_advance_clock(model, state) -> None:
     wp.launch(advance_clock_kernel, dim=1, inputs=[model.dt], outputs=[state.step, state.time], device=model.device)
 
 
-def minimum_image_np(d: np.ndarray, lower, length, periodic, shear_rate: float = 0.0, t: float = 0.0):
+def minimum_image_np(d: np.ndarray, lower, length, periodic, shear_rate: float = 0.0, t: float = 0.0,
+                     offset_time: float = 0.0, offset_at: float = 0.0):
     """NumPy float64 twin of `minimum_image` for (..., 3) separations: (d', dv_x)."""
     d = np.array(d, np.float64, copy=True)
     length = np.asarray(length, np.float64)
@@ -230,8 +249,7 @@ def minimum_image_np(d: np.ndarray, lower, length, periodic, shear_rate: float =
     if periodic[2]:
         off = 0.0
         if shear_rate != 0.0:
-            s = shear_rate * length[2] * t
-            off = s - length[0] * np.floor(s / length[0])
+            off = shear_offset_np(lower, length, shear_rate, t, offset_time, offset_at)
         up = d[..., 2] > 0.5 * length[2]
         down = d[..., 2] < -0.5 * length[2]
         d[..., 2] = np.where(up, d[..., 2] - length[2], np.where(down, d[..., 2] + length[2], d[..., 2]))
@@ -243,3 +261,63 @@ def minimum_image_np(d: np.ndarray, lower, length, periodic, shear_rate: float =
     if periodic[0]:
         d[..., 0] -= length[0] * np.floor(d[..., 0] / length[0] + 0.5)
     return d, dv
+
+
+@wp.kernel(module="unique")
+def remap_height_kernel(
+    start: wp.int32,
+    centre_z: wp.float64,
+    scale: wp.float64,
+    lower_z: wp.float64,
+    length_z: wp.float64,
+    shear_rate: wp.float64,
+    # State out:
+    x_out: wp.array(dtype=wp.vec3d),
+    v_out: wp.array(dtype=wp.vec3f),
+    v_half_out: wp.array(dtype=wp.vec3f),
+):
+    """One world's centres (its particles from `start`) moved affinely with its cell height
+    about the cell's centre, ``z' = centre_z + (z - centre_z) scale``, into the new box
+    ``[lower_z, lower_z + length_z)``, and their x velocities with the affine flow (``+ rate
+    (z' - z)``), so that each keeps its velocity relative to the streaming profile."""
+    i = start + wp.tid()
+    x = x_out[i]
+    z = centre_z + (x[2] - centre_z) * scale
+    # a centre on a face can land a round-off outside the new box: held inside (an affine
+    # move, not a wrap, which would need the Lees-Edwards shift)
+    upper = lower_z + length_z
+    if z >= upper:
+        z = upper - wp.float64(1.0e-12) * length_z
+    elif z < lower_z:
+        z = lower_z
+    dv = wp.float32(shear_rate * (z - x[2]))
+    x_out[i] = wp.vec3d(x[0], x[1], z)
+    v = v_out[i]
+    v_out[i] = wp.vec3f(v[0] + dv, v[1], v[2])
+    if v_half_out.shape[0] > 0:
+        vh = v_half_out[i]
+        v_half_out[i] = wp.vec3f(vh[0] + dv, vh[1], vh[2])
+
+
+def rescale_height(model, state, world: int, start: int, count: int, length_z: float, t: float) -> None:
+    """Give world `world` (its particles `start` to `start + count`) the cell height `length_z`
+    (m) at time `t` (s), about the cell's centre: the box (`model.boxes`, updated in place, so
+    that captured graphs read the new one), the centres moved affinely along z with it
+    (`remap_height_kernel`), and the Lees-Edwards offset re-based at `t`, so that it stays
+    continuous and grows at ``shear_rate length_z`` from then on: LAMMPS' ``fix deform`` of
+    the z length with ``remap x`` (and ``remap v`` for the sliding images). The caller
+    rebuilds the neighbour list before the next step."""
+    rows = model.boxes.numpy()
+    entries = [(r["lower"].astype(np.float64), r["length"].astype(np.float64), float(r["shear_rate"]),
+                float(r["offset_time"]), float(r["offset_at"])) for r in rows]
+    lower, length, rate, offset_time, offset_at = entries[world]
+    offset_now = shear_offset_np(lower, length, rate, t, offset_time, offset_at)
+    centre = lower[2] + 0.5 * length[2]
+    new_lower, new_length = lower.copy(), length.copy()
+    new_length[2] = float(length_z)
+    new_lower[2] = centre - 0.5 * new_length[2]
+    entries[world] = (new_lower, new_length, rate, float(t), offset_now)
+    wp.launch(remap_height_kernel, dim=count, device=model.device,
+              inputs=[int(start), centre, float(new_length[2] / length[2]), float(new_lower[2]), float(new_length[2]),
+                      rate, state.x, state.v, state.v_half])
+    wp.copy(model.boxes, box_rows(entries, model.device))

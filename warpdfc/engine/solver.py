@@ -121,11 +121,7 @@ class Solver:
                                             lees_edwards=f.lees_edwards)
         #: Lees-Edwards: how fast (m/s) the sliding images move past the cell, at most
         self._image_speed = self._check_periodic_boxes() if f.periodic else 0.0
-        if self._image_speed > 0.0:
-            # chunks short enough that the images slide at most a quarter skin within one, so
-            # that the check between chunks (`_images_outran_list`) keeps every list fresh
-            fits = int(0.25 * self.skin / (self._image_speed * model.dt))
-            self.chunk = max(1, min(self.chunk, fits))
+        self._fit_chunk_to_images()
         walls_in_pair = f.walls and policy.walls_in_pair
         contact = ContactFlags.of(f, series_log=policy.series_log)
         self._pair = pair_kernel(contact, half=self.half_list, walls_in_pair=walls_in_pair,
@@ -179,6 +175,23 @@ class Solver:
         if not self.model.features.lees_edwards:
             return 0.0
         return float(np.max(np.abs(rows["shear_rate"]) * rows["length"][:, 2]))
+
+    def _fit_chunk_to_images(self) -> None:
+        """Lees-Edwards: chunks short enough that the images slide at most a quarter skin within
+        one, so that the check between chunks (`_images_outran_list`) keeps every list fresh."""
+        if self._image_speed > 0.0:
+            fits = int(0.25 * self.skin / (self._image_speed * self.model.dt))
+            self.chunk = max(1, min(self.chunk, fits))
+
+    def boxes_changed(self) -> None:
+        """The host changed the periodic boxes and moved the particles with them
+        (`warpdfc.engine.periodic.rescale_height`): check the new lengths, take the sliding
+        images' new speed (chunks only ever get shorter, so that a box that breathes does not
+        capture a graph per length), and rebuild the list before the next step."""
+        self._image_speed = self._check_periodic_boxes()
+        self._fit_chunk_to_images()
+        self.request_rebuild()
+        self.version += 1  # the host copies of the positions are stale
 
     def _images_outran_list(self, steps_ahead: int) -> bool:
         """Lees-Edwards: the sliding images will have moved a quarter of the skin past the cell

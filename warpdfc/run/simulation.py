@@ -20,6 +20,7 @@ from warpdfc.engine import kernels_insertion as ki
 from warpdfc.engine import kernels_reduce as kr
 from warpdfc.engine.model import build as build_model
 from warpdfc.engine.model import upload_walls
+from warpdfc.engine.periodic import rescale_height
 from warpdfc.engine.solver import Solver
 from warpdfc.errors import CaseFailure
 from warpdfc.physics.material import MaterialParams
@@ -358,6 +359,15 @@ class Simulation:
                               wp.array(vals, dtype=arr.dtype, device=self.device)], outputs=[arr])
         self._pending = {}
         self._written_worlds.clear()
+
+    def set_box_height(self, world, length_z: float) -> None:
+        """Give `world`'s periodic cell the height `length_z` (m) now, its particles moved
+        affinely with it (`warpdfc.engine.periodic.rescale_height`; a barostat's step)."""
+        self.ensure_not_deferred("change a periodic box")
+        self.flush_writes()  # the remap moves the positions as the host last wrote them
+        rescale_height(self.model, self.state, world.index, world.particles.start, world.n_particles,
+                       float(length_z), self.time)
+        self.solver.boxes_changed()
 
     def walls_changed(self, world: int) -> None:
         """World `world` changed a wall's motion on the host: upload its walls (with every

@@ -237,6 +237,17 @@ class World:
         # or changes speed needs new ones
         self.solver.request_rebuild()
 
+    def set_box_height(self, length_z: float) -> None:
+        """From now on give this world's periodic cell the height `length_z` (m), about its
+        centre, the particles moved affinely along z with it and the Lees-Edwards offset kept
+        continuous (a barostat's step; between chunks of steps, not from deferred work)."""
+        self.sim.set_box_height(self, length_z)
+
+    def box(self) -> tuple[np.ndarray, np.ndarray]:
+        """(lower corner, edge lengths) of this world's periodic box as it stands, m."""
+        row = self.model.boxes.numpy()[self.index]
+        return row["lower"].astype(np.float64), row["length"].astype(np.float64)
+
     def wall_position(self, index: int) -> np.ndarray:
         """Where wall `index`'s origin is now, m."""
         return self.model.wall_specs[self.index][index].position_at(self.time)

@@ -50,7 +50,7 @@ import math
 import numpy as np
 
 from warpdfc.config.schema import custom, make_error, num
-from warpdfc.errors import InputError
+from warpdfc.errors import CaseFailure, InputError
 from warpdfc.physics.material import MaterialParams
 from warpdfc.physics.tolerances import SKIN_FRACTION
 from warpdfc.result import Quantity
@@ -108,10 +108,9 @@ def check(cfg: dict) -> None:
     if any(float(g) != 0.0 for g in gravity):
         raise InputError("solver.gravity", gravity, "must be [0, 0, 0] for the rheometer: a periodic cell has no "
                          "floor, gravity would accelerate the whole cell")
-    outer = mat.aggregate_radius.largest + mat.mortar_thickness
-    cell_width = 2.0 * outer * (1.0 + SKIN_FRACTION)  # the engine's neighbour cell, at most
-    if min(sc["cell"]) <= 2.0 * cell_width:
-        raise InputError("scene.cell", sc["cell"], f"each length must exceed {2.0 * cell_width:.4g} m, two "
+    shortest = shortest_cell(mat)
+    if min(sc["cell"]) <= shortest:
+        raise InputError("scene.cell", sc["cell"], f"each length must exceed {shortest:.4g} m, two "
                          "neighbour cells (4 (r + h) plus twice the skin): the minimum image needs it")
     interval = float(cfg["output"]["interval"])
     steady = float(sc["steady_strain"]) / float(sc["rate"])
@@ -120,6 +119,75 @@ def check(cfg: dict) -> None:
         raise InputError("solver.duration", duration,
                          f"must be >= steady_strain / rate + 2 output.interval = {steady:.4g} + {2 * interval:g} s "
                          "(two snapshot intervals of steady shear)")
+
+
+class Barostat:
+    """The cell height Lz servo-controlled to a normal stress (``scene.normal_stress``), a
+    first-order (Berendsen) controller: every `interval` the normal stress P_zz of the interval
+    just ended (the exact time average of the contact virial plus the kinetic part) sets
+
+        d ln Lz / dt = (P_zz - target) / (modulus * relaxation)
+
+    for the next, with ``relaxation = barostat_strain / rate`` and ``modulus`` the mortar's
+    ``E_Nm``: a cell whose normal stress answers a strain of the height with a modulus of about
+    E_Nm relaxes to the target within ``barostat_strain`` of shear strain. The step of ln Lz is
+    at most ``MAX_STRAIN_RATE`` of the shear strain of the interval (a cell far from the target
+    approaches it at a bounded rate instead of jumping). The particles follow the height
+    affinely (`World.set_box_height`)."""
+
+    #: fastest cell strain rate |d ln Lz / dt|, as a fraction of the shear rate
+    MAX_STRAIN_RATE = 0.2
+    #: barostat steps per relaxation time: the discrete controller stays within the stable
+    #: range for cells up to about that many times stiffer than E_Nm
+    STEPS_PER_RELAXATION = 10
+    #: the cell may grow to at most this many times its start height
+    MAX_GROWTH = 3.0
+
+    def __init__(self, cfg: dict, mat: MaterialParams, case: "RheometerCase"):
+        sc = cfg["scene"]
+        self.case = case
+        self.target = float(sc["normal_stress"])
+        self.relaxation = float(sc["barostat_strain"]) / case.rate
+        self.viscosity = mat.E_Nm * self.relaxation  # Pa s
+        self.interval = self.relaxation / self.STEPS_PER_RELAXATION
+        self.duration = float(cfg["solver"]["duration"])
+        self.largest = self.MAX_GROWTH * float(case.length[2])
+        self.smallest = shortest_cell(mat)
+        self.key = "scene.normal_stress"
+
+    def times(self) -> list[float]:
+        """The barostat's steps, s: every `interval` from `interval` on, before the end."""
+        count = int(math.floor(self.duration / self.interval - 1e-9))
+        return [k * self.interval for k in range(1, count + 1)]
+
+    def step(self, world, t: float) -> None:
+        """One barostat step at `t` (a scene event): the normal stress since the last change of
+        the cell, and the cell's new height from it."""
+        case = self.case
+        since = case.changed_at
+        if t <= since["t"]:
+            return
+        virial = world.contact_virial().sum(axis=0)
+        contact = (virial - since["virial"]) / (t - since["t"])
+        P_zz = float(contact[2, 2] + case.kinetic(world.velocities(), world.positions(), world.masses())[2, 2]) \
+            / case.volume
+        limit = self.MAX_STRAIN_RATE * case.rate * (t - since["t"])
+        log_step = float(np.clip((t - since["t"]) * (P_zz - self.target) / self.viscosity, -limit, limit))
+        height = float(case.length[2]) * math.exp(log_step)
+        if not self.smallest < height < self.largest:
+            bound = ("shorter than the minimum image allows" if height <= self.smallest
+                     else f"taller than {self.MAX_GROWTH:g} times its start height")
+            raise CaseFailure(f"{self.key} = {self.target:g} Pa: the barostat would make the cell {height:.4g} m high, "
+                              f"{bound} (normal stress {P_zz:.4g} Pa at strain {case.rate * t:.3g})", world.steps)
+        case.cell_changed(t, virial, height)
+        world.set_box_height(height)
+
+
+def shortest_cell(mat: MaterialParams) -> float:
+    """The shortest periodic length the minimum image allows, m: two of the engine's neighbour
+    cells at most (4 (r + h) plus twice the skin)."""
+    outer = mat.aggregate_radius.largest + mat.mortar_thickness
+    return 2.0 * 2.0 * outer * (1.0 + SKIN_FRACTION)
 
 
 class RheometerCase:
@@ -150,32 +218,68 @@ class RheometerCase:
         self.w[:, 1] = 0.5 * self.rate  # the spin of simple shear: half the vorticity
         self.steady_start = float(sc["steady_strain"]) / self.rate
         self.last: dict = {}
-        self.samples: list = []  # per steady interval: (P (3, 3), coordination, slope of v_x(z))
+        self.samples: list = []  # per steady interval: (P (3, 3), coordination, slope, packing, Lz)
+        self.core_volume = float(np.sum(4.0 / 3.0 * math.pi * r**3))
+        # time integrals up to the last change of the cell (the volume is constant between):
+        # of the contact virial over the volume, Pa s, and of 1 / volume, s m^-3
+        self.virial_over_volume = np.zeros((3, 3))
+        self.time_over_volume = 0.0
+        self.changed_at = {"t": 0.0, "virial": np.zeros((3, 3))}
+        self.barostat = Barostat(cfg, mat, self) if sc["normal_stress"] is not None else None
 
     def stress(self, t0, t1, virial0, virial1, v, x, mass) -> np.ndarray:
         """P (3, 3), Pa, compression positive, [branch or velocity, force or velocity]: the
-        contact virial's mean over [t0, t1] plus the kinetic part of velocities `v` at `x`."""
+        contact virial's mean over [t0, t1] plus the kinetic part of velocities `v` at `x`, over
+        the volume of now (constant over [t0, t1]; see `integrals` for a cell that changed)."""
         contact = (virial1 - virial0) / (t1 - t0)
+        return (contact + self.kinetic(v, x, mass)) / self.volume
+
+    def kinetic(self, v, x, mass) -> np.ndarray:
+        """sum_i m_i u_i (x) u_i, kg m^2 s^-2, with u the velocity relative to the affine flow."""
         u = v.copy()
         u[:, 0] -= self.rate * x[:, 2]
-        kinetic = np.einsum("i,ia,ib->ab", mass, u, u)
-        return (contact + kinetic) / self.volume
+        return np.einsum("i,ia,ib->ab", mass, u, u)
+
+    def integrals(self, t, virial) -> tuple[np.ndarray, float]:
+        """(integral of the contact virial over the volume, Pa s; integral of 1 / volume, s m^-3)
+        from 0 to `t`, the engine's virial integral then being `virial`: exact, as the volume
+        changes only at the barostat's steps."""
+        since = self.changed_at
+        return (self.virial_over_volume + (virial - since["virial"]) / self.volume,
+                self.time_over_volume + (t - since["t"]) / self.volume)
+
+    def cell_changed(self, t, virial, length_z) -> None:
+        """The barostat gave the cell the height `length_z` at `t` (the engine's virial integral
+        then `virial`): close the integrals over the old volume."""
+        self.virial_over_volume, self.time_over_volume = self.integrals(t, virial)
+        self.changed_at = {"t": t, "virial": virial}
+        self.length = self.length.copy()
+        self.length[2] = length_z
+        self.volume = float(np.prod(self.length))
 
     def measure(self, sim):
         t = sim.time
         virial = sim.contact_virial().sum(axis=0)
         touch = float(sim.contact_time().sum())
         P = np.full((3, 3), np.nan)
-        coordination = float("nan")
+        coordination = packing = float("nan")
         last = self.last
+        over_volume, inverse_volume = self.integrals(t, virial)
         if last and t > last["t"]:
             v, x = sim.velocities(), sim.positions()
-            P = self.stress(last["t"], t, last["virial"], virial, v, x, sim.masses())
-            coordination = (touch - last["touch"]) / ((t - last["t"]) * len(self.x))
+            span = t - last["t"]
+            if self.barostat is None:  # one volume: as before the barostat, to the last bit
+                P = self.stress(last["t"], t, last["virial"], virial, v, x, sim.masses())
+                packing = self.packing
+            else:  # the contact part over the interval's volumes, the kinetic part over today's
+                P = (over_volume - last["over_volume"]) / span + self.kinetic(v, x, sim.masses()) / self.volume
+                packing = self.core_volume * (inverse_volume - last["inverse_volume"]) / span
+            coordination = (touch - last["touch"]) / (span * len(self.x))
             if last["t"] >= self.steady_start - 1e-9:
-                self.samples.append((P, coordination, float(np.polyfit(x[:, 2], v[:, 0], 1)[0])))
-        last.update(t=t, virial=virial, touch=touch)
-        return {
+                self.samples.append((P, coordination, float(np.polyfit(x[:, 2], v[:, 0], 1)[0]), packing,
+                                     float(self.length[2])))
+        last.update(t=t, virial=virial, touch=touch, over_volume=over_volume, inverse_volume=inverse_volume)
+        series = {
             "cell_shear_stress": (-P[2, 0], "Pa", "shear stress sigma_zx of the cell over the last snapshot "
                                                   "interval (virial)"),
             "cell_normal_stress": (P[2, 2], "Pa", "normal stress -sigma_zz of the cell over the last snapshot "
@@ -183,10 +287,15 @@ class RheometerCase:
             "cell_coordination": (coordination, "1", "pair contacts per particle over the last snapshot interval"),
             "shear_strain": (self.rate * t, "1", "shear strain (rate * time)"),
         }
+        if self.barostat is not None:
+            series["cell_packing_fraction"] = (packing, "1", "aggregate volume fraction of the cell, mean over the "
+                                                             "last snapshot interval")
+            series["cell_height"] = (float(self.length[2]), "m", "height Lz of the cell (gradient axis) now")
+        return series
 
     def finish(self, sim):
         nan = float("nan")
-        tau = sigma = pressure = coordination = sem = slope = nan
+        tau = sigma = pressure = coordination = sem = slope = normal_sem = nan
         if self.samples:
             P = np.array([s[0] for s in self.samples])
             shear = -P[:, 2, 0]
@@ -197,6 +306,7 @@ class RheometerCase:
             slope = float(np.mean([s[2] for s in self.samples]))
             if len(shear) > 1:
                 sem = float(shear.std(ddof=1) / math.sqrt(len(shear)))
+                normal_sem = float(P[:, 2, 2].std(ddof=1) / math.sqrt(len(shear)))
         metrics = {
             "shear_stress": Quantity(tau, "Pa", "steady shear stress sigma_zx of the periodic cell (virial, mean "
                                                 "over the steady snapshot intervals)"),
@@ -206,6 +316,8 @@ class RheometerCase:
             "apparent_viscosity": Quantity(tau / self.rate, "Pa s", "shear_stress / rate"),
             "stress_ratio": Quantity(tau / sigma if sigma else nan, "1", "shear_stress / normal_stress"),
             "packing_fraction": Quantity(self.packing, "1", "aggregate volume fraction of the cell"),
+            "normal_stress_sem": Quantity(normal_sem, "Pa", "standard error of the mean of the steady intervals' "
+                                                            "normal stress (intervals taken as independent)"),
             "coordination": Quantity(coordination, "1", "steady mean number of pair contacts per particle"),
             "bulk_shear_rate": Quantity(slope, "s-1", "slope of v_x against z over the cell (least squares), mean "
                                                       "over the steady snapshots: rate when the flow is homogeneous"),
@@ -214,6 +326,13 @@ class RheometerCase:
             "shear_stress_sem": Quantity(sem, "Pa", "standard error of the mean of the steady intervals' shear "
                                                     "stress (intervals taken as independent)"),
         }
+        if self.barostat is not None and self.samples:
+            metrics["packing_fraction"] = Quantity(
+                float(np.mean([s[3] for s in self.samples])), "1",
+                "aggregate volume fraction of the cell, mean over the steady snapshot intervals (barostat)")
+            metrics["cell_height"] = Quantity(float(np.mean([s[4] for s in self.samples])), "m",
+                                              "height Lz of the cell at the ends of the steady intervals, mean")
+            metrics["normal_stress_target"] = Quantity(self.barostat.target, "Pa", "scene.normal_stress")
         return metrics
 
     def setup(self) -> SceneSetup:
@@ -225,6 +344,8 @@ class RheometerCase:
             measure=self.measure, finish=self.finish, measure_reads=("v", "virial", "contact_time"),
             periodic=(True, True, True), box_lower=self.lower, box_length=length, shear_rate=self.rate,
         )
+        if self.barostat is not None:
+            setup.events, setup.on_event = self.barostat.times(), self.barostat.step
         setup.scene = self  # for tests and scripts
         return setup
 
@@ -241,6 +362,13 @@ class RheometerScene(Scene):
                                 doc="sum of 4/3 pi r^3 over the cell volume (whole FCC cells per axis come as "
                                     "close as the cell allows; the metric packing_fraction is the value reached)"),
         "steady_strain": num(1.0, "1", "shear strain before the stress is averaged", ge=0),
+        "normal_stress": num(None, "Pa", "prescribed normal stress on planes normal to the gradient", gt=0,
+                             null="constant volume",
+                             doc="a barostat moves the cell height Lz (the particles affinely with it) until the "
+                                 "time-averaged P_zz (compression positive) equals it"),
+        "barostat_strain": num(0.2, "1", "relaxation of the barostat, in shear strain", gt=0,
+                               doc="the cell height relaxes as d ln Lz/dt = (P_zz - normal_stress) / (E_Nm "
+                                   "barostat_strain / rate); read only with normal_stress"),
         "jitter": num(0.05, "1", "random jitter of the start lattice, fraction of the spacing", ge=0, lt=0.5),
     }
     convergence_metric = "shear_stress"
