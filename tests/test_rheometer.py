@@ -50,6 +50,10 @@ def test_short_rheometer_run_gives_a_finite_positive_shear_stress():
     assert 0 < m["coordination"] <= 12.5 and 0 < m["packing_fraction"] < 0.74
     assert np.isfinite(m["normal_stress"]) and 0 < m["shear_stress_sem"] < m["shear_stress"]
     assert 0 < m["bulk_shear_rate"] < 2 * 20.0
+    # constant volume (scene.normal_stress null) steps as before the barostat: these are this
+    # case's results on the engine of commit 2e5561a, to the last bit (positions too, checked then)
+    assert m["shear_stress"] == 376.3430896729754 and m["normal_stress"] == 1392.2454360460738
+    assert m["coordination"] == 11.363863429275876 and "steady_cell_height" not in m
 
 
 @pytest.mark.parametrize("key,value,fragment", [
@@ -61,6 +65,9 @@ def test_short_rheometer_run_gives_a_finite_positive_shear_stress():
     ("scene.packing_fraction", "0.7", "can interpenetrate"),
     ("solver.gravity", "[0,0,-9.81]", "must be [0, 0, 0]"),
     ("scene.steady_strain", "10", None),  # longer than the run: solver.duration is named
+    ("scene.normal_stress", "-100", "must be null (constant volume) or a number > 0"),
+    ("scene.normal_stress", "0", "must be null (constant volume) or a number > 0"),
+    ("scene.barostat_strain", "0", "must be a number > 0"),
 ])
 def test_bad_rheometer_keys_exit_2_with_one_error_line(key, value, fragment, tmp_path, capsys):
     from warpdfc.cli import main
@@ -98,3 +105,35 @@ def test_rheometer_worlds_of_a_batch_equal_their_cases_run_alone():
         assert got.metrics["shear_stress"].value == pytest.approx(alone.metrics["shear_stress"].value, rel=1e-6)
     assert results[0].metrics["shear_stress"].value != pytest.approx(results[1].metrics["shear_stress"].value,
                                                                        rel=0.05)
+
+
+def test_barostat_drives_the_normal_stress_to_its_target_from_above_and_below():
+    """The smallest cell (three FCC cells a side, 108 particles) at 20 1/s, at constant volume a
+    normal stress of about 1.4 kPa (the test above): prescribed 600 Pa the barostat lets the cell
+    grow, 2500 Pa it squeezes it, and over strain 1-2 the mean P_zz is the target within three
+    standard errors of the mean, the packing fraction the aggregate volume over the mean cell."""
+    from warpdfc.run.simulation import Simulation
+    from warpdfc.validation.sweep import validate_config
+
+    def config(target):
+        return validate_config({
+            "name": "t", "seed": 3,
+            "material": {"aggregate_radius": 0.002, "mortar_thickness": 0.0015, "tau0": 50, "eta_inf": 4,
+                         "sigma_t": 200},
+            "scene": {"kind": "rheometer", "rate": 20.0, "cell": [0.024, 0.024, 0.024], "steady_strain": 1.0,
+                      "normal_stress": target},
+            "solver": {"duration": 0.1, "gravity": [0, 0, 0]}, "output": {"interval": 0.005, "fields": []}})
+
+    low, high = Simulation([config(600.0), config(2500.0)], device="cpu").run_all()
+    for result, target in ((low, 600.0), (high, 2500.0)):
+        m = {k: float(q.value) for k, q in result.metrics.items()}
+        assert m["steady_samples"] == 10 and m["normal_stress_target"] == target, m
+        assert abs(m["normal_stress"] - target) < 3.0 * m["normal_stress_sem"], (m["normal_stress"], target)
+        heights = np.asarray(result.series["cell_height"].value, float)
+        assert np.isclose(m["packing_fraction"], 108 * 4 / 3 * np.pi * 0.002**3 / (0.024**2 * m["steady_cell_height"]),
+                          rtol=0.01)
+        assert m["shear_stress"] > 0
+    grown = np.asarray(low.series["cell_height"].value, float)
+    squeezed = np.asarray(high.series["cell_height"].value, float)
+    assert grown[-1] > 1.03 * 0.024 and squeezed[-1] < 0.97 * 0.024
+    assert high.metrics["packing_fraction"].value > 0.2618 > low.metrics["packing_fraction"].value

@@ -89,3 +89,67 @@ def test_contact_virial_equals_numpy_virial_of_the_pair_law(device, cell):
     assert contacts == 2 * touching
     scale = np.abs(want).max()
     np.testing.assert_allclose(got, want, rtol=2e-4, atol=2e-4 * scale)
+
+
+def test_contact_virial_after_the_cell_height_changed_equals_brute_force_minimum_image(device, cell):
+    """A barostat's step (`World.set_box_height`): a cell 8 % taller, sheared since t = 0, is
+    brought to the height of `cell` at T_CHANGE; the centres follow affinely (to float64
+    round-off), the x velocities with the affine flow, and the Lees-Edwards offset is re-based:
+    at TIME the pairs' virial equals the reference law's over the minimum image found image by
+    image among all 27 translates, with the sliding shift the integral of RATE Lz(t) dt (not a
+    formula of the engine's), pairs across the z faces that moved among them."""
+    from warpdfc.run.simulation import Simulation
+
+    x, v, w = cell
+    t_change, taller = 0.01, 1.08 * LENGTH[2]
+    centre = LOWER[2] + 0.5 * LENGTH[2]
+    lower0, length0 = LOWER.copy(), LENGTH.copy()
+    lower0[2], length0[2] = centre - 0.5 * taller, taller
+    x0, v0 = x.copy(), v.copy()
+    x0[:, 2] = centre + (x[:, 2] - centre) * (taller / LENGTH[2])
+    v0[:, 0] += RATE * (x0[:, 2] - x[:, 2])
+    wp_device, options = engine_device(device)
+    setup = make_setup(x0, R_AGG, H_MORTAR, v=v0, w=w)
+    setup.periodic, setup.box_lower, setup.box_length, setup.shear_rate = (True,) * 3, lower0, length0, RATE
+    setup.needs.virial = True
+    dt = 1e-6
+    sim = Simulation(engine_config(material=MAT, solver={"dt": dt, "check_dt": False, "gravity": [0, 0, 0]}),
+                     device=wp_device, setup=setup, solver_options=options)
+    sim.state.time.assign(np.array([t_change]))
+    sim.world.set_box_height(LENGTH[2])
+    lower, length = sim.world.box()
+    np.testing.assert_allclose(lower, LOWER, rtol=0, atol=1e-15)
+    assert np.array_equal(length, LENGTH)
+    np.testing.assert_allclose(sim.world.positions(), x, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(sim.world.velocities(), v, rtol=0, atol=1e-6)  # float32 velocities
+    sim.state.time.assign(np.array([TIME]))
+    sim.solver.request_rebuild()
+    sim.advance(1)
+    got = sim.world.contact_virial().sum(axis=0) / float(np.float32(dt))
+
+    offset = (RATE * taller * t_change + RATE * LENGTH[2] * (TIME - t_change)) % LENGTH[0]
+    mat = ref.Material(**MAT)
+    want = np.zeros((3, 3))
+    touching = across_z = 0
+    for i in range(len(x)):
+        best = None
+        for n in np.ndindex(3, 3, 3):
+            n = np.array(n) - 1
+            d_all = x + n * LENGTH + np.array([n[2] * offset, 0.0, 0.0]) - x[i]
+            dist = np.linalg.norm(d_all, axis=1)
+            best = (dist, d_all, n[2]) if best is None else best
+            closer = dist < best[0]
+            best = (np.where(closer, dist, best[0]), np.where(closer[:, None], d_all, best[1]),
+                    np.where(closer, n[2], best[2]))
+        for j in range(i + 1, len(x)):
+            dist, d, nz = best[0][j], best[1][j], best[2][j]
+            if dist >= 2 * (R_AGG + H_MORTAR):
+                continue
+            out = ref.pair(x[i], x[i] + d, v[i], v[j] + [nz * RATE * LENGTH[2], 0, 0], w[i], w[j], R_AGG, R_AGG,
+                           H_MORTAR, H_MORTAR, mat, np.zeros(3), dt)
+            want += np.outer(-d, out["F_i"])
+            touching += 1
+            across_z += nz != 0
+    assert touching > 40 and across_z >= 2
+    scale = np.abs(want).max()
+    np.testing.assert_allclose(got, want, rtol=2e-4, atol=2e-4 * scale)

@@ -299,14 +299,14 @@ def remap_height_kernel(
         v_half_out[i] = wp.vec3f(vh[0] + dv, vh[1], vh[2])
 
 
-def rescale_height(model, state, world: int, start: int, count: int, length_z: float, t: float) -> None:
+def rescale_height(model, state, world: int, start: int, count: int, length_z: float, t: float) -> float:
     """Give world `world` (its particles `start` to `start + count`) the cell height `length_z`
     (m) at time `t` (s), about the cell's centre: the box (`model.boxes`, updated in place, so
     that captured graphs read the new one), the centres moved affinely along z with it
     (`remap_height_kernel`), and the Lees-Edwards offset re-based at `t`, so that it stays
     continuous and grows at ``shear_rate length_z`` from then on: LAMMPS' ``fix deform`` of
-    the z length with ``remap x`` (and ``remap v`` for the sliding images). The caller
-    rebuilds the neighbour list before the next step."""
+    the z length with ``remap x`` (and ``remap v`` for the sliding images). Returns the change
+    of the height, m, for the neighbour list's bookkeeping (`Solver.boxes_changed`)."""
     rows = model.boxes.numpy()
     entries = [(r["lower"].astype(np.float64), r["length"].astype(np.float64), float(r["shear_rate"]),
                 float(r["offset_time"]), float(r["offset_at"])) for r in rows]
@@ -321,3 +321,4 @@ def rescale_height(model, state, world: int, start: int, count: int, length_z: f
               inputs=[int(start), centre, float(new_length[2] / length[2]), float(new_lower[2]), float(new_length[2]),
                       rate, state.x, state.v, state.v_half])
     wp.copy(model.boxes, box_rows(entries, model.device))
+    return float(new_length[2] - length[2])

@@ -121,6 +121,7 @@ class Solver:
                                             lees_edwards=f.lees_edwards)
         #: Lees-Edwards: how fast (m/s) the sliding images move past the cell, at most
         self._image_speed = self._check_periodic_boxes() if f.periodic else 0.0
+        self._box_drift = 0.0  # m: how far the periodic lengths changed since the last list build
         self._fit_chunk_to_images()
         walls_in_pair = f.walls and policy.walls_in_pair
         contact = ContactFlags.of(f, series_log=policy.series_log)
@@ -183,21 +184,24 @@ class Solver:
             fits = int(0.25 * self.skin / (self._image_speed * self.model.dt))
             self.chunk = max(1, min(self.chunk, fits))
 
-    def boxes_changed(self) -> None:
-        """The host changed the periodic boxes and moved the particles with them
-        (`warpdfc.engine.periodic.rescale_height`): check the new lengths, take the sliding
-        images' new speed (chunks only ever get shorter, so that a box that breathes does not
-        capture a graph per length), and rebuild the list before the next step."""
+    def boxes_changed(self, length_change: float) -> None:
+        """The host changed the periodic boxes by at most `length_change` (m) along an axis and
+        moved the particles with them (`warpdfc.engine.periodic.rescale_height`): check the new
+        lengths and take the sliding images' new speed (chunks only ever get shorter, so that a
+        box that breathes does not capture a graph per length). The list stays: the particles'
+        own moves are watched by the integrator as ever, and the images across a face have moved
+        by the length's change on top of them, which counts with the sliding images' drift
+        (`_images_outran_list`) until the next build."""
         self._image_speed = self._check_periodic_boxes()
         self._fit_chunk_to_images()
-        self.request_rebuild()
+        self._box_drift += abs(float(length_change))
         self.version += 1  # the host copies of the positions are stale
 
     def _images_outran_list(self, steps_ahead: int) -> bool:
         """Lees-Edwards: the sliding images will have moved a quarter of the skin past the cell
         since the last build within the next `steps_ahead` steps (the particles' own motion is
         watched by the integrator; this is the images' shift on top of it)."""
-        drift = self._image_speed * (self._steps_since_build + steps_ahead) * self.model.dt
+        drift = self._image_speed * (self._steps_since_build + steps_ahead) * self.model.dt + self._box_drift
         return drift > 0.25 * self.skin
 
     # -- neighbour list -------------------------------------------------------------------
@@ -213,6 +217,7 @@ class Solver:
         s.rebuild.zero_()
         self.rebuilds += 1
         self._steps_since_build = 0
+        self._box_drift = 0.0
 
     def _wall_speed(self) -> float:
         """The fastest wall's speed over all worlds, m/s, from the host copy of the wall rows
@@ -313,7 +318,7 @@ class Solver:
         while n_steps > 0:
             k = min(n_steps, self.chunk)
             if (self._rebuild_now or self._walls_outran_masks() or self._flag_raised(every=first)
-                    or (self._image_speed > 0.0 and self._images_outran_list(k))):
+                    or ((self._image_speed > 0.0 or self._box_drift > 0.0) and self._images_outran_list(k))):
                 self._build_neighbours()
                 self._rebuild_now = False
                 self._pending_flags.clear()  # raised before this build: answered by it

@@ -365,9 +365,9 @@ class Simulation:
         affinely with it (`warpdfc.engine.periodic.rescale_height`; a barostat's step)."""
         self.ensure_not_deferred("change a periodic box")
         self.flush_writes()  # the remap moves the positions as the host last wrote them
-        rescale_height(self.model, self.state, world.index, world.particles.start, world.n_particles,
-                       float(length_z), self.time)
-        self.solver.boxes_changed()
+        change = rescale_height(self.model, self.state, world.index, world.particles.start, world.n_particles,
+                                float(length_z), self.time)
+        self.solver.boxes_changed(change)
 
     def walls_changed(self, world: int) -> None:
         """World `world` changed a wall's motion on the host: upload its walls (with every

@@ -136,10 +136,11 @@ class Barostat:
     affinely (`World.set_box_height`)."""
 
     #: fastest cell strain rate |d ln Lz / dt|, as a fraction of the shear rate
-    MAX_STRAIN_RATE = 0.2
-    #: barostat steps per relaxation time: the discrete controller stays within the stable
-    #: range for cells up to about that many times stiffer than E_Nm
-    STEPS_PER_RELAXATION = 10
+    MAX_STRAIN_RATE = 0.5
+    #: barostat steps per relaxation time: the discrete controller (gain per step
+    #: modulus_true / (E_Nm STEPS_PER_RELAXATION)) approaches the target without overshoot for
+    #: cells up to that many times stiffer than E_Nm (measured: 0.1-0.5 E_Nm, docs/rheometer.md)
+    STEPS_PER_RELAXATION = 5
     #: the cell may grow to at most this many times its start height
     MAX_GROWTH = 3.0
 
@@ -330,8 +331,9 @@ class RheometerCase:
             metrics["packing_fraction"] = Quantity(
                 float(np.mean([s[3] for s in self.samples])), "1",
                 "aggregate volume fraction of the cell, mean over the steady snapshot intervals (barostat)")
-            metrics["cell_height"] = Quantity(float(np.mean([s[4] for s in self.samples])), "m",
-                                              "height Lz of the cell at the ends of the steady intervals, mean")
+            metrics["steady_cell_height"] = Quantity(float(np.mean([s[4] for s in self.samples])), "m",
+                                                     "height Lz of the cell at the ends of the steady intervals, "
+                                                     "mean (series cell_height)")
             metrics["normal_stress_target"] = Quantity(self.barostat.target, "Pa", "scene.normal_stress")
         return metrics
 
@@ -366,7 +368,7 @@ class RheometerScene(Scene):
                              null="constant volume",
                              doc="a barostat moves the cell height Lz (the particles affinely with it) until the "
                                  "time-averaged P_zz (compression positive) equals it"),
-        "barostat_strain": num(0.2, "1", "relaxation of the barostat, in shear strain", gt=0,
+        "barostat_strain": num(0.02, "1", "relaxation of the barostat, in shear strain", gt=0,
                                doc="the cell height relaxes as d ln Lz/dt = (P_zz - normal_stress) / (E_Nm "
                                    "barostat_strain / rate); read only with normal_stress"),
         "jitter": num(0.05, "1", "random jitter of the start lattice, fraction of the spacing", ge=0, lt=0.5),
