@@ -4,7 +4,9 @@ Geometry and flow: a cell ``cell = [Lx, Ly, Lz]`` centred on the origin, periodi
 three axes, sheared at ``rate`` by Lees-Edwards boundaries (`warpdfc.engine.periodic`): flow
 along x, gradient along z, the image of the cell across the upper z face sliding along +x at
 ``rate Lz``. No walls, no gravity (a periodic cell has no floor: a non-zero ``solver.gravity``
-is refused). The volume is constant.
+is refused). The volume is constant, unless ``normal_stress`` (Pa) is given: then a barostat
+(`Barostat`) moves the cell height Lz, the particles affinely with it, until the time-averaged
+P_zz equals it (``packing_fraction`` then sets only the start).
 
 Start: a face-centred cubic lattice (cube axes along x, y, z) of whole cubic cells per axis,
 each axis stretched or squeezed a little so that the lattice is periodic with the cell, at the
@@ -29,13 +31,18 @@ the virial every step); the kinetic part is taken at the end of each interval.
   convention), the normal stress on those planes; ``pressure`` = trace(P) / 3;
 - ``apparent_viscosity`` = shear_stress / rate; ``stress_ratio`` = shear_stress / normal_stress
   (the friction coefficient mu of granular rheology);
-- ``packing_fraction`` (aggregate volume over the cell volume, constant here) and
+- ``packing_fraction`` (aggregate volume over the cell volume; with the barostat its mean over
+  the steady intervals, the series ``cell_packing_fraction``, and the height ``cell_height``,
+  ``steady_cell_height``) and
   ``coordination`` (mean number of pair contacts, outer spheres overlapping, per particle);
 - ``bulk_shear_rate``: the least-squares slope of v_x against z over the cell at the ends of the
   steady intervals, averaged, 1/s: ``rate`` when the flow is homogeneous, less when the shear
   localises in a band (as in the closed cell's metric of that name);
 - each averaged over the snapshot intervals that start at or after the shear strain
   ``steady_strain`` (``rate * t``), to the end.
+
+With the barostat the volume is constant between its steps, so the contact part of each
+interval is the exact sum of the virial's increments over the volume of each step.
 
 Error: the standard error of the mean of the steady intervals' shear stress over that mean
 (treating the intervals as independent; intervals shorter than the stress's correlation time
@@ -136,7 +143,7 @@ class Barostat:
     affinely (`World.set_box_height`)."""
 
     #: fastest cell strain rate |d ln Lz / dt|, as a fraction of the shear rate
-    MAX_STRAIN_RATE = 0.5
+    MAX_STRAIN_RATE = 0.2
     #: barostat steps per relaxation time: the discrete controller (gain per step
     #: modulus_true / (E_Nm STEPS_PER_RELAXATION)) approaches the target without overshoot for
     #: cells up to that many times stiffer than E_Nm (measured: 0.1-0.5 E_Nm, docs/rheometer.md)
