@@ -110,11 +110,10 @@ def test_rheometer_worlds_of_a_batch_equal_their_cases_run_alone():
 def test_barostat_drives_the_normal_stress_to_its_target_from_above_and_below():
     """The smallest cell (three FCC cells a side, 108 particles) at 40 1/s, whose normal stress
     at constant volume is about 1.4 kPa (at 20 1/s: the test above): prescribed 600 Pa the
-    barostat lets the cell grow, 2500 Pa it squeezes it, and over strain 1-1.5 the mean P_zz is
-    the target within 10 % (measured 626 +- 10 and 2477 +- 10 Pa: after the start lattice's dilation
-    at strain 0.5 the cell still creeps towards the target here; docs/rheometer.md has the
-    longer runs, within a standard error), the packing fraction the aggregate volume over the
-    mean cell."""
+    barostat lets the cell grow, 2500 Pa it squeezes it (after the start lattice's dilation
+    peaks at 4 kPa near strain 0.5), and over strain 1-1.5 the mean P_zz is the target within
+    three standard errors of the mean, each under 1 % of it (measured 601.6 +- 1.5 and
+    2489 +- 6 Pa), the packing fraction the aggregate volume over the mean cell."""
     from warpdfc.run.simulation import Simulation
     from warpdfc.validation.sweep import validate_config
 
@@ -131,8 +130,8 @@ def test_barostat_drives_the_normal_stress_to_its_target_from_above_and_below():
     for result, target in ((low, 600.0), (high, 2500.0)):
         m = {k: float(q.value) for k, q in result.metrics.items()}
         assert m["steady_samples"] == 10 and m["normal_stress_target"] == target
-        assert abs(m["normal_stress"] - target) < 0.1 * target, (m["normal_stress"], target)
-        assert 0 < m["normal_stress_sem"] < 0.05 * target
+        assert abs(m["normal_stress"] - target) < 3.0 * m["normal_stress_sem"], (m["normal_stress"], target)
+        assert 0 < m["normal_stress_sem"] < 0.01 * target
         assert np.isclose(m["packing_fraction"],
                           108 * 4 / 3 * np.pi * 0.002**3 / (0.024**2 * m["steady_cell_height"]), rtol=0.01)
         assert m["shear_stress"] > 0

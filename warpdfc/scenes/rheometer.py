@@ -135,18 +135,22 @@ class Barostat:
 
         d ln Lz / dt = (P_zz - target) / (modulus * relaxation)
 
-    for the next, with ``relaxation = barostat_strain / rate`` and ``modulus`` the mortar's
-    ``E_Nm``: a cell whose normal stress answers a strain of the height with a modulus of about
-    E_Nm relaxes to the target within ``barostat_strain`` of shear strain. The step of ln Lz is
-    at most ``MAX_STRAIN_RATE`` of the shear strain of the interval (a cell far from the target
-    approaches it at a bounded rate instead of jumping). The particles follow the height
-    affinely (`World.set_box_height`)."""
+    for the next, with ``relaxation = barostat_strain / rate`` and ``modulus`` =
+    ``STIFFNESS_PER_STRESS`` times the target: a cell whose normal stress answers a strain of
+    the height with that modulus relaxes to the target within ``barostat_strain`` of shear
+    strain. A sheared paste's modulus scales with its stress (measured 1-60 times P_zz, against
+    0.006-0.5 times the mortar's E_Nm, docs/rheometer.md), so the stress, not E_Nm, sets it. The
+    step of ln Lz is at most ``MAX_STRAIN_RATE`` of the shear strain of the interval (a cell far
+    from the target approaches it at a bounded rate instead of jumping). The particles follow
+    the height affinely (`World.set_box_height`)."""
 
     #: fastest cell strain rate |d ln Lz / dt|, as a fraction of the shear rate
     MAX_STRAIN_RATE = 0.2
+    #: the cell's modulus assumed, over the target stress
+    STIFFNESS_PER_STRESS = 10.0
     #: barostat steps per relaxation time: the discrete controller (gain per step
-    #: modulus_true / (E_Nm STEPS_PER_RELAXATION)) approaches the target without overshoot for
-    #: cells up to that many times stiffer than E_Nm (measured: 0.1-0.5 E_Nm, docs/rheometer.md)
+    #: modulus_true / (modulus STEPS_PER_RELAXATION)) approaches the target without overshoot
+    #: for cells up to that many times stiffer than assumed
     STEPS_PER_RELAXATION = 5
     #: the cell may grow to at most this many times its start height
     MAX_GROWTH = 3.0
@@ -156,7 +160,7 @@ class Barostat:
         self.case = case
         self.target = float(sc["normal_stress"])
         self.relaxation = float(sc["barostat_strain"]) / case.rate
-        self.viscosity = mat.E_Nm * self.relaxation  # Pa s
+        self.viscosity = self.STIFFNESS_PER_STRESS * self.target * self.relaxation  # Pa s
         self.interval = self.relaxation / self.STEPS_PER_RELAXATION
         self.duration = float(cfg["solver"]["duration"])
         self.largest = self.MAX_GROWTH * float(case.length[2])
@@ -376,8 +380,8 @@ class RheometerScene(Scene):
                              doc="a barostat moves the cell height Lz (the particles affinely with it) until the "
                                  "time-averaged P_zz (compression positive) equals it"),
         "barostat_strain": num(0.02, "1", "relaxation of the barostat, in shear strain", gt=0,
-                               doc="the cell height relaxes as d ln Lz/dt = (P_zz - normal_stress) / (E_Nm "
-                                   "barostat_strain / rate); read only with normal_stress"),
+                               doc="the cell height relaxes as d ln Lz/dt = (P_zz - normal_stress) / (10 "
+                                   "normal_stress barostat_strain / rate); read only with normal_stress"),
         "jitter": num(0.05, "1", "random jitter of the start lattice, fraction of the spacing", ge=0, lt=0.5),
     }
     convergence_metric = "shear_stress"
