@@ -265,6 +265,7 @@ def minimum_image_np(d: np.ndarray, lower, length, periodic, shear_rate: float =
 
 @wp.kernel(module="unique")
 def remap_height_kernel(
+    # In:
     start: wp.int32,
     centre_z: wp.float64,
     scale: wp.float64,

@@ -177,6 +177,7 @@ class Barostat:
         the cell, and the cell's new height from it."""
         case = self.case
         since = case.changed_at
+        t = world.time  # the step the event runs at (within dt of its nominal time)
         if t <= since["t"]:
             return
         virial = world.contact_virial().sum(axis=0)
