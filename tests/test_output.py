@@ -263,3 +263,15 @@ def test_summary_table_shows_each_metric_with_its_error_bar():
     assert lines[0].split() == ["case", "strand_width", "[m]", "area_ratio", "[1]", "error", "[1]", "status"]
     assert "0.02809 ± 0.0023" in lines[2] and "±" not in lines[3] and "0.02345" in lines[3]
     assert "strand_width_error" not in lines[0]
+
+
+def test_summary_table_shows_a_metric_two_scenes_list_once():
+    """shear and rheometer both list shear_stress and apparent_viscosity first: one column each."""
+    assert len(output.SUMMARY_FIRST) == len(set(output.SUMMARY_FIRST))
+    ds = xr.Dataset(
+        {"status": ("case", np.array(["ok"], dtype=object)),
+         "shear_stress": ("case", [341.5], {"units": "Pa"}),
+         "apparent_viscosity": ("case", [34.1], {"units": "Pa s"})},
+        coords={"case": ["a"]})
+    head = output.summary_table(ds).splitlines()[0].split()
+    assert head.count("shear_stress") == 1 and head.count("apparent_viscosity") == 1

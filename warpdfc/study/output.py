@@ -548,7 +548,7 @@ def sweep_dataset(case_ids, params, summaries, param_meta, attrs) -> xr.Dataset:
 
 #: Metrics shown in the summary table when a sweep has them (in this order: each scene's
 #: `warpdfc.scenes.base.Scene.summary_metrics`, scenes in registry order), then the others.
-SUMMARY_FIRST = tuple(m for kind in kinds() for m in scene_class(kind).summary_metrics)
+SUMMARY_FIRST = tuple(dict.fromkeys(m for kind in kinds() for m in scene_class(kind).summary_metrics))  # once each
 #: Row variables that the table leaves out (bookkeeping, not results).
 SUMMARY_SKIP = ("status", "steps", "n_particles", "dt", "wall_time", "traceback", "error_wall_time",
                 "viscous_treatment")
