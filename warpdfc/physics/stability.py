@@ -86,12 +86,18 @@ def viscous_treatment(cfg: dict, *, walls=(), spin: bool = True, aggregate_radiu
     (`measures_contact_forces`: the implicit treatment filters each particle's summed force, so
     a virial or a plate's force would no longer be the one that moves the particles). Traits as
     for `bounds_for`."""
+    mat, contacts = _step_materials(cfg, walls)
+    return _treatment(cfg, mat, contacts, spin=spin, aggregate_radius=aggregate_radius, drive_rate=drive_rate,
+                      speed_limited_dt=speed_limited_dt, measures_contact_forces=measures_contact_forces)
+
+
+def _treatment(cfg: dict, mat: MaterialParams, contacts, *, spin, aggregate_radius, drive_rate, speed_limited_dt,
+               measures_contact_forces) -> str:
     asked = cfg["solver"].get("viscous", "auto")
     if asked != "auto":
         return asked
     if cfg["solver"].get("integrator", "symplectic_euler") != "symplectic_euler" or measures_contact_forces:
         return "explicit"
-    mat, contacts = _step_materials(cfg, walls)
     if _without_explicit_bound(mat, contacts) is not None:
         return "implicit"
     b = _bounds(cfg, mat, contacts, spin=spin, aggregate_radius=aggregate_radius, drive_rate=drive_rate,
@@ -105,17 +111,18 @@ def bounds_for(cfg: dict, *, walls=(), spin: bool = True, aggregate_radius: floa
                drive_rate: float = 0.0, speed_limited_dt: float = math.inf,
                measures_contact_forces: bool = False) -> dict:
     """Stable-step bounds (s) for a validated case config (smallest particle, see
-    `stable_dt_bounds`), with the viscous treatment it runs with (`viscous_treatment`).
+    `stable_dt_bounds`), with the viscous treatment it runs with (`viscous_treatment`), which the
+    dict also holds as ``viscous_treatment``.
     `walls`: the scene's walls as (padding m, material overrides) pairs,
     `aggregate_radius`: its smallest aggregate radius (default: the smallest
     ``material.aggregate_radius`` allows), `drive_rate`: the fastest strain rate its imposed
     speeds drive, 1/s, `speed_limited_dt`: the longest step the neighbour list follows its
     imposed speeds at, s, `measures_contact_forces`: the scene's metrics are contact forces
     (all from `warpdfc.scenes.step_traits`; only `viscous_treatment` reads the last two)."""
-    traits = dict(walls=walls, spin=spin, aggregate_radius=aggregate_radius, drive_rate=drive_rate,
-                  speed_limited_dt=speed_limited_dt, measures_contact_forces=measures_contact_forces)
-    implicit = viscous_treatment(cfg, **traits) == "implicit"
     mat, contacts = _step_materials(cfg, walls)
+    treatment = _treatment(cfg, mat, contacts, spin=spin, aggregate_radius=aggregate_radius, drive_rate=drive_rate,
+                           speed_limited_dt=speed_limited_dt, measures_contact_forces=measures_contact_forces)
+    implicit = treatment == "implicit"
     unbounded = None if implicit else _without_explicit_bound(mat, contacts)
     if unbounded is not None:
         raise InputError(
@@ -123,8 +130,9 @@ def bounds_for(cfg: dict, *, walls=(), spin: bool = True, aggregate_radius: floa
             "must be >= 1 with tau0 = 0 and explicit viscous stresses: without a yield stress the "
             "viscosity eta_inf gdot^(n-1) of a shear-thinning mortar grows without bound as the rate "
             "falls, and no explicit step is stable; give tau0 > 0, n >= 1, or solver.viscous: implicit or auto")
-    return _bounds(cfg, mat, contacts, spin=spin, aggregate_radius=aggregate_radius, drive_rate=drive_rate,
-                   implicit=implicit)
+    bounds = _bounds(cfg, mat, contacts, spin=spin, aggregate_radius=aggregate_radius, drive_rate=drive_rate,
+                     implicit=implicit)
+    return {**bounds, "viscous_treatment": treatment}
 
 
 def choose_dt(cfg: dict, **traits) -> float:
@@ -134,8 +142,9 @@ def choose_dt(cfg: dict, **traits) -> float:
     dt = cfg["solver"]["dt"]
     interval = float(cfg["output"]["interval"])
     if dt == "auto":
-        raw = float(cfg["solver"].get("safety", 0.5)) * bounds_for(cfg, **traits)["bound"]
-        if cfg["solver"].get("viscous", "auto") == "auto" and viscous_treatment(cfg, **traits) == "implicit":
+        b = bounds_for(cfg, **traits)
+        raw = float(cfg["solver"].get("safety", 0.5)) * b["bound"]
+        if cfg["solver"].get("viscous", "auto") == "auto" and b["viscous_treatment"] == "implicit":
             # the longer step is ours to choose: it must not make the imposed speeds too fast for
             # the neighbour list, where the explicit step would have run
             raw = min(raw, traits.get("speed_limited_dt", math.inf))

@@ -35,7 +35,7 @@ import numpy as np
 from warpdfc.errors import InputError
 from warpdfc.physics.law_np import pair_elastic_energy, viscosity
 from warpdfc.physics.material import MaterialParams
-from warpdfc.physics.stability import bounds_for, choose_dt, viscous_treatment
+from warpdfc.physics.stability import bounds_for, choose_dt
 from warpdfc.physics.tolerances import (CHUNK, MAX_INTERPENETRATION, REBOUND, RUNAWAY_SPEED, SKIN_FRACTION,
                                         list_speed_limit)
 from warpdfc.scenes.registry import imposed_speeds, particle_radii, scene_class, step_traits
@@ -83,7 +83,7 @@ def _dt_words(cfg: dict, dt: float) -> str:
 def _ruling_bound(cfg: dict) -> str:
     mat = _material(cfg)
     b = bounds_for(cfg, **step_traits(cfg))
-    if viscous_treatment(cfg, **step_traits(cfg)) == "explicit" and b["viscous"] < b["elastic"]:
+    if b["viscous_treatment"] == "explicit" and b["viscous"] < b["elastic"]:
         return (f"the explicit viscous bound {b['viscous']:.3g} s rules (eta0 = kappa0 eta_inf = "
                 f"{mat.eta0:.3g} Pa s): solver.viscous: implicit "
                 f"takes the elastic bound {b['elastic']:.3g} s")
