@@ -53,17 +53,23 @@ def cell():
     return _cell_with_contacts(np.random.default_rng(7))
 
 
-def test_contact_virial_equals_numpy_virial_of_the_pair_law(device, cell):
+def _sheared_cell(device, x, v, w, lower, length, dt):
+    """A Lees-Edwards cell (periodic on every axis, sheared at RATE) that integrates the virial."""
     from warpdfc.run.simulation import Simulation
 
-    x, v, w = cell
     wp_device, options = engine_device(device)
     setup = make_setup(x, R_AGG, H_MORTAR, v=v, w=w)
-    setup.periodic, setup.box_lower, setup.box_length, setup.shear_rate = (True,) * 3, LOWER, LENGTH, RATE
+    setup.periodic, setup.box_lower, setup.box_length, setup.shear_rate = (True,) * 3, lower, length, RATE
     setup.needs.virial = True
+    return Simulation(engine_config(material=MAT, solver={"dt": dt, "check_dt": False, "gravity": [0, 0, 0]}),
+                      device=wp_device, setup=setup, solver_options=options)
+
+
+def test_contact_virial_equals_numpy_virial_of_the_pair_law(device, cell):
+
+    x, v, w = cell
     dt = 1e-6
-    sim = Simulation(engine_config(material=MAT, solver={"dt": dt, "check_dt": False, "gravity": [0, 0, 0]}),
-                     device=wp_device, setup=setup, solver_options=options)
+    sim = _sheared_cell(device, x, v, w, LOWER, LENGTH, dt)
     sim.state.time.assign(np.array([TIME]))
     sim.solver.request_rebuild()  # the list built at t = 0 saw other sliding images
     sim.advance(1)
@@ -98,7 +104,6 @@ def test_contact_virial_after_the_cell_height_changed_equals_brute_force_minimum
     at TIME the pairs' virial equals the reference law's over the minimum image found image by
     image among all 27 translates, with the sliding shift the integral of RATE Lz(t) dt (not a
     formula of the engine's), pairs across the z faces that moved among them."""
-    from warpdfc.run.simulation import Simulation
 
     x, v, w = cell
     t_change, taller = 0.01, 1.08 * LENGTH[2]
@@ -108,13 +113,8 @@ def test_contact_virial_after_the_cell_height_changed_equals_brute_force_minimum
     x0, v0 = x.copy(), v.copy()
     x0[:, 2] = centre + (x[:, 2] - centre) * (taller / LENGTH[2])
     v0[:, 0] += RATE * (x0[:, 2] - x[:, 2])
-    wp_device, options = engine_device(device)
-    setup = make_setup(x0, R_AGG, H_MORTAR, v=v0, w=w)
-    setup.periodic, setup.box_lower, setup.box_length, setup.shear_rate = (True,) * 3, lower0, length0, RATE
-    setup.needs.virial = True
     dt = 1e-6
-    sim = Simulation(engine_config(material=MAT, solver={"dt": dt, "check_dt": False, "gravity": [0, 0, 0]}),
-                     device=wp_device, setup=setup, solver_options=options)
+    sim = _sheared_cell(device, x0, v0, w, lower0, length0, dt)
     sim.state.time.assign(np.array([t_change]))
     sim.world.set_box_height(LENGTH[2])
     lower, length = sim.world.box()
